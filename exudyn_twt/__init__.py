@@ -1,0 +1,10 @@
+"""exudyn-twt: a track-wheel-terrain super-element for the Exudyn multibody library.
+
+The physics core (`Track`, `Wheel`, `TrackSegment`, soils, terrain) does not import
+Exudyn; the coupling lives in `exudyn_twt.exudyn`.
+"""
+from .track import Track, Wheel
+from .segment import GroundSamples, SegmentSolution, TrackSegment, TrackSolveError
+
+__all__ = ["Track", "Wheel", "TrackSegment", "SegmentSolution", "GroundSamples", "TrackSolveError"]
+__version__ = "0.1.0"

@@ -1,0 +1,150 @@
+"""Finite-element meshes of the track segment and the material shear-displacement field.
+
+A mesh gives the material (unstretched) coordinates s of the nodes as a function of the
+segment's unstretched length L and of the material label sigma_A of the track point at
+A. Every node coordinate has the form ``s_k = s0_k + a_k L + b_k sigma_A`` so that its
+derivative with respect to the wheel coordinates is ``a_k dL/dq + b_k dsigma_A/dq``.
+
+- `UniformMesh`: nodes at fixed fractions of L (band track, and the pitch track
+  "without adaptive meshing").
+- `PinMesh`: nodes at A, at the pins inside the segment, and at B (adaptive pitch
+  track, paper Eq. 21-22). Pin k is the material point with label k * pitch; its
+  coordinate is s = k * pitch - sigma_A. The set of pins is frozen between commits.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class NodeCoordinates:
+    """Node material coordinates and their sensitivities (all [m] or dimensionless)."""
+
+    s: np.ndarray   # (m,) material coordinate of each node, 0 at A, L at B
+    a: np.ndarray   # (m,) ds/dL
+    b: np.ndarray   # (m,) ds/dsigma_A
+
+
+class UniformMesh:
+    """``elements`` equal elements spanning the current unstretched length L."""
+
+    adaptive = False
+
+    def __init__(self, elements: int):
+        if int(elements) != elements or elements < 1:
+            raise ValueError(f"elements must be a positive integer, got {elements!r}")
+        self.elements = int(elements)
+        frac = np.arange(self.elements + 1) / self.elements
+        self._a = frac
+        self._b = np.zeros_like(frac)
+
+    @property
+    def nodes(self) -> int:
+        return self.elements + 1
+
+    def coordinates(self, L: float, sigma_A: float) -> NodeCoordinates:
+        return NodeCoordinates(s=self._a * L, a=self._a, b=self._b)
+
+    def remeshed(self, L: float, sigma_A: float) -> "UniformMesh":
+        return self
+
+
+class PinMesh:
+    """Adaptive pitch mesh: A, the pins with labels ``pins * pitch``, and B.
+
+    Parameters
+    ----------
+    pitch : float
+        Link pitch d [m].
+    pins : array of int
+        Integer labels of the pins inside the segment, increasing from A to B.
+    min_fraction : float
+        Partial elements at A or B shorter than ``min_fraction * pitch`` are merged with
+        their neighbour at re-mesh (the pin is dropped from the segment).
+    """
+
+    adaptive = True
+
+    def __init__(self, pitch: float, pins: np.ndarray, min_fraction: float = 0.1):
+        self.pitch = float(pitch)
+        self.pins = np.asarray(pins, dtype=np.int64)
+        self.min_fraction = float(min_fraction)
+        m = self.pins.size + 2
+        self._b = np.zeros(m)
+        self._b[1:-1] = -1.0
+        self._a = np.zeros(m)
+        self._a[-1] = 1.0
+        self._labels = self.pins * self.pitch
+
+    @classmethod
+    def for_segment(cls, pitch: float, L: float, sigma_A: float, min_fraction: float = 0.1) -> "PinMesh":
+        """Mesh with every pin whose coordinate lies in [d0, L - d0], d0 = min_fraction * pitch."""
+        d0 = min_fraction * pitch
+        k_lo = math.ceil((sigma_A + d0) / pitch - 1e-12)
+        k_hi = math.floor((sigma_A + L - d0) / pitch + 1e-12)
+        return cls(pitch, np.arange(k_lo, k_hi + 1), min_fraction)
+
+    @property
+    def nodes(self) -> int:
+        return self.pins.size + 2
+
+    @property
+    def elements(self) -> int:
+        return self.pins.size + 1
+
+    def coordinates(self, L: float, sigma_A: float) -> NodeCoordinates:
+        s = np.empty(self.nodes)
+        s[0] = 0.0
+        s[1:-1] = self._labels - sigma_A
+        s[-1] = L
+        return NodeCoordinates(s=s, a=self._a, b=self._b)
+
+    def remeshed(self, L: float, sigma_A: float) -> "PinMesh":
+        return PinMesh.for_segment(self.pitch, L, sigma_A, self.min_fraction)
+
+
+class ShearField:
+    """Shear displacement j [m] on a uniform material grid (labels ``k * spacing``).
+
+    j is history: it belongs to material points, grows with the slip while a point is
+    in ground contact and is reset to zero when the point leaves the ground. Between
+    grid points it is interpolated linearly in the material label.
+    """
+
+    def __init__(self, spacing: float, first: int = 0, values: np.ndarray | None = None):
+        self.spacing = float(spacing)
+        self.first = int(first)
+        self.values = np.zeros(0) if values is None else np.asarray(values, float)
+
+    def sample(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Committed j at material labels ``sigma`` [m] and its slope dj/dsigma [-]."""
+        if self.values.size < 2:
+            z = np.zeros_like(sigma)
+            return z, z.copy()
+        t = sigma / self.spacing - self.first
+        i = np.clip(np.floor(t).astype(np.int64), 0, self.values.size - 2)
+        frac = t - i
+        v0 = self.values[i]
+        v1 = self.values[i + 1]
+        inside = (t >= 0.0) & (t <= self.values.size - 1)
+        j = np.where(inside, v0 + frac * (v1 - v0), 0.0)
+        slope = np.where(inside, (v1 - v0) / self.spacing, 0.0)
+        return j, slope
+
+    def labels_covering(self, sigma_lo: float, sigma_hi: float) -> np.ndarray:
+        """Integer grid indices whose labels cover [sigma_lo, sigma_hi] with one cell margin."""
+        k0 = math.floor(sigma_lo / self.spacing) - 1
+        k1 = math.ceil(sigma_hi / self.spacing) + 1
+        return np.arange(k0, k1 + 1)
+
+    def committed_at(self, k: np.ndarray) -> np.ndarray:
+        """Committed values at integer grid indices ``k`` (zero where none stored)."""
+        out = np.zeros(k.size)
+        if self.values.size:
+            idx = k - self.first
+            ok = (idx >= 0) & (idx < self.values.size)
+            out[ok] = self.values[idx[ok]]
+        return out

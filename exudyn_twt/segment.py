@@ -1,0 +1,952 @@
+"""The track-wheel-terrain super-element (Ma & Perkins 2005), physics core.
+
+A `TrackSegment` is the part of a track between its first and last roadwheel. Given
+the wheel states it solves the quasi-static equilibrium of a nonlinear finite-element
+string (extensible, tension-only, large deflection) pressed by the wheels (radial
+penalty) onto deformable soil, and returns the forces and torques on the wheels with
+their exact derivatives (implicit function theorem on the converged internal solve).
+
+Conventions (see docs/theory.md): X forward, Z up, phi counter-clockwise; wheels are
+listed from A (first, smallest X) to B (last); forces are those exerted BY the track
+ON the wheels, in the global frame, with the torque about the wheel centre.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.linalg import lapack
+
+from .geometry import _ROT90, lower_tangent, wrap_angle
+from .mesh import NodeCoordinates, PinMesh, ShearField, UniformMesh
+from .track import Track, Wheel
+
+_GAUSS_WHEEL = np.polynomial.legendre.leggauss(4)
+_GAUSS_GROUND = np.polynomial.legendre.leggauss(3)
+_KL = _KU = 3  # band half-widths of the interleaved (X, Z) node ordering
+
+
+class TrackSolveError(RuntimeError):
+    """The internal Newton solve of a track segment did not converge."""
+
+    def __init__(self, message: str, residual: float = math.nan, iterations: int = 0, worst_node: int = -1):
+        super().__init__(message)
+        self.residual = residual
+        self.iterations = iterations
+        self.worst_node = worst_node
+
+
+@dataclass
+class GroundSamples:
+    """Quadrature points of the track-terrain contact (all arrays of equal length).
+
+    Attributes: x, z [m] position; sinkage [m]; pressure [Pa]; shear [Pa] (shear
+    stress on the track along the terrain tangent, + forward); shear_displacement
+    [m]; weight [m] (unstretched track length each point stands for); element index.
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    sinkage: np.ndarray
+    pressure: np.ndarray
+    shear: np.ndarray
+    shear_displacement: np.ndarray
+    weight: np.ndarray
+    element: np.ndarray
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return getattr(self, key)
+
+    @classmethod
+    def empty(cls) -> "GroundSamples":
+        e = np.zeros(0)
+        return cls(e, e, e, e, e, e, e, np.zeros(0, dtype=np.int64))
+
+
+@dataclass
+class SegmentSolution:
+    """Result of `TrackSegment.solve`.
+
+    Attributes
+    ----------
+    forces : (N, 3) F_X [N], F_Z [N], torque [N m] exerted by the track on each wheel.
+    jacobian : (3N, 3N) d forces.ravel() / d q.ravel().
+    damping : (3N, 3N) d forces.ravel() / d qdot.ravel().
+    nodes : (m, 2) node positions [m], A first, B last.
+    s : (m,) material coordinates of the nodes [m]; ``length`` is L [m].
+    tension : (m - 1,) element tensions T [N] (not T-hat).
+    ground_force : (2,) resultant force of the terrain on the segment [N].
+    ground : GroundSamples of the terrain contact.
+    converged, iterations, residual : internal Newton status; residual is the
+        max-norm of the nodal force imbalance relative to the segment's force scale.
+    """
+
+    forces: np.ndarray
+    jacobian: np.ndarray
+    damping: np.ndarray
+    nodes: np.ndarray
+    s: np.ndarray
+    length: float
+    tension: np.ndarray
+    ground_force: np.ndarray
+    ground: GroundSamples
+    converged: bool
+    iterations: int
+    residual: float
+    wheel_contact_forces: np.ndarray = field(repr=False, default=None)  # (N, 2) radial contact on wheels
+    _state: Any = field(repr=False, default=None)
+
+    @property
+    def weight_force(self) -> np.ndarray:
+        """Gravity force on the segment (0, -m g L) [N]."""
+        return self._state.weight_force
+
+
+@dataclass
+class _Context:
+    """Everything a solve needs that depends on (q, qdot, dt) but not on the node positions."""
+
+    q: np.ndarray
+    qdot: np.ndarray
+    dt: float
+    A: np.ndarray
+    B: np.ndarray
+    n: np.ndarray
+    dn_dq: np.ndarray       # (2, nq)
+    dA_dq: np.ndarray       # (2, nq)
+    dB_dq: np.ndarray       # (2, nq)
+    L: float
+    dL_dq: np.ndarray       # (nq,)
+    sigma_A: float
+    dsigma_dq: np.ndarray   # (nq,)
+    coords: NodeCoordinates
+    d: np.ndarray           # (n_el,) unstretched element lengths
+    dd_dq: np.ndarray       # (n_el, nq)
+    vA: np.ndarray
+    vB: np.ndarray
+    dvA_dq: np.ndarray      # (2, nq)
+    dvB_dq: np.ndarray
+    dvA_dqdot: np.ndarray
+    dvB_dqdot: np.ndarray
+    centres: np.ndarray     # (N, 2)
+
+
+@dataclass
+class _Committed:
+    q: np.ndarray
+    nodes: np.ndarray
+    s: np.ndarray
+    L: float
+    A: np.ndarray
+    B: np.ndarray
+    sigma_A: float
+    mesh: Any
+    shear: ShearField
+    serial: int
+
+
+@dataclass
+class _TrialState:
+    ctx: _Context
+    mesh: Any
+    serial: int
+    weight_force: np.ndarray
+    ground_slip: np.ndarray
+
+
+def _tension_law(lam: np.ndarray, EA: float, eps: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tension T(lambda) [N] and dT/dlambda [N]; tension-only with a C1 compression blend."""
+    e = lam - 1.0
+    T = EA * e
+    Tp = np.full_like(lam, EA)
+    comp = e < 0.0
+    if comp.any():
+        ec = e[comp]
+        blend = ec > -width
+        Tc = np.where(blend, EA * (ec + (1.0 - eps) * ec * ec / (2.0 * width)),
+                      EA * (eps * (ec + width) - width * (1.0 + eps) / 2.0))
+        Tpc = np.where(blend, EA * (1.0 + (1.0 - eps) * ec / width), eps * EA)
+        T[comp] = Tc
+        Tp[comp] = Tpc
+    return T, Tp
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+class TrackSegment:
+    """Track segment between the first and the last of N >= 2 roadwheels.
+
+    Parameters
+    ----------
+    wheels : sequence of Wheel
+        Wheels touched by the segment, ordered from A to B (X increasing).
+    track : Track
+        Track properties; ``track.pitch`` None means a band track.
+    q_ref : array_like, shape (N, 3)
+        Reference wheel states (X [m], Z [m], phi [rad]) at which ``length`` applies.
+    soil : SoilLaw, str or None
+        Soil law (object with ``pressure`` and ``shear_stress``) or a registered soil
+        name; None means no ground contact.
+    terrain : Terrain or None
+        Piecewise-linear terrain profile; None means no ground contact.
+    elements : int
+        Number of elements of a band track (pitch tracks mesh by pitch).
+    adaptive : bool
+        Pitch tracks: pins move with the wheel rotation (paper Eq. 21-22); if False
+        the nodes stay at fixed fractions of L (the paper's non-adaptive variant).
+    length : float or None
+        Unstretched A-B length L at ``q_ref`` [m]. Default: derived from ``pretension``.
+    pretension : float
+        If ``length`` is None, L = chord / (1 + pretension / EA) at ``q_ref`` [N].
+    gravity : float
+        Gravitational acceleration acting along -Z [m/s^2].
+    min_pitch_fraction : float
+        Adaptive mesh: partial elements shorter than this fraction of the pitch are
+        merged with their neighbour at re-mesh.
+    shear_grid : float or None
+        Spacing of the material grid that stores the shear displacement [m]; default
+        pitch / 4 for a pitch track, about 5 cm (a divisor of the element length) for a band.
+    tolerance : float
+        Internal Newton tolerance on the relative residual.
+    max_iterations : int
+        Internal Newton iteration limit.
+    on_failure : {"raise", "return"}
+        On non-convergence raise `TrackSolveError` (default) or return a solution with
+        ``converged = False`` (forces then are those of the last iterate).
+    """
+
+    def __init__(self, wheels: Sequence[Wheel], track: Track, q_ref: Any, soil: Any = None,
+                 terrain: Any = None, elements: int = 20, adaptive: bool = True,
+                 length: float | None = None, pretension: float = 0.0, gravity: float = 9.81,
+                 *, min_pitch_fraction: float = 0.1, shear_grid: float | None = None,
+                 tolerance: float = 1e-10, max_iterations: int = 60, on_failure: str = "raise",
+                 name: str = "track segment"):
+        wheels = list(wheels)
+        if len(wheels) < 2:
+            raise ValueError(f"a track segment needs at least 2 wheels, got {len(wheels)}")
+        for i, w in enumerate(wheels):
+            if not isinstance(w, Wheel):
+                raise ValueError(f"wheels[{i}] must be a Wheel, got {type(w).__name__}")
+        if not isinstance(track, Track):
+            raise ValueError(f"track must be a Track, got {type(track).__name__}")
+        self.wheels = wheels
+        self.track = track
+        self.name = str(name)
+        self.n_wheels = N = len(wheels)
+        self.radii = np.array([w.radius for w in wheels])
+        self.k_wheel = np.array([w.contact_stiffness for w in wheels])
+        q_ref = self._check_q(q_ref, "q_ref")
+        dx = np.diff(q_ref[:, 0])
+        if np.any(dx <= 0.0):
+            i = int(np.argmax(dx <= 0.0))
+            raise ValueError(f"wheels must be ordered along X from A to B: q_ref X[{i}] = {q_ref[i, 0]!r} "
+                             f">= X[{i + 1}] = {q_ref[i + 1, 0]!r}")
+        self.q_ref = q_ref
+        if isinstance(soil, str):
+            from . import soils as _soils
+            soil = _soils.get(soil)
+        if soil is not None and not (hasattr(soil, "pressure") and hasattr(soil, "shear_stress")):
+            raise ValueError(f"soil must provide pressure() and shear_stress(), got {type(soil).__name__}")
+        if terrain is not None and not all(hasattr(terrain, a) for a in
+                                           ("x", "piece_index", "piece_slope", "piece_intercept")):
+            raise ValueError(f"terrain must be a piecewise-linear Terrain, got {type(terrain).__name__}")
+        self.soil = soil
+        self.terrain = terrain
+        self.has_ground = soil is not None and terrain is not None
+        if self.has_ground:
+            self._tx = np.concatenate(([-np.inf], np.asarray(terrain.x, float), [np.inf]))
+            self._tslope = np.asarray(terrain.piece_slope, float)
+            self._tinter = np.asarray(terrain.piece_intercept, float)
+            onset = getattr(soil, "onset_sinkage", None)
+            self._onset = float(onset) if onset else None
+        for nm, val in (("gravity", gravity), ("pretension", pretension)):
+            if not math.isfinite(float(val)):
+                raise ValueError(f"{nm} must be finite, got {val!r}")
+        if pretension < 0.0:
+            raise ValueError(f"pretension must be >= 0 N, got {pretension!r}")
+        if not (0.0 < min_pitch_fraction < 0.5):
+            raise ValueError(f"min_pitch_fraction must be in (0, 0.5), got {min_pitch_fraction!r}")
+        if on_failure not in ("raise", "return"):
+            raise ValueError(f"on_failure must be 'raise' or 'return', got {on_failure!r}")
+        self.gravity = float(gravity)
+        self.tolerance = float(tolerance)
+        self.max_iterations = int(max_iterations)
+        self.on_failure = on_failure
+
+        tan = lower_tangent(q_ref[0, :2], self.radii[0], q_ref[-1, :2], self.radii[-1])
+        self.beta_ref = tan.beta
+        if length is None:
+            L_ref = tan.chord / (1.0 + pretension / track.EA)
+        else:
+            L_ref = float(length)
+            if not math.isfinite(L_ref) or L_ref <= 0.0:
+                raise ValueError(f"length must be a positive number of metres, got {length!r}")
+        self.length_ref = L_ref
+        self.sigma_A_ref = 0.0
+
+        if track.pitch is not None:
+            if adaptive:
+                mesh = PinMesh.for_segment(track.pitch, L_ref, self.sigma_A_ref, min_pitch_fraction)
+            else:
+                mesh = UniformMesh(max(1, round(L_ref / track.pitch)))
+            grid = track.pitch / 4.0 if shear_grid is None else float(shear_grid)
+        else:
+            mesh = UniformMesh(elements)
+            el = L_ref / mesh.elements
+            grid = el / math.ceil(el / 0.05) if shear_grid is None else float(shear_grid)
+        if not grid > 0.0:
+            raise ValueError(f"shear_grid must be positive, got {shear_grid!r}")
+        self.adaptive = bool(adaptive) and track.pitch is not None
+        self._serial = 0
+        self._committed = _Committed(q=q_ref.copy(), nodes=None, s=None, L=L_ref, A=tan.A, B=tan.B,
+                                     sigma_A=self.sigma_A_ref, mesh=mesh, shear=ShearField(grid), serial=0)
+        self._band_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    # ------------------------------------------------------------------ inputs
+    def _check_q(self, q: Any, name: str) -> np.ndarray:
+        a = np.asarray(q, dtype=float)
+        if a.shape != (self.n_wheels, 3):
+            raise ValueError(f"{name} must have shape ({self.n_wheels}, 3) (X, Z, phi per wheel), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            bad = np.argwhere(~np.isfinite(a))[0]
+            raise ValueError(f"{name}[{bad[0]}, {bad[1]}] is not finite: {a[bad[0], bad[1]]!r}")
+        return a
+
+    @property
+    def mesh(self):
+        """The committed mesh (topology fixed until the next `commit`)."""
+        return self._committed.mesh
+
+    @property
+    def shear_field(self) -> ShearField:
+        """The committed shear-displacement field on material points."""
+        return self._committed.shear
+
+    # ------------------------------------------------------------------ context
+    def _context(self, q: np.ndarray, qdot: np.ndarray, dt: float, mesh) -> _Context:
+        N = self.n_wheels
+        nq = 3 * N
+        r1, rN = self.radii[0], self.radii[-1]
+        tan = lower_tangent(q[0, :2], r1, q[-1, :2], rN)
+        n = tan.normal
+        # d = c_N - c_1: columns of wheel N get +dn_dd, wheel 1 get -dn_dd
+        dn_dq = np.zeros((2, nq))
+        dn_dq[:, 0:2] = -tan.dnormal_dd
+        dn_dq[:, nq - 3:nq - 1] = tan.dnormal_dd
+        dbeta_dq = np.zeros(nq)
+        dbeta_dq[0:2] = -tan.dbeta_dd
+        dbeta_dq[nq - 3:nq - 1] = tan.dbeta_dd
+        dA = r1 * dn_dq
+        dA[0, 0] += 1.0
+        dA[1, 1] += 1.0
+        dB = rN * dn_dq
+        dB[0, nq - 3] += 1.0
+        dB[1, nq - 2] += 1.0
+        dbeta = wrap_angle(tan.beta - self.beta_ref)
+        dphi1 = q[0, 2] - self.q_ref[0, 2]
+        dphiN = q[-1, 2] - self.q_ref[-1, 2]
+        L = self.length_ref + r1 * (dphi1 - dbeta) - rN * (dphiN - dbeta)
+        if not L > 0.0:
+            raise TrackSolveError(f"{self.name}: unstretched length L = {L:.6g} m is not positive "
+                                  f"(wheel rotations dphi_1 = {dphi1:.6g}, dphi_N = {dphiN:.6g} rad)")
+        dL = (rN - r1) * dbeta_dq
+        dL[2] += r1
+        dL[nq - 1] -= rN
+        sigma_A = self.sigma_A_ref - r1 * (dphi1 - dbeta)
+        dsig = r1 * dbeta_dq
+        dsig[2] -= r1
+        coords = mesh.coordinates(L, sigma_A)
+        d = np.diff(coords.s)
+        if np.any(d <= 1e-6 * L):
+            i = int(np.argmin(d))
+            raise TrackSolveError(f"{self.name}: element {i} has unstretched length {d[i]:.3g} m; the wheels "
+                                  f"turned too far within one step for the frozen pitch mesh (take smaller steps)")
+        da = np.diff(coords.a)
+        db = np.diff(coords.b)
+        dd_dq = da[:, None] * dL[None, :] + db[:, None] * dsig[None, :]
+        Rn = _ROT90 @ n
+        vA = qdot[0, :2] + qdot[0, 2] * r1 * Rn
+        vB = qdot[-1, :2] + qdot[-1, 2] * rN * Rn
+        dvA_dq = qdot[0, 2] * r1 * (_ROT90 @ dn_dq)
+        dvB_dq = qdot[-1, 2] * rN * (_ROT90 @ dn_dq)
+        dvA_dqdot = np.zeros((2, nq))
+        dvA_dqdot[:, 0:2] = np.eye(2)
+        dvA_dqdot[:, 2] = r1 * Rn
+        dvB_dqdot = np.zeros((2, nq))
+        dvB_dqdot[:, nq - 3:nq - 1] = np.eye(2)
+        dvB_dqdot[:, nq - 1] = rN * Rn
+        return _Context(q=q, qdot=qdot, dt=dt, A=tan.A, B=tan.B, n=n, dn_dq=dn_dq, dA_dq=dA, dB_dq=dB,
+                        L=L, dL_dq=dL, sigma_A=sigma_A, dsigma_dq=dsig, coords=coords, d=d, dd_dq=dd_dq,
+                        vA=vA, vB=vB, dvA_dq=dvA_dq, dvB_dq=dvB_dq, dvA_dqdot=dvA_dqdot,
+                        dvB_dqdot=dvB_dqdot, centres=q[:, :2].copy())
+
+    # ------------------------------------------------------------------ evaluation
+    def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField, full: bool) -> dict:
+        """Nodal forces P (m, 2) with their position derivatives as 2x2 blocks.
+
+        ``D[k] = dP_k/dy_k``, ``U[e] = dP_e/dy_{e+1}``, ``Lo[e] = dP_{e+1}/dy_e``. With
+        ``full`` also the sensitivities needed for the condensed Jacobian.
+        """
+        tr = self.track
+        m = Y.shape[0]
+        n_el = m - 1
+        N = self.n_wheels
+        nq = 3 * N
+        d = ctx.d
+        P = np.zeros((m, 2))
+        D = np.zeros((m, 2, 2))
+        U = np.zeros((n_el, 2, 2))
+        Lo = np.zeros((n_el, 2, 2))
+        out: dict[str, Any] = {"full": full}
+        if full:
+            dPdd = np.zeros((n_el, 2, 2))    # [e, node a/b, component]
+            dPdc = np.zeros((m, 2, N, 2))
+            dPdq_j = np.zeros((m, 2, nq))
+            dPdqd_j = np.zeros((m, 2, nq))
+            C = np.zeros((N, 2))
+            dCdY = np.zeros((N, 2, m, 2))
+            dCdc = np.zeros((N, 2, N, 2))
+            dCdd = np.zeros((N, 2, n_el))
+
+        # --- internal pulls (tension-only string)
+        Delta = Y[1:] - Y[:-1]
+        ln = np.sqrt(np.einsum("ij,ij->i", Delta, Delta))
+        if np.any(ln <= 0.0):
+            raise TrackSolveError(f"{self.name}: two track nodes coincide (element of zero length)")
+        e = Delta / ln[:, None]
+        lam = ln / d
+        T, Tp = _tension_law(lam, tr.EA, tr.compression_ratio, tr.compression_transition)
+        pull = T[:, None] * e
+        P[:-1] += pull
+        P[1:] -= pull
+        ee = e[:, :, None] * e[:, None, :]
+        ke = (Tp / d)[:, None, None] * ee + (T / ln)[:, None, None] * (np.eye(2) - ee)
+        D[:-1] -= ke
+        D[1:] -= ke
+        U += ke
+        Lo += ke
+        out["T"] = T
+        if full:
+            dTdd = -Tp * lam / d
+            dPdd[:, 0, :] += dTdd[:, None] * e
+            dPdd[:, 1, :] -= dTdd[:, None] * e
+
+        # --- self weight
+        w = tr.mass_per_length * self.gravity
+        if w:
+            P[:-1, 1] -= 0.5 * w * d
+            P[1:, 1] -= 0.5 * w * d
+            if full:
+                dPdd[:, :, 1] -= 0.5 * w
+
+        # --- roadwheel contact (radial penalty, exact partial-contact integration)
+        c = ctx.centres
+        rel = Y[:-1, None, :] - c[None, :, :]                      # (n_el, N, 2)
+        aq = (ln * ln)[:, None]
+        bq = 2.0 * np.einsum("ewk,ek->ew", rel, Delta)
+        cq = np.einsum("ewk,ewk->ew", rel, rel) - (self.radii ** 2)[None, :]
+        disc = bq * bq - 4.0 * aq * cq
+        cand = disc > 0.0
+        if cand.any():
+            ei, wi = np.nonzero(cand)
+            sq = np.sqrt(disc[ei, wi])
+            a2 = 2.0 * aq[ei, 0]
+            x1 = np.clip((-bq[ei, wi] - sq) / a2, 0.0, 1.0)
+            x2 = np.clip((-bq[ei, wi] + sq) / a2, 0.0, 1.0)
+            ok = x2 > x1
+            if ok.any():
+                ei, wi, x1, x2 = ei[ok], wi[ok], x1[ok], x2[ok]
+                gx, gw = _GAUSS_WHEEL
+                xi = 0.5 * (x1 + x2)[:, None] + 0.5 * (x2 - x1)[:, None] * gx[None, :]   # (np, ng)
+                W = (0.5 * (x2 - x1) * d[ei])[:, None] * gw[None, :]
+                pt = Y[ei][:, None, :] + xi[:, :, None] * Delta[ei][:, None, :]
+                rv = pt - c[wi][:, None, :]
+                rho = np.sqrt(np.einsum("pgk,pgk->pg", rv, rv))
+                er = rv / rho[:, :, None]
+                kw = self.k_wheel[wi][:, None]
+                pen = self.radii[wi][:, None] - rho
+                f = (kw * pen)[:, :, None] * er                     # load on the track [N/m]
+                erer = er[:, :, :, None] * er[:, :, None, :]
+                G = kw[:, :, None, None] * (-erer + (pen / rho)[:, :, None, None] * (np.eye(2) - erer))
+                pa, pb = 1.0 - xi, xi
+                Fa = np.einsum("pg,pgk->pk", W * pa, f)
+                Fb = np.einsum("pg,pgk->pk", W * pb, f)
+                np.add.at(P, ei, Fa)
+                np.add.at(P, ei + 1, Fb)
+                Gaa = np.einsum("pg,pgij->pij", W * pa * pa, G)
+                Gab = np.einsum("pg,pgij->pij", W * pa * pb, G)
+                Gbb = np.einsum("pg,pgij->pij", W * pb * pb, G)
+                np.add.at(D, ei, Gaa)
+                np.add.at(D, ei + 1, Gbb)
+                np.add.at(U, ei, Gab)
+                np.add.at(Lo, ei, Gab)
+                if full:
+                    Ga = np.einsum("pg,pgij->pij", W * pa, G)
+                    Gb = np.einsum("pg,pgij->pij", W * pb, G)
+                    Gs = Ga + Gb
+                    np.add.at(dPdd, (ei, 0), Fa / d[ei][:, None])
+                    np.add.at(dPdd, (ei, 1), Fb / d[ei][:, None])
+                    np.add.at(dPdc, (ei, slice(None), wi), -Ga)
+                    np.add.at(dPdc, (ei + 1, slice(None), wi), -Gb)
+                    Fs = Fa + Fb
+                    np.add.at(C, wi, -Fs)
+                    np.add.at(dCdY, (wi, slice(None), ei), -Ga)
+                    np.add.at(dCdY, (wi, slice(None), ei + 1), -Gb)
+                    np.add.at(dCdc, (wi, slice(None), wi), Gs)
+                    np.add.at(dCdd, (wi, slice(None), ei), -Fs / d[ei][:, None])
+
+        # --- terrain contact
+        ground = None
+        if self.has_ground:
+            ground = self._ground(Y, Delta, ctx, shear, P, D, U, Lo, full,
+                                  (dPdd, dPdq_j, dPdqd_j) if full else None)
+        out.update(P=P, D=D, U=U, Lo=Lo, ground=ground)
+        if full:
+            out.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY,
+                       dCdc=dCdc, dCdd=dCdd)
+        return out
+
+    def _ground(self, Y, Delta, ctx: _Context, shear: ShearField, P, D, U, Lo, full, sens):
+        soil = self.soil
+        b = self.track.width
+        d = ctx.d
+        n_el = d.size
+        Xa = Y[:-1, 0]
+        dX = Delta[:, 0]
+        pa_i = np.searchsorted(self._tx[1:-1], Xa, side="right")
+        pb_i = np.searchsorted(self._tx[1:-1], Y[1:, 0], side="right")
+        vertical = np.abs(dX) < 1e-12
+        lo = np.where(vertical, pa_i, np.minimum(pa_i, pb_i))
+        cnt = np.where(vertical, 1, np.abs(pb_i - pa_i) + 1)
+        el = np.repeat(np.arange(n_el), cnt)
+        start = np.repeat(np.cumsum(cnt) - cnt, cnt)
+        piece = lo[el] + (np.arange(el.size) - start)
+        dXe = dX[el]
+        safe = np.where(vertical[el], 1.0, dXe)
+        with np.errstate(invalid="ignore"):
+            t1 = (self._tx[piece] - Xa[el]) / safe
+            t2 = (self._tx[piece + 1] - Xa[el]) / safe
+        xl = np.where(vertical[el], 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
+        xr = np.where(vertical[el], 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))
+        slope = self._tslope[piece]
+        # sinkage is linear in xi on a piece: delta = d0 + xi * k
+        d0 = self._tinter[piece] + slope * Xa[el] - Y[:-1, 1][el]
+        kk = slope * dXe - Delta[el, 1]
+        cuts = [xl, xr]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for level in ((0.0,) if self._onset is None else (0.0, self._onset)):
+                xc = (level - d0) / kk
+                cuts.append(np.where(np.isfinite(xc), np.clip(xc, xl, xr), xl))
+        cuts = np.sort(np.stack(cuts, axis=1), axis=1)
+        lo_c, hi_c = cuts[:, :-1], cuts[:, 1:]
+        mid = 0.5 * (lo_c + hi_c)
+        keep = (hi_c > lo_c) & (d0[:, None] + kk[:, None] * mid > 0.0)
+        si, pj = np.nonzero(keep)
+        empty = si.size == 0
+        gx, gw = _GAUSS_GROUND
+        if not empty:
+            x1, x2 = lo_c[si, pj], hi_c[si, pj]
+            sub = si
+            xi = 0.5 * (x1 + x2)[:, None] + 0.5 * (x2 - x1)[:, None] * gx[None, :]
+            ep = el[sub]
+            W = (0.5 * (x2 - x1) * d[ep])[:, None] * gw[None, :]
+            xi = xi.ravel()
+            W = W.ravel()
+            ep = np.repeat(ep, gx.size)
+            sp = np.repeat(sub, gx.size)
+            f, fd, fj, jac_rows, samples = self._ground_points(Y, Delta, ctx, shear, ep, xi, slope[sp],
+                                                               d0[sp] + kk[sp] * xi, full)
+            pa, pb = 1.0 - xi, xi
+            Wf = W[:, None] * f
+            Fa = pa[:, None] * Wf
+            Fb = pb[:, None] * Wf
+            np.add.at(P, ep, Fa)
+            np.add.at(P, ep + 1, Fb)
+            # G = df/dy = fd (x) (slope, -1)
+            gvec = np.stack([slope[sp], -np.ones_like(xi)], axis=1)
+            G = fd[:, :, None] * gvec[:, None, :]
+            WG = W[:, None, None] * G
+            np.add.at(D, ep, (pa * pa)[:, None, None] * WG)
+            np.add.at(D, ep + 1, (pb * pb)[:, None, None] * WG)
+            Gab = (pa * pb)[:, None, None] * WG
+            np.add.at(U, ep, Gab)
+            np.add.at(Lo, ep, Gab)
+            force = Wf.sum(axis=0)
+        else:
+            force = np.zeros(2)
+            samples = None
+        # --- kinks of the terrain inside a loaded element: the integration limit moves
+        kink = cnt > 1
+        if kink.any():
+            ek = np.repeat(np.arange(n_el), np.where(kink, cnt - 1, 0))
+            if ek.size:
+                startk = np.repeat(np.cumsum(np.where(kink, cnt - 1, 0)) - np.where(kink, cnt - 1, 0),
+                                   np.where(kink, cnt - 1, 0))
+                jl = lo[ek] + (np.arange(ek.size) - startk)   # breakpoint between pieces jl and jl+1
+                xb = self._tx[jl + 1]
+                xib = (xb - Xa[ek]) / dX[ek]
+                zb = Y[:-1, 1][ek] + xib * Delta[ek, 1]
+                hb = self._tinter[jl] + self._tslope[jl] * xb
+                sink = hb - zb
+                on = sink > 0.0
+                if on.any():
+                    ek, jl, xib, sink = ek[on], jl[on], xib[on], sink[on]
+                    both = np.concatenate([ek, ek])
+                    fj2, _, _, _, _ = self._ground_points(
+                        Y, Delta, ctx, shear, both, np.concatenate([xib, xib]),
+                        np.concatenate([self._tslope[jl], self._tslope[jl + 1]]),
+                        np.concatenate([sink, sink]), False)
+                    jump = (fj2[:ek.size] - fj2[ek.size:]) * (d[ek] / np.abs(dX[ek]))[:, None]
+                    ka, kb = 1.0 - xib, xib
+                    # d xi_b / d X_a = (xi_b - 1)/|dX| * sgn, folded into jump
+                    col_a = np.zeros((ek.size, 2, 2))
+                    col_b = np.zeros((ek.size, 2, 2))
+                    col_a[:, :, 0] = (xib - 1.0)[:, None] * jump
+                    col_b[:, :, 0] = (-xib)[:, None] * jump
+                    np.add.at(D, ek, ka[:, None, None] * col_a)
+                    np.add.at(U, ek, ka[:, None, None] * col_b)
+                    np.add.at(Lo, ek, kb[:, None, None] * col_a)
+                    np.add.at(D, ek + 1, kb[:, None, None] * col_b)
+        if full and not empty:
+            dPdd, dPdq_j, dPdqd_j = sens
+            np.add.at(dPdd, (ep, 0), Fa / d[ep][:, None])
+            np.add.at(dPdd, (ep, 1), Fb / d[ep][:, None])
+            dj_dq, dj_dqd = jac_rows
+            Wfj = W[:, None] * fj
+            np.add.at(dPdq_j, ep, (pa[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :])
+            np.add.at(dPdq_j, ep + 1, (pb[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :])
+            if dj_dqd is not None:
+                np.add.at(dPdqd_j, ep, (pa[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :])
+                np.add.at(dPdqd_j, ep + 1, (pb[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :])
+        if samples is not None:
+            samples.weight = W
+            samples.element = ep
+        return {"force": force, "samples": samples}
+
+    def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, full):
+        """Soil load per unit length at points (element ep, local xi) and its derivatives."""
+        b = self.track.width
+        soil = self.soil
+        inv = 1.0 / np.sqrt(1.0 + slope * slope)
+        nt = np.stack([-slope * inv, inv], axis=1)
+        tt = np.stack([inv, slope * inv], axis=1)
+        s_a = ctx.coords.s[ep]
+        s_g = s_a + xi * ctx.d[ep]
+        sigma = ctx.sigma_A + s_g
+        jc, jslope = shear.sample(sigma)
+        ratio = s_g / ctx.L
+        vs = (1.0 - ratio)[:, None] * ctx.vA[None, :] + ratio[:, None] * ctx.vB[None, :]
+        vt = np.einsum("pk,pk->p", vs, tt)
+        j = jc + vt * ctx.dt
+        p, dp = soil.pressure(sink, b)
+        tau, tau_p, tau_j, tau_d = soil.shear_stress(p, j, sink)
+        f = b * (p[:, None] * nt + tau[:, None] * tt)
+        fd = b * (dp[:, None] * nt + (tau_p * dp + tau_d)[:, None] * tt)
+        fj = (b * tau_j)[:, None] * tt
+        rows = None
+        samples = None
+        if full:
+            co = ctx.coords
+            alpha = (1.0 - xi) * co.a[ep] + xi * co.a[ep + 1]
+            betac = (1.0 - xi) * co.b[ep] + xi * co.b[ep + 1]
+            dvt = np.einsum("pk,k->p", tt, ctx.vB - ctx.vA)
+            dt = ctx.dt
+            cL = jslope * alpha + dt * dvt * (alpha / ctx.L - s_g / ctx.L ** 2)
+            cS = jslope * (1.0 + betac) + dt * dvt * betac / ctx.L
+            wA = dt * (1.0 - ratio)
+            wB = dt * ratio
+            dj_dq = (cL[:, None] * ctx.dL_dq[None, :] + cS[:, None] * ctx.dsigma_dq[None, :]
+                     + (wA[:, None] * tt) @ ctx.dvA_dq + (wB[:, None] * tt) @ ctx.dvB_dq)
+            dj_dqd = None
+            if dt:
+                dj_dqd = (wA[:, None] * tt) @ ctx.dvA_dqdot + (wB[:, None] * tt) @ ctx.dvB_dqdot
+            rows = (dj_dq, dj_dqd)
+        if full:
+            X = Y[:-1, 0][ep] + xi * Delta[ep, 0]
+            Z = Y[:-1, 1][ep] + xi * Delta[ep, 1]
+            samples = GroundSamples(x=X, z=Z, sinkage=sink, pressure=p, shear=tau, shear_displacement=j,
+                                    weight=np.zeros(0), element=ep)
+        return f, fd, fj, rows, samples
+
+    # ------------------------------------------------------------------ linear algebra
+    def _band_index(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        idx = self._band_cache.get(m)
+        if idx is None:
+            nf = m - 2
+            rows, cols = [], []
+            rr, cc = np.meshgrid(np.arange(2), np.arange(2), indexing="ij")
+            for f in range(nf):                     # D blocks of free nodes
+                rows.append(2 * f + rr.ravel())
+                cols.append(2 * f + cc.ravel())
+            for f in range(nf - 1):                 # U: dP_f / dy_{f+1}
+                rows.append(2 * f + rr.ravel())
+                cols.append(2 * (f + 1) + cc.ravel())
+            for f in range(nf - 1):                 # Lo: dP_{f+1} / dy_f
+                rows.append(2 * (f + 1) + rr.ravel())
+                cols.append(2 * f + cc.ravel())
+            r = np.concatenate(rows) if rows else np.zeros(0, int)
+            cl = np.concatenate(cols) if cols else np.zeros(0, int)
+            idx = (_KL + _KU + r - cl, cl)
+            self._band_cache[m] = idx
+        return idx
+
+    def _stiffness_band(self, ev: dict) -> np.ndarray:
+        D, U, Lo = ev["D"], ev["U"], ev["Lo"]
+        m = D.shape[0]
+        n = 2 * (m - 2)
+        ab = np.zeros((2 * _KL + _KU + 1, n))
+        vals = np.concatenate([D[1:-1].ravel(), U[1:-1].ravel(), Lo[1:-1].ravel()])
+        ab[self._band_index(m)] = -vals
+        return ab
+
+    @staticmethod
+    def _band_solve(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        _, _, x, info = lapack.dgbsv(_KL, _KU, ab, rhs, overwrite_ab=1, overwrite_b=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular track stiffness matrix (LAPACK dgbsv info = {info})")
+        return x
+
+    # ------------------------------------------------------------------ solve
+    def _initial_nodes(self, ctx: _Context) -> np.ndarray:
+        cm = self._committed
+        s = ctx.coords.s
+        frac = s / ctx.L
+        if cm.nodes is not None:
+            fc = cm.s / cm.L
+            Y = np.stack([np.interp(frac, fc, cm.nodes[:, 0]), np.interp(frac, fc, cm.nodes[:, 1])], axis=1)
+            Y += (1.0 - frac)[:, None] * (ctx.A - cm.A)[None, :] + frac[:, None] * (ctx.B - cm.B)[None, :]
+        else:
+            chord = ctx.B - ctx.A
+            lc = math.hypot(*chord)
+            # parabola whose arc length is the stretched length under its own sag tension
+            w = self.track.mass_per_length * self.gravity
+            sag = 0.0
+            for _ in range(4):
+                H = w * lc * lc / (8.0 * max(sag, 1e-3 * lc)) if w > 0.0 else 0.0
+                stretched = ctx.L * (1.0 + H / self.track.EA)
+                sag = math.sqrt(3.0 * lc * (stretched - lc) / 8.0) if stretched > lc else 0.0
+            # nodes equally spaced in arc length along the parabola, as in the material mesh
+            t = np.linspace(0.0, 1.0, 401)
+            curve = ctx.A[None, :] + t[:, None] * chord[None, :]
+            curve[:, 1] -= 4.0 * sag * t * (1.0 - t)
+            arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(curve, axis=0).T))))
+            ts = np.interp(frac * arc[-1], arc, t)
+            Y = ctx.A[None, :] + ts[:, None] * chord[None, :]
+            Y[:, 1] -= 4.0 * sag * ts * (1.0 - ts)
+            # nodes inside a wheel start on its rim
+            for c, r in zip(ctx.centres, self.radii):
+                rel = Y - c
+                rho = np.hypot(rel[:, 0], rel[:, 1])
+                inside = (rho < r) & (rho > 0.0)
+                Y[inside] = c + rel[inside] * (r / rho[inside])[:, None]
+        Y[0] = ctx.A
+        Y[-1] = ctx.B
+        return Y
+
+    def _force_scale(self, ev: dict, ctx: _Context) -> float:
+        w = self.track.mass_per_length * max(abs(self.gravity), 1e-9) * ctx.L
+        return max(float(np.max(np.abs(ev["T"]))), float(np.max(np.abs(ev["P"][[0, -1]]))), w, 1e-9)
+
+    def _roundoff_floor(self, Y: np.ndarray, ctx: _Context) -> float:
+        """Force noise of one element [N]: EA times the rounding of lambda = |y_b - y_a| / d."""
+        return 8.0 * np.finfo(float).eps * self.track.EA * float(np.max(np.abs(Y))) / float(ctx.d.min())
+
+    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0) -> SegmentSolution:
+        """Solve the segment for the given wheel states.
+
+        Parameters
+        ----------
+        q : array_like, shape (N, 3)
+            Wheel states (X [m], Z [m], phi [rad]), absolute.
+        qdot : array_like, shape (N, 3), optional
+            Wheel velocities [m/s, m/s, rad/s]; needed for the shear displacement
+            increment within a step. Default zero.
+        dt : float
+            Length of the current time step [s]; j = j_committed + v_slip * dt.
+            Zero for a static solve.
+
+        Returns
+        -------
+        SegmentSolution
+            Committed state is not changed: the same arguments give the same result.
+        """
+        q = self._check_q(q, "q")
+        qdot = np.zeros_like(q) if qdot is None else self._check_q(qdot, "qdot")
+        dt = float(dt)
+        if not math.isfinite(dt) or dt < 0.0:
+            raise ValueError(f"dt must be a finite non-negative step size in s, got {dt!r}")
+        cm = self._committed
+        mesh = cm.mesh
+        ctx = self._context(q, qdot, dt, mesh)
+        Y = self._initial_nodes(ctx)
+        m = Y.shape[0]
+        shear = cm.shear
+        nfree = 2 * (m - 2)
+        ev = self._evaluate(Y, ctx, shear, full=(nfree == 0))
+        it = 0
+        res = math.inf
+        step_small = False
+        converged = False
+        while True:
+            R = ev["P"][1:-1].ravel()
+            scale = self._force_scale(ev, ctx)
+            res = float(np.max(np.abs(R))) / scale if R.size else 0.0
+            if res <= max(self.tolerance, self._roundoff_floor(Y, ctx) / scale):
+                if not ev["full"]:
+                    ev = self._evaluate(Y, ctx, shear, full=True)
+                converged = True
+                break
+            if it >= self.max_iterations:
+                break
+            it += 1
+            try:
+                du = self._band_solve(self._stiffness_band(ev), R)
+            except np.linalg.LinAlgError:
+                break
+            rn = float(np.linalg.norm(R))
+            alpha = 1.0
+            while True:
+                Yt = Y.copy()
+                Yt[1:-1] += alpha * du.reshape(-1, 2)
+                step_small = alpha * float(np.max(np.abs(du))) < 1e-7 * ctx.L
+                try:
+                    evt = self._evaluate(Yt, ctx, shear, full=step_small)
+                    rt = float(np.linalg.norm(evt["P"][1:-1]))
+                except TrackSolveError:
+                    rt = math.inf
+                if rt < (1.0 - 1e-4 * alpha) * rn or alpha < 1.0 / 64.0 or step_small:
+                    break
+                alpha *= 0.5
+            if not math.isfinite(rt):
+                break
+            Y, ev = Yt, evt
+        if not converged:
+            worst = int(np.argmax(np.abs(ev["P"][1:-1]).max(axis=1))) + 1 if m > 2 else -1
+            msg = (f"{self.name}: internal Newton did not converge after {it} iterations, relative residual "
+                   f"{res:.3e} (tolerance {self.tolerance:.1e}), worst at node {worst} of {m} "
+                   f"(X = {Y[worst, 0] if worst >= 0 else math.nan:.4f} m)")
+            if self.on_failure == "raise":
+                raise TrackSolveError(msg, residual=res, iterations=it, worst_node=worst)
+            if not ev["full"]:
+                ev = self._evaluate(Y, ctx, shear, full=True)
+        return self._finish(Y, ev, ctx, mesh, converged, it, res)
+
+    def _finish(self, Y, ev, ctx: _Context, mesh, converged: bool, it: int, res: float) -> SegmentSolution:
+        N = self.n_wheels
+        nq = 3 * N
+        m = Y.shape[0]
+        P = ev["P"]
+        D, U, Lo = ev["D"], ev["U"], ev["Lo"]
+        # direct sensitivity of the nodal forces to q (node positions held)
+        dPdq = np.zeros((m, 2, nq))
+        dPdq[0] += D[0] @ ctx.dA_dq
+        dPdq[1] += Lo[0] @ ctx.dA_dq
+        dPdq[m - 1] += D[m - 1] @ ctx.dB_dq
+        dPdq[m - 2] += U[m - 2] @ ctx.dB_dq
+        dPdd = ev["dPdd"]
+        dPdq[:-1] += dPdd[:, 0, :, None] * ctx.dd_dq[:, None, :]
+        dPdq[1:] += dPdd[:, 1, :, None] * ctx.dd_dq[:, None, :]
+        dPdc = ev["dPdc"]
+        for w in range(N):
+            dPdq[:, :, 3 * w:3 * w + 2] += dPdc[:, :, w, :]
+        dPdq += ev["dPdq_j"]
+        dPdqd = ev["dPdqd_j"]
+        C = ev["C"]
+        dCdY = ev["dCdY"]
+        dCdq = np.zeros((N, 2, nq))
+        for w in range(N):
+            dCdq[:, :, 3 * w:3 * w + 2] += ev["dCdc"][:, :, w, :]
+        dCdq += dCdY[:, :, 0, :] @ ctx.dA_dq + dCdY[:, :, m - 1, :] @ ctx.dB_dq
+        dCdq += np.einsum("wke,eq->wkq", ev["dCdd"], ctx.dd_dq)
+
+        # forces on the wheels and their partial derivatives
+        r1, rN = self.radii[0], self.radii[-1]
+        n = ctx.n
+        F = np.zeros((N, 3))
+        F[:, :2] = C
+        F[0, :2] += P[0]
+        F[-1, :2] += P[-1]
+        F[0, 2] = r1 * _cross(n, P[0])
+        F[-1, 2] += rN * _cross(n, P[-1])
+        nf = 2 * (m - 2)
+        Fq = np.zeros((N, 3, nq))
+        Fq[:, :2] += dCdq
+        Fq[0, :2] += dPdq[0]
+        Fq[-1, :2] += dPdq[-1]
+        Fq[0, 2] += r1 * (_cross(n[None, :], dPdq[0].T) + _cross(ctx.dn_dq.T, P[0][None, :]))
+        Fq[-1, 2] += rN * (_cross(n[None, :], dPdq[-1].T) + _cross(ctx.dn_dq.T, P[-1][None, :]))
+        Fqd = np.zeros((N, 3, nq))
+        Fqd[0, :2] += dPdqd[0]
+        Fqd[-1, :2] += dPdqd[-1]
+        Fqd[0, 2] += r1 * _cross(n[None, :], dPdqd[0].T)
+        Fqd[-1, 2] += rN * _cross(n[None, :], dPdqd[-1].T)
+        if nf:
+            # sensitivity of the wheel forces to the free node positions
+            Fu = np.zeros((N, 3, m, 2))
+            Fu[:, :2] += dCdY
+            Fu[0, :2, 1] += U[0]
+            Fu[-1, :2, m - 2] += Lo[m - 2]
+            Fu[0, 2, 1] += r1 * _cross(n[None, :], U[0].T)
+            Fu[-1, 2, m - 2] += rN * _cross(n[None, :], Lo[m - 2].T)
+            Fu = Fu[:, :, 1:-1].reshape(3 * N, nf)
+            rhs = np.concatenate([dPdq[1:-1].reshape(nf, nq), dPdqd[1:-1].reshape(nf, nq)], axis=1)
+            X = self._band_solve(self._stiffness_band(ev), rhs)
+            J = Fq.reshape(3 * N, nq) + Fu @ X[:, :nq]
+            Dm = Fqd.reshape(3 * N, nq) + Fu @ X[:, nq:]
+        else:
+            J = Fq.reshape(3 * N, nq)
+            Dm = Fqd.reshape(3 * N, nq)
+        g = ev["ground"]
+        gforce = g["force"] if g is not None else np.zeros(2)
+        samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
+        weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
+        state = _TrialState(ctx=ctx, mesh=mesh, serial=self._committed.serial, weight_force=weight,
+                            ground_slip=None)
+        return SegmentSolution(forces=F, jacobian=J, damping=Dm, nodes=Y, s=ctx.coords.s.copy(), length=ctx.L,
+                               tension=ev["T"], ground_force=gforce, ground=samples, converged=converged,
+                               iterations=it, residual=res, wheel_contact_forces=C, _state=state)
+
+    # ------------------------------------------------------------------ history
+    def commit(self, sol: SegmentSolution) -> None:
+        """Accept ``sol`` as the end of a time step.
+
+        Advances the shear displacement of the material points in ground contact by
+        their slip over the step (reset to zero for points off the ground), stores the
+        node positions for the next warm start and, for an adaptive pitch mesh,
+        re-meshes: the set of pins inside the segment is updated for the next step.
+        """
+        st = sol._state
+        cm = self._committed
+        if st is None or st.serial != cm.serial:
+            raise ValueError("commit() needs a solution of this segment computed since its last commit")
+        ctx = st.ctx
+        shear = cm.shear
+        if self.has_ground:
+            k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
+            sig = k * shear.spacing
+            s = sig - ctx.sigma_A
+            inside = (s >= 0.0) & (s <= ctx.L)
+            X = np.interp(s, sol.s, sol.nodes[:, 0])
+            Z = np.interp(s, sol.s, sol.nodes[:, 1])
+            h = self.terrain.height(X) if hasattr(self.terrain, "height") else np.interp(X, self.terrain.x,
+                                                                                          self.terrain.z)
+            contact = inside & (np.asarray(h) - Z > 0.0)
+            jc = shear.committed_at(k)
+            if ctx.dt:
+                piece = np.searchsorted(self._tx[1:-1], X, side="right")
+                sl = self._tslope[piece]
+                inv = 1.0 / np.sqrt(1.0 + sl * sl)
+                ratio = np.clip(s / ctx.L, 0.0, 1.0)
+                vs = (1.0 - ratio)[:, None] * ctx.vA[None, :] + ratio[:, None] * ctx.vB[None, :]
+                vt = (vs[:, 0] + sl * vs[:, 1]) * inv
+                jc = jc + vt * ctx.dt
+            jnew = np.where(contact, jc, 0.0)
+            shear = ShearField(shear.spacing, int(k[0]), jnew)
+        mesh = cm.mesh.remeshed(ctx.L, ctx.sigma_A)
+        self._serial += 1
+        self._committed = _Committed(q=ctx.q.copy(), nodes=sol.nodes.copy(), s=sol.s.copy(), L=ctx.L, A=ctx.A,
+                                     B=ctx.B, sigma_A=ctx.sigma_A, mesh=mesh, shear=shear, serial=self._serial)
