@@ -1,0 +1,555 @@
+"""Soil laws for the track-terrain contact, and the registry of shipped soils.
+
+A soil is any object that satisfies :class:`SoilLaw`: it returns the normal pressure
+under the track and the shear stress along it, together with their derivatives, so
+that the track element can build a consistent Newton tangent. The package ships
+:class:`BekkerSoil` (Bekker pressure-sinkage law with the Janosi-Hanamoto shear law,
+Ma & Perkins 2005, Eq. 11-13) and a registry of parameter sets read from the data
+files in ``models/soils/`` (one TOML file per soil)::
+
+    from exudyn_twt import soils
+    sand = soils.get("LETE sand")         # also "lete_sand", "lete-sand", "LETE SAND"
+    soils.names()                          # canonical names of the shipped soils
+    mine = soils.load("my_soil.toml")      # a user's own file, same format
+
+All quantities are SI: lengths in m, pressures and stresses in Pa, angles in rad
+(the data files store the friction angle in degrees as ``friction_angle_deg``).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import sys
+from dataclasses import KW_ONLY, dataclass
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from exudyn_twt._paths import models_dir
+
+if sys.version_info >= (3, 11):
+    import tomllib as _toml
+else:  # pragma: no cover - Python 3.10 fallback
+    try:
+        import tomli as _toml
+    except ImportError:  # pragma: no cover
+        _toml = None
+
+__all__ = [
+    "SoilLaw",
+    "BekkerSoil",
+    "get",
+    "names",
+    "load",
+    "soils_dir",
+]
+
+
+@runtime_checkable
+class SoilLaw(Protocol):
+    """Interface the track element calls for the terrain contact.
+
+    Attributes
+    ----------
+    name : str
+        Human-readable name of the soil.
+
+    Notes
+    -----
+    All methods work elementwise on numpy arrays (broadcasting allowed) and return
+    new arrays of the broadcast shape. The sign convention of the shear stress is
+    that of Janosi-Hanamoto as used by the element: ``tau`` opposes the shear
+    displacement ``j`` (``tau < 0`` for ``j > 0``).
+    """
+
+    name: str
+
+    def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+        """Normal pressure and its sinkage derivative.
+
+        Parameters
+        ----------
+        sinkage : numpy.ndarray
+            Sinkage delta [m], positive into the soil.
+        width : float
+            Track (contact) width b [m], > 0.
+
+        Returns
+        -------
+        p : numpy.ndarray
+            Normal pressure [Pa]; 0 where ``sinkage <= 0``.
+        dp_dsinkage : numpy.ndarray
+            dp/d(delta) [Pa/m]; 0 where ``sinkage <= 0``.
+        """
+        ...
+
+    def shear_stress(
+        self, pressure: np.ndarray, shear_displacement: np.ndarray, sinkage: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Shear stress and its partial derivatives.
+
+        Parameters
+        ----------
+        pressure : numpy.ndarray
+            Normal pressure p [Pa] (normally the output of :meth:`pressure`).
+        shear_displacement : numpy.ndarray
+            Shear displacement j [m].
+        sinkage : numpy.ndarray
+            Sinkage delta [m].
+
+        Returns
+        -------
+        tau : numpy.ndarray
+            Shear stress [Pa].
+        dtau_dpressure : numpy.ndarray
+            d(tau)/dp [-].
+        dtau_dj : numpy.ndarray
+            d(tau)/dj [Pa/m].
+        dtau_dsinkage : numpy.ndarray
+            d(tau)/d(delta) [Pa/m], partial derivative at fixed pressure.
+        """
+        ...
+
+
+_PARAMETERS = (
+    "n",
+    "kc",
+    "kphi",
+    "cohesion",
+    "friction_angle",
+    "shear_modulus",
+    "onset_sinkage",
+)
+
+
+class _ParameterError(ValueError):
+    """Invalid soil parameter; ``key`` names the parameter."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def _check_width(width: float) -> float:
+    try:
+        b = float(width)
+    except (TypeError, ValueError):
+        raise ValueError(f"width must be a positive number in m, got {width!r}") from None
+    if not (math.isfinite(b) and b > 0.0):
+        raise ValueError(f"width must be a finite number > 0 in m, got {width!r}")
+    return b
+
+
+@dataclass(frozen=True)
+class BekkerSoil:
+    """Bekker pressure-sinkage law with Janosi-Hanamoto shear (Ma & Perkins Eq. 11-13).
+
+    Parameters
+    ----------
+    n : float
+        Sinkage exponent [-], > 0.
+    kc : float
+        Cohesive modulus of deformation k_c [N/m^(n+1)], >= 0.
+    kphi : float
+        Frictional modulus of deformation k_phi [N/m^(n+2)], >= 0; ``kc + kphi > 0``.
+    cohesion : float
+        Cohesion c [Pa], >= 0.
+    friction_angle : float
+        Internal friction angle phi [rad], 0 <= phi < pi/2.
+    shear_modulus : float
+        Shear deformation modulus K [m], > 0.
+    name : str, optional (keyword only)
+        Name of the soil, default ``"custom"``.
+    onset_sinkage : float, optional (keyword only)
+        Regularisation length delta_0 [m], > 0, default 2e-3 m (see Notes).
+    source : str, optional (keyword only)
+        Where the numbers come from.
+    uncertain : tuple of str, optional (keyword only)
+        Names of the parameters whose values are uncertain (estimates), a subset of
+        ``n, kc, kphi, cohesion, friction_angle, shear_modulus, onset_sinkage``.
+
+    Notes
+    -----
+    Pressure. For sinkage delta > 0 and track width b,
+    ``p = (kc/b + kphi) delta^n`` and ``p = 0`` for ``delta <= 0``.
+
+    For ``n < 1`` the slope of Bekker's law is infinite at delta = 0, which stalls
+    Newton at every contact onset. Below the onset sinkage delta_0 the law is then
+    replaced by the quadratic ``p = a delta + c2 delta^2`` with
+    ``a = (2 - n) P0 / delta_0`` and ``c2 = (n - 1) P0 / delta_0^2``,
+    ``P0 = (kc/b + kphi) delta_0^n``, which matches value and slope of Bekker's law at
+    delta_0 (the law is C1 there) and is increasing on (0, delta_0) (its slope falls
+    linearly from ``(2 - n) P0/delta_0`` to ``n P0/delta_0``). The slope jumps from 0
+    to the finite value ``a`` at delta = 0, like a penalty contact.
+
+    For ``n >= 1`` no regularisation is applied: the slope ``n k delta^(n-1)`` is
+    finite at delta = 0 (it tends to 0 for ``n > 1``, so the law is C1 at the onset;
+    for ``n = 1`` it has a finite kink of slope ``kc/b + kphi``, as a linear penalty
+    contact). Newton does not stall in either case.
+
+    Shear. ``tau = -sgn(j) (c h(delta) + p tan(phi)) (1 - exp(-|j|/K))`` where
+    ``h`` is a cohesion ramp: 0 for ``delta <= 0``, ``3x^2 - 2x^3`` with
+    ``x = delta/delta_0`` for ``0 < delta < delta_0``, 1 beyond. Without it the
+    cohesion term would switch on as a jump at contact onset. The ramp uses the same
+    delta_0 for all n. ``sgn(j)(1 - exp(-|j|/K))`` is C1 at j = 0 with slope 1/K,
+    and d(tau)/dj is evaluated with that slope at j = 0.
+    """
+
+    n: float
+    kc: float
+    kphi: float
+    cohesion: float
+    friction_angle: float
+    shear_modulus: float
+    _: KW_ONLY
+    name: str = "custom"
+    onset_sinkage: float = 2e-3
+    source: str = ""
+    uncertain: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for key in _PARAMETERS:
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise _ParameterError(key, f"{key} must be a real number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise _ParameterError(key, f"{key} must be finite, got {value!r}")
+            object.__setattr__(self, key, value)
+        checks = (
+            ("n", self.n > 0.0, "must be > 0"),
+            ("kc", self.kc >= 0.0, "must be >= 0 [N/m^(n+1)]"),
+            ("kphi", self.kphi >= 0.0, "must be >= 0 [N/m^(n+2)]"),
+            ("cohesion", self.cohesion >= 0.0, "must be >= 0 [Pa]"),
+            (
+                "friction_angle",
+                0.0 <= self.friction_angle < 0.5 * math.pi,
+                "must satisfy 0 <= friction_angle < pi/2 [rad]",
+            ),
+            ("shear_modulus", self.shear_modulus > 0.0, "must be > 0 [m]"),
+            ("onset_sinkage", self.onset_sinkage > 0.0, "must be > 0 [m]"),
+        )
+        for key, ok, what in checks:
+            if not ok:
+                raise _ParameterError(key, f"{key} {what}, got {getattr(self, key)!r}")
+        if self.kc + self.kphi <= 0.0:
+            raise ValueError(
+                f"kc and kphi must not both be zero (kc/b + kphi > 0 is required), "
+                f"got kc={self.kc!r}, kphi={self.kphi!r}"
+            )
+        if not isinstance(self.name, str):
+            raise ValueError(f"name must be a string, got {self.name!r}")
+        if not isinstance(self.source, str):
+            raise ValueError(f"source must be a string, got {self.source!r}")
+        if isinstance(self.uncertain, str):
+            raise ValueError(
+                f"uncertain must be a sequence of parameter names, got the string "
+                f"{self.uncertain!r}"
+            )
+        uncertain = tuple(self.uncertain)
+        for key in uncertain:
+            if key not in _PARAMETERS:
+                raise ValueError(
+                    f"uncertain lists unknown parameter {key!r}; "
+                    f"known parameters: {', '.join(_PARAMETERS)}"
+                )
+        object.__setattr__(self, "uncertain", uncertain)
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def friction_angle_deg(self) -> float:
+        """Internal friction angle phi [deg]."""
+        return math.degrees(self.friction_angle)
+
+    @property
+    def tan_phi(self) -> float:
+        """tan(phi) [-], the friction coefficient of the shear law."""
+        return math.tan(self.friction_angle)
+
+    def pressure_coefficient(self, width: float) -> float:
+        """Bekker sinkage modulus ``kc/b + kphi`` [N/m^(n+2)] for track width b [m]."""
+        return self.kc / _check_width(width) + self.kphi
+
+    def with_onset(self, delta_0: float) -> "BekkerSoil":
+        """Return a copy with onset (regularisation) sinkage ``delta_0`` [m]."""
+        return dataclasses.replace(self, onset_sinkage=delta_0)
+
+    def _cohesion_ramp(self, sinkage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cohesion ramp h(delta) [-] and dh/d(delta) [1/m] (smoothstep over delta_0)."""
+        d0 = self.onset_sinkage
+        x = np.clip(sinkage / d0, 0.0, 1.0)
+        h = x * x * (3.0 - 2.0 * x)
+        dh = (6.0 / d0) * x * (1.0 - x)
+        return h, dh
+
+    # --------------------------------------------------------------- the laws
+    def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+        """Normal pressure p [Pa] and dp/d(sinkage) [Pa/m], elementwise.
+
+        Parameters
+        ----------
+        sinkage : array_like
+            Sinkage delta [m] (positive into the soil).
+        width : float
+            Track width b [m], > 0.
+
+        Returns
+        -------
+        p : numpy.ndarray
+            Pressure [Pa], 0 where ``sinkage <= 0`` (NaN where sinkage is NaN).
+        dp_dsinkage : numpy.ndarray
+            Slope dp/d(delta) [Pa/m], 0 where ``sinkage <= 0``.
+        """
+        k = self.kc / _check_width(width) + self.kphi
+        n = self.n
+        d = np.asarray(sinkage, dtype=float)
+        p = np.zeros(d.shape)
+        dp = np.zeros(d.shape)
+        if n < 1.0:
+            d0 = self.onset_sinkage
+            p0 = k * d0**n
+            a = (2.0 - n) * p0 / d0
+            c2 = (n - 1.0) * p0 / (d0 * d0)
+            low = (d > 0.0) & (d < d0)
+            dl = d[low]
+            p[low] = dl * (a + c2 * dl)
+            dp[low] = a + 2.0 * c2 * dl
+            high = d >= d0
+        else:
+            high = d > 0.0
+        dh = d[high]
+        ph = k * dh**n
+        p[high] = ph
+        dp[high] = (n * k) * dh ** (n - 1.0)
+        nan = np.isnan(d)
+        if nan.any():
+            p[nan] = np.nan
+            dp[nan] = np.nan
+        return p, dp
+
+    def shear_stress(
+        self, pressure: np.ndarray, shear_displacement: np.ndarray, sinkage: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Janosi-Hanamoto shear stress and its partial derivatives, elementwise.
+
+        Parameters
+        ----------
+        pressure : array_like
+            Normal pressure p [Pa].
+        shear_displacement : array_like
+            Shear displacement j [m].
+        sinkage : array_like
+            Sinkage delta [m] (drives the cohesion ramp).
+
+        Returns
+        -------
+        tau : numpy.ndarray
+            Shear stress [Pa], ``-sgn(j) (c h(delta) + p tan(phi)) (1 - exp(-|j|/K))``.
+        dtau_dpressure : numpy.ndarray
+            d(tau)/dp [-].
+        dtau_dj : numpy.ndarray
+            d(tau)/dj [Pa/m] (slope ``-(c h + p tan(phi))/K`` at j = 0).
+        dtau_dsinkage : numpy.ndarray
+            d(tau)/d(delta) [Pa/m] at fixed pressure (from the cohesion ramp only).
+        """
+        p, j, d = np.broadcast_arrays(
+            np.asarray(pressure, dtype=float),
+            np.asarray(shear_displacement, dtype=float),
+            np.asarray(sinkage, dtype=float),
+        )
+        inv_k = 1.0 / self.shear_modulus
+        tan_phi = math.tan(self.friction_angle)
+        h, dh = self._cohesion_ramp(d)
+        strength = self.cohesion * h + p * tan_phi
+        u = np.abs(j) * inv_k
+        mobilised = np.sign(j) * -np.expm1(-u)  # sgn(j) (1 - exp(-|j|/K))
+        slope = np.exp(-u) * inv_k  # its derivative, 1/K at j = 0
+        tau = -strength * mobilised
+        dtau_dp = -tan_phi * mobilised
+        dtau_dj = -strength * slope
+        dtau_dd = -self.cohesion * dh * mobilised
+        return tau, dtau_dp, dtau_dj, dtau_dd
+
+
+# ---------------------------------------------------------------------------
+# Registry of the shipped soils (models/soils/*.toml)
+# ---------------------------------------------------------------------------
+
+_FILE_REQUIRED = ("name", "n", "kc", "kphi", "cohesion", "shear_modulus")
+_FILE_OPTIONAL = ("friction_angle_deg", "friction_angle", "onset_sinkage", "source", "uncertain")
+
+
+def soils_dir() -> Path:
+    """Folder of the shipped soil files, ``models_dir() / "soils"``."""
+    return models_dir() / "soils"
+
+
+def _normalise(name: str) -> str:
+    """Lower case, every run of non-alphanumeric characters removed."""
+    return re.sub(r"[^0-9a-z]+", "", name.lower())
+
+
+def load(path: str | Path) -> BekkerSoil:
+    """Read one soil file (TOML) and return the :class:`BekkerSoil` it describes.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The TOML file. Required keys: ``name`` (str), ``n`` [-], ``kc``
+        [N/m^(n+1)], ``kphi`` [N/m^(n+2)], ``cohesion`` [Pa], ``shear_modulus`` [m]
+        and exactly one of ``friction_angle_deg`` [deg] or ``friction_angle`` [rad].
+        Optional: ``onset_sinkage`` [m], ``source`` (str), ``uncertain`` (list of
+        parameter names; ``friction_angle_deg`` is accepted for ``friction_angle``).
+
+    Returns
+    -------
+    BekkerSoil
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read or parsed, a key is missing or unknown, or a
+        value is invalid; the message names the file, the key and the bad value.
+    """
+    path = Path(path)
+    if _toml is None:  # pragma: no cover
+        raise ValueError(f"{path}: reading TOML needs Python >= 3.11 or the 'tomli' package")
+    try:
+        with open(path, "rb") as fh:
+            data = _toml.load(fh)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read soil file ({exc})") from None
+    except _toml.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: invalid TOML ({exc})") from None
+
+    allowed = _FILE_REQUIRED + _FILE_OPTIONAL
+    for key in data:
+        if key not in allowed:
+            raise ValueError(
+                f"{path}: unknown key {key!r} (value {data[key]!r}); "
+                f"allowed keys: {', '.join(allowed)}"
+            )
+    for key in _FILE_REQUIRED:
+        if key not in data:
+            raise ValueError(f"{path}: missing key {key!r}")
+    has_deg, has_rad = "friction_angle_deg" in data, "friction_angle" in data
+    if has_deg == has_rad:
+        raise ValueError(
+            f"{path}: give exactly one of 'friction_angle_deg' [deg] or "
+            f"'friction_angle' [rad]"
+        )
+
+    for key in ("name", "source"):
+        if key in data and not isinstance(data[key], str):
+            raise ValueError(f"{path}: key {key!r} must be a string, got {data[key]!r}")
+    numeric = [k for k in _PARAMETERS + ("friction_angle_deg",) if k in data]
+    for key in numeric:
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{path}: key {key!r} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"{path}: key {key!r} must be finite, got {value!r}")
+
+    if has_deg:
+        phi_deg = float(data["friction_angle_deg"])
+        if not 0.0 <= phi_deg < 90.0:
+            raise ValueError(
+                f"{path}: key 'friction_angle_deg' must satisfy 0 <= value < 90 [deg], "
+                f"got {data['friction_angle_deg']!r}"
+            )
+        phi = math.radians(phi_deg)
+    else:
+        phi = float(data["friction_angle"])
+
+    uncertain_raw = data.get("uncertain", [])
+    if not isinstance(uncertain_raw, list) or not all(isinstance(u, str) for u in uncertain_raw):
+        raise ValueError(
+            f"{path}: key 'uncertain' must be a list of parameter names, got {uncertain_raw!r}"
+        )
+    uncertain = []
+    for u in uncertain_raw:
+        u2 = "friction_angle" if u == "friction_angle_deg" else u
+        if u2 not in _PARAMETERS:
+            raise ValueError(
+                f"{path}: key 'uncertain' lists unknown parameter {u!r}; "
+                f"known parameters: {', '.join(_PARAMETERS)}"
+            )
+        uncertain.append(u2)
+
+    kwargs: dict[str, Any] = {}
+    if "onset_sinkage" in data:
+        kwargs["onset_sinkage"] = data["onset_sinkage"]
+    try:
+        return BekkerSoil(
+            data["n"],
+            data["kc"],
+            data["kphi"],
+            data["cohesion"],
+            phi,
+            data["shear_modulus"],
+            name=data["name"],
+            source=data.get("source", ""),
+            uncertain=tuple(uncertain),
+            **kwargs,
+        )
+    except _ParameterError as exc:
+        raise ValueError(f"{path}: key {exc.key!r}: {exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def _registry(directory: Path | None = None) -> dict[str, tuple[BekkerSoil, Path]]:
+    """Map normalised name (and file stem) -> (soil, file), read fresh from disk."""
+    directory = soils_dir() if directory is None else Path(directory)
+    table: dict[str, tuple[BekkerSoil, Path]] = {}
+    for path in sorted(directory.glob("*.toml")):
+        soil = load(path)
+        for key in {_normalise(soil.name), _normalise(path.stem)}:
+            if key in table and table[key][1] != path:
+                raise ValueError(
+                    f"{path}: soil name {soil.name!r} clashes with {table[key][0].name!r} "
+                    f"in {table[key][1]}"
+                )
+            table[key] = (soil, path)
+    return table
+
+
+def names() -> list[str]:
+    """Canonical names of the soils in ``models/soils/`` (sorted, case-insensitive)."""
+    unique = {id(soil): soil.name for soil, _ in _registry().values()}
+    return sorted(set(unique.values()), key=str.lower)
+
+
+def get(name: str) -> BekkerSoil:
+    """Return the shipped soil called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Soil name, case-insensitive; spaces, ``_`` and ``-`` are interchangeable
+        (``"LETE sand"``, ``"lete_sand"``, ``"lete-sand"``). The file stem works too.
+
+    Returns
+    -------
+    BekkerSoil
+
+    Raises
+    ------
+    ValueError
+        For an unknown name; the message lists the known names.
+    TypeError
+        If ``name`` is not a string.
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"soil name must be a string, got {name!r}")
+    table = _registry()
+    hit = table.get(_normalise(name))
+    if hit is None:
+        known = sorted({soil.name for soil, _ in table.values()}, key=str.lower)
+        raise ValueError(
+            f"unknown soil {name!r}; known soils ({soils_dir()}): "
+            + (", ".join(known) if known else "none")
+        )
+    return hit[0]
