@@ -109,6 +109,21 @@ def _float_or_nan(x: Any) -> float:
         return float("nan")
 
 
+def _sample(g: Any, name: str) -> np.ndarray | None:
+    """Copy of ground-sample array ``name`` (None if the segment does not report it)."""
+    a = _get(g, name)
+    if a is None:
+        return None
+    return np.atleast_1d(np.asarray(a, dtype=float)).copy()
+
+
+def _or_nan(a: np.ndarray | None, like: np.ndarray | None) -> np.ndarray:
+    if a is not None:
+        return a
+    n = 0 if like is None else int(np.size(like))
+    return np.full(n, np.nan)
+
+
 def _pad_stack(rows: list[np.ndarray], tail_shape: tuple[int, ...] = ()) -> np.ndarray:
     """Stack 1D (or (k, *tail)) arrays of varying length k into one NaN-padded array."""
     if not rows:
@@ -139,9 +154,11 @@ class TrackHistory:
     tension: np.ndarray         # (n, m-1) element tensions
     nodes: np.ndarray           # (n, m, 2) node positions (X, Z)
     ground_x: np.ndarray        # (n, k) ground sample X
+    ground_z: np.ndarray        # (n, k) track Z at the samples (NaN if not reported)
     ground_sinkage: np.ndarray  # (n, k)
     ground_pressure: np.ndarray  # (n, k)
     ground_shear: np.ndarray    # (n, k)
+    ground_shear_displacement: np.ndarray  # (n, k) (NaN if not reported)
     ground_force: np.ndarray    # (n, 2)
     iterations: np.ndarray      # (n,) internal Newton iterations of the committed solve
     residual: np.ndarray        # (n,)
@@ -182,10 +199,12 @@ class _Recorder:
             "forces": np.array(_get(sol, "forces"), dtype=float, copy=True),
             "tension": np.atleast_1d(_as_float_array(_get(sol, "tension"))).copy(),
             "nodes": np.asarray(_get(sol, "nodes", np.zeros((0, 2))), dtype=float).reshape(-1, 2).copy(),
-            "ground_x": np.atleast_1d(_as_float_array(_get(g, "x"))).copy(),
-            "ground_sinkage": np.atleast_1d(_as_float_array(_get(g, "sinkage"))).copy(),
-            "ground_pressure": np.atleast_1d(_as_float_array(_get(g, "pressure"))).copy(),
-            "ground_shear": np.atleast_1d(_as_float_array(_get(g, "shear"))).copy(),
+            "ground_x": _or_nan(_sample(g, "x"), None),
+            "ground_z": _sample(g, "z"),
+            "ground_sinkage": _or_nan(_sample(g, "sinkage"), None),
+            "ground_pressure": _or_nan(_sample(g, "pressure"), None),
+            "ground_shear": _or_nan(_sample(g, "shear"), None),
+            "ground_shear_displacement": _sample(g, "shear_displacement"),
             "ground_force": np.resize(np.asarray(_get(sol, "ground_force", (np.nan, np.nan)),
                                                  dtype=float).ravel(), 2),
             "iterations": _float_or_nan(_get(sol, "iterations")),
@@ -215,9 +234,12 @@ class _Recorder:
             tension=_pad_stack([r["tension"] for r in rows]),
             nodes=_pad_stack([r["nodes"] for r in rows], (2,)),
             ground_x=_pad_stack([r["ground_x"] for r in rows]),
+            ground_z=_pad_stack([_or_nan(r["ground_z"], r["ground_x"]) for r in rows]),
             ground_sinkage=_pad_stack([r["ground_sinkage"] for r in rows]),
             ground_pressure=_pad_stack([r["ground_pressure"] for r in rows]),
             ground_shear=_pad_stack([r["ground_shear"] for r in rows]),
+            ground_shear_displacement=_pad_stack([_or_nan(r["ground_shear_displacement"], r["ground_x"])
+                                                  for r in rows]),
             ground_force=(np.stack([r["ground_force"] for r in rows]) if rows else np.zeros((0, 2))),
             iterations=np.asarray([r["iterations"] for r in rows], dtype=float),
             residual=np.asarray([r["residual"] for r in rows], dtype=float),
@@ -256,7 +278,7 @@ class GraphicsOptions:
 
 def _graphics_from_snapshot(nodes: np.ndarray, gx: np.ndarray, gsink: np.ndarray,
                             gpress: np.ndarray, opt: GraphicsOptions,
-                            ground_z: np.ndarray | None = None) -> list[dict]:
+                            gz: np.ndarray | None = None) -> list[dict]:
     """Exudyn graphics data (list of dicts) of one element state."""
     out: list[dict] = []
     z = float(opt.z)
@@ -277,25 +299,24 @@ def _graphics_from_snapshot(nodes: np.ndarray, gx: np.ndarray, gsink: np.ndarray
         for p in nodes:
             out.append(exu_graphics.Circle([float(p[0]), float(p[1]), z], float(r), list(opt.pin_color)))
 
-    gx = np.asarray(gx, dtype=float).ravel()
-    gsink = np.asarray(gsink, dtype=float).ravel()
-    gpress = np.asarray(gpress, dtype=float).ravel()
-    k = min(gx.size, gsink.size if gsink.size else gx.size, gpress.size)
+    gx = np.zeros(0) if gx is None else np.asarray(gx, dtype=float).ravel()
+    gsink = np.zeros(0) if gsink is None else np.asarray(gsink, dtype=float).ravel()
+    gpress = np.zeros(0) if gpress is None else np.asarray(gpress, dtype=float).ravel()
+    k = min(gx.size, gpress.size)
     if k >= 2 and m >= 2 and (opt.show_pressure or opt.show_ground):
         gx, gpress = gx[:k], gpress[:k]
         gsink = gsink[:k] if gsink.size >= k else np.zeros(k)
-        ok = np.isfinite(gx) & np.isfinite(gpress) & np.isfinite(gsink)
-        gx, gpress, gsink = gx[ok], gpress[ok], gsink[ok]
-        order = np.argsort(gx)
-        gx, gpress, gsink = gx[order], gpress[order], gsink[order]
-        # track bottom at the sample points: interpolate the node polyline in X
-        nx, nz = nodes[:, 0], nodes[:, 1]
-        o2 = np.argsort(nx)
-        ztrack = np.interp(gx, nx[o2], nz[o2])
-        if ground_z is not None and np.size(ground_z) >= k:
-            zsurf = np.asarray(ground_z, dtype=float).ravel()[:k][ok][order]
+        # track bottom at the sample points: reported z, else the node polyline at X
+        if gz is not None and np.size(gz) >= k:
+            ztrack = np.asarray(gz, dtype=float).ravel()[:k]
         else:
-            zsurf = ztrack + gsink          # sinkage = z_terrain - Z_track
+            nx, nz = nodes[:, 0], nodes[:, 1]
+            o2 = np.argsort(nx)
+            ztrack = np.interp(gx, nx[o2], nz[o2])
+        ok = np.isfinite(gx) & np.isfinite(gpress) & np.isfinite(gsink) & np.isfinite(ztrack)
+        order = np.argsort(gx[ok])
+        gx, gpress, gsink, ztrack = (a[ok][order] for a in (gx, gpress, gsink, ztrack))
+        zsurf = ztrack + gsink              # sinkage = z_terrain - Z_track
         if opt.show_ground and gx.size >= 2:
             pts = np.column_stack([gx, zsurf, np.full(gx.size, z)])
             out.append(exu_graphics.Lines(pts.tolist(), color=list(opt.ground_color)))
@@ -521,7 +542,7 @@ class TrackSegmentHandle:
             self._t_accepted = t
             self._trial_t = None
             return 0.0
-        return t - ta
+        return max(t - ta, 0.0)
 
     def _solve(self, t: float, q, q_t, dt: float):
         key = (tuple(q), tuple(q_t), dt)
@@ -613,7 +634,7 @@ class TrackSegmentHandle:
         ta = self._t_accepted
         if ta is None or t < ta - 1e-12 * max(1.0, abs(ta)):
             ta = t
-        dt = t - ta
+        dt = max(t - ta, 0.0)
         lst = mbs.systemData.GetObjectLTGODE2(self.object_number)
         q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)[lst]
         v = np.asarray(mbs.systemData.GetODE2Coordinates_t(), dtype=float)[lst]
@@ -666,10 +687,10 @@ class TrackSegmentHandle:
         g = _get(sol, "ground")
         return {
             "nodes": np.asarray(_get(sol, "nodes", np.zeros((0, 2))), dtype=float).reshape(-1, 2),
-            "ground_x": np.atleast_1d(_as_float_array(_get(g, "x"))),
-            "ground_sinkage": np.atleast_1d(_as_float_array(_get(g, "sinkage"))),
-            "ground_pressure": np.atleast_1d(_as_float_array(_get(g, "pressure"))),
-            "ground_z": _get(g, "z"),
+            "ground_x": _sample(g, "x"),
+            "ground_sinkage": _sample(g, "sinkage"),
+            "ground_pressure": _sample(g, "pressure"),
+            "ground_z": _sample(g, "z"),
         }
 
     def _snapshot_for(self, tvis: float | None) -> dict[str, Any] | None:
