@@ -430,6 +430,10 @@ class TrackSegment:
         U += ke
         Lo += ke
         out["T"] = T
+        if T.min() < 0.0:
+            # Newton uses a tangent without the negative geometric stiffness of compressed
+            # (slack) elements; the condensed Jacobian uses the exact one
+            out["kneg"] = (np.minimum(T, 0.0) / ln)[:, None, None] * (np.eye(2) - ee)
         if full:
             dTdd = -Tp * lam / d
             dPdd[:, 0, :] += dTdd[:, None] * e
@@ -694,8 +698,15 @@ class TrackSegment:
             self._band_cache[m] = idx
         return idx
 
-    def _stiffness_band(self, ev: dict) -> np.ndarray:
+    def _stiffness_band(self, ev: dict, newton: bool = False) -> np.ndarray:
         D, U, Lo = ev["D"], ev["U"], ev["Lo"]
+        kneg = ev.get("kneg") if newton else None
+        if kneg is not None:
+            D = D.copy()
+            D[:-1] += kneg
+            D[1:] += kneg
+            U = U - kneg
+            Lo = Lo - kneg
         m = D.shape[0]
         n = 2 * (m - 2)
         ab = np.zeros((2 * _KL + _KU + 1, n))
@@ -722,21 +733,7 @@ class TrackSegment:
         else:
             chord = ctx.B - ctx.A
             lc = math.hypot(*chord)
-            # parabola whose arc length is the stretched length under its own sag tension
-            w = self.track.mass_per_length * self.gravity
-            sag = 0.0
-            for _ in range(4):
-                H = w * lc * lc / (8.0 * max(sag, 1e-3 * lc)) if w > 0.0 else 0.0
-                stretched = ctx.L * (1.0 + H / self.track.EA)
-                sag = math.sqrt(3.0 * lc * (stretched - lc) / 8.0) if stretched > lc else 0.0
-            # nodes equally spaced in arc length along the parabola, as in the material mesh
-            t = np.linspace(0.0, 1.0, 401)
-            curve = ctx.A[None, :] + t[:, None] * chord[None, :]
-            curve[:, 1] -= 4.0 * sag * t * (1.0 - t)
-            arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(curve, axis=0).T))))
-            ts = np.interp(frac * arc[-1], arc, t)
-            Y = ctx.A[None, :] + ts[:, None] * chord[None, :]
-            Y[:, 1] -= 4.0 * sag * ts * (1.0 - ts)
+            Y = self._hanging_guess(ctx, frac, chord, lc)
             # nodes inside a wheel start on its rim
             for c, r in zip(ctx.centres, self.radii):
                 rel = Y - c
@@ -745,6 +742,50 @@ class TrackSegment:
                 Y[inside] = c + rel[inside] * (r / rho[inside])[:, None]
         Y[0] = ctx.A
         Y[-1] = ctx.B
+        return Y
+
+    def _hanging_guess(self, ctx: _Context, frac: np.ndarray, chord: np.ndarray, lc: float) -> np.ndarray:
+        """Nodes of an inextensible catenary (or, without weight, a parabola) from A to B.
+
+        Its length is the stretched length under its own horizontal tension H = w a, so
+        the first Newton iterate starts taut and near the answer for a hanging span.
+        """
+        w = self.track.mass_per_length * self.gravity
+        l, h = float(chord[0]), float(chord[1])
+
+        def catenary(arc: float):
+            if arc * arc - h * h <= l * l * (1.0 + 1e-12):
+                return None, None
+            lhs = math.sqrt(arc * arc - h * h)
+            lo_a, hi_a = l * 1e-4, l * 1e6               # 2 a sinh(l / 2a) decreases in a
+            while hi_a / lo_a > 1.0 + 1e-12:
+                a = math.sqrt(lo_a * hi_a)
+                if 2.0 * a * math.sinh(min(l / (2.0 * a), 700.0)) > lhs:
+                    lo_a = a
+                else:
+                    hi_a = a
+            x0 = 0.5 * l - a * math.atanh(h / arc)
+            s_start = a * math.sinh(-x0 / a)
+            x = x0 + a * np.arcsinh((s_start + frac * arc) / a)
+            z = a * (np.cosh((x - x0) / a) - math.cosh(x0 / a))
+            return ctx.A[None, :] + np.column_stack([x, z]), a
+
+        if w > 0.0 and l > 0.0:
+            arc = ctx.L
+            Y, a = catenary(arc)
+            for _ in range(4):
+                if Y is None:
+                    break
+                desired = ctx.L * (1.0 + w * a / self.track.EA)   # stretched under H = w a
+                polygon = float(np.sum(np.hypot(*np.diff(Y, axis=0).T)))
+                arc += desired - polygon
+                Y, a = catenary(arc)
+            if Y is not None:
+                return Y
+        Y = ctx.A[None, :] + frac[:, None] * chord[None, :]
+        if ctx.L > lc:
+            sag = math.sqrt(3.0 * lc * (ctx.L - lc) / 8.0)
+            Y[:, 1] -= 4.0 * sag * frac * (1.0 - frac)
         return Y
 
     def _force_scale(self, ev: dict, ctx: _Context) -> float:
@@ -789,7 +830,7 @@ class TrackSegment:
         ev = self._evaluate(Y, ctx, shear, full=(nfree == 0))
         it = 0
         res = math.inf
-        step_small = False
+        mu = 0.0
         converged = False
         while True:
             R = ev["P"][1:-1].ravel()
@@ -803,27 +844,38 @@ class TrackSegment:
             if it >= self.max_iterations:
                 break
             it += 1
-            try:
-                du = self._band_solve(self._stiffness_band(ev), R)
-            except np.linalg.LinAlgError:
-                break
+            # Newton with Levenberg-Marquardt damping: a step must reduce the residual; if it
+            # does not, mu * I is added to the tangent (mu grows tenfold per retry, from a
+            # fraction of the stiffest diagonal entry) and relaxed again after a success.
+            ab = self._stiffness_band(ev, newton=True)
+            mu_unit = 1e-9 * float(np.max(np.abs(ab[_KL + _KU])))
             rn = float(np.linalg.norm(R))
-            alpha = 1.0
-            while True:
-                Yt = Y.copy()
-                Yt[1:-1] += alpha * du.reshape(-1, 2)
-                step_small = alpha * float(np.max(np.abs(du))) < 1e-7 * ctx.L
+            accepted = False
+            for _ in range(14):
+                abm = ab.copy()
+                if mu:
+                    abm[_KL + _KU] += mu
                 try:
-                    evt = self._evaluate(Yt, ctx, shear, full=step_small)
-                    rt = float(np.linalg.norm(evt["P"][1:-1]))
-                except TrackSolveError:
-                    rt = math.inf
-                if rt < (1.0 - 1e-4 * alpha) * rn or alpha < 1.0 / 64.0 or step_small:
-                    break
-                alpha *= 0.5
-            if not math.isfinite(rt):
+                    du = self._band_solve(abm, R)
+                except np.linalg.LinAlgError:
+                    du = None
+                if du is not None and np.all(np.isfinite(du)):
+                    Yt = Y.copy()
+                    Yt[1:-1] += du.reshape(-1, 2)
+                    step_small = float(np.max(np.abs(du))) < 1e-7 * ctx.L
+                    try:
+                        evt = self._evaluate(Yt, ctx, shear, full=step_small and not mu)
+                        rt = float(np.linalg.norm(evt["P"][1:-1]))
+                    except TrackSolveError:
+                        rt = math.inf
+                    if rt < (1.0 - 1e-4) * rn or (step_small and rt <= 10.0 * rn):
+                        accepted = True
+                        break
+                mu = max(10.0 * mu, mu_unit)
+            if not accepted:
                 break
             Y, ev = Yt, evt
+            mu = 0.0 if mu <= mu_unit else 0.1 * mu
         if not converged:
             worst = int(np.argmax(np.abs(ev["P"][1:-1]).max(axis=1))) + 1 if m > 2 else -1
             msg = (f"{self.name}: internal Newton did not converge after {it} iterations, relative residual "
@@ -929,7 +981,9 @@ class TrackSegment:
             k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
             sig = k * shear.spacing
             s = sig - ctx.sigma_A
-            inside = (s >= 0.0) & (s <= ctx.L)
+            # material behind A has left for the first wheel; its grid values still shape j in
+            # the cell that straddles A, so it keeps growing as if at A. Ahead of B: fresh track.
+            inside = s <= ctx.L
             X = np.interp(s, sol.s, sol.nodes[:, 0])
             Z = np.interp(s, sol.s, sol.nodes[:, 1])
             h = self.terrain.height(X) if hasattr(self.terrain, "height") else np.interp(X, self.terrain.x,
