@@ -283,8 +283,8 @@ def test_tension_only_law_is_c1_and_soft_in_compression():
     assert T[-1] == pytest.approx(EA * 1e-3)
     assert Tp[0] == pytest.approx(eps * EA)
     assert np.all(_tension_law(np.linspace(0.9, 1.1, 2001), EA, eps, width)[1] >= eps * EA * (1 - 1e-12))
-    # compression carries only eps*EA: a 1 % shortening costs ~1e-5 EA
-    assert abs(T[0]) < 1.1e-5 * EA
+    # compression carries only eps*EA beyond the blend: 1 % shortening costs 6e-5 EA, not 1e-2 EA
+    assert abs(T[0]) == pytest.approx(EA * (eps * (1e-2 - width) + width * (1 + eps) / 2))
 
 
 # ---------------------------------------------------------------- errors
