@@ -121,18 +121,16 @@ class ShearField:
 
     def sample(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Committed j at material labels ``sigma`` [m] and its slope dj/dsigma [-]."""
-        if self.values.size < 2:
+        nv = self.values.size
+        if nv < 2:
             z = np.zeros_like(sigma)
             return z, z.copy()
         t = sigma / self.spacing - self.first
-        i = np.clip(np.floor(t).astype(np.int64), 0, self.values.size - 2)
-        frac = t - i
+        inside = (t >= 0.0) & (t <= nv - 1)
+        i = np.minimum(np.maximum(t, 0.0), nv - 2).astype(np.int64)
         v0 = self.values[i]
-        v1 = self.values[i + 1]
-        inside = (t >= 0.0) & (t <= self.values.size - 1)
-        j = np.where(inside, v0 + frac * (v1 - v0), 0.0)
-        slope = np.where(inside, (v1 - v0) / self.spacing, 0.0)
-        return j, slope
+        dv = self.values[i + 1] - v0
+        return (v0 + (t - i) * dv) * inside, dv * (inside / self.spacing)
 
     def labels_covering(self, sigma_lo: float, sigma_hi: float) -> np.ndarray:
         """Integer grid indices whose labels cover [sigma_lo, sigma_hi] with one cell margin."""

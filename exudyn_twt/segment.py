@@ -145,6 +145,9 @@ class _Committed:
     mesh: Any
     shear: ShearField
     serial: int
+    qdot: np.ndarray | None = None
+    du_dq: np.ndarray | None = None      # (2 m_free, 3N) sensitivity of the free nodes
+    du_dqdot: np.ndarray | None = None
 
 
 @dataclass
@@ -153,7 +156,8 @@ class _TrialState:
     mesh: Any
     serial: int
     weight_force: np.ndarray
-    ground_slip: np.ndarray
+    du_dq: np.ndarray | None = None
+    du_dqdot: np.ndarray | None = None
 
 
 def _tension_law(lam: np.ndarray, EA: float, eps: float, width: float) -> tuple[np.ndarray, np.ndarray]:
@@ -171,6 +175,15 @@ def _tension_law(lam: np.ndarray, EA: float, eps: float, width: float) -> tuple[
         T[comp] = Tc
         Tp[comp] = Tpc
     return T, Tp
+
+
+def _element_sums(index: np.ndarray, values: np.ndarray, n_el: int) -> np.ndarray:
+    """Sum rows of ``values`` that share an element ``index`` (sorted ascending)."""
+    out = np.zeros((n_el, values.shape[1]))
+    if index.size:
+        starts = np.flatnonzero(np.concatenate(([True], index[1:] != index[:-1])))
+        out[index[starts]] = np.add.reduceat(values, starts, axis=0)
+    return out
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -515,165 +528,197 @@ class TrackSegment:
         return out
 
     def _ground(self, Y, Delta, ctx: _Context, shear: ShearField, P, D, U, Lo, full, sens):
-        soil = self.soil
-        b = self.track.width
+        """Soil loads on the elements, integrated exactly over the loaded part of each piece."""
         d = ctx.d
         n_el = d.size
-        Xa = Y[:-1, 0]
-        dX = Delta[:, 0]
-        pa_i = np.searchsorted(self._tx[1:-1], Xa, side="right")
-        pb_i = np.searchsorted(self._tx[1:-1], Y[1:, 0], side="right")
-        vertical = np.abs(dX) < 1e-12
-        lo = np.where(vertical, pa_i, np.minimum(pa_i, pb_i))
-        cnt = np.where(vertical, 1, np.abs(pb_i - pa_i) + 1)
-        el = np.repeat(np.arange(n_el), cnt)
-        start = np.repeat(np.cumsum(cnt) - cnt, cnt)
-        piece = lo[el] + (np.arange(el.size) - start)
-        dXe = dX[el]
-        safe = np.where(vertical[el], 1.0, dXe)
-        with np.errstate(invalid="ignore"):
+        Xa, Za = Y[:-1, 0], Y[:-1, 1]
+        dX, dZ = Delta[:, 0], Delta[:, 1]
+        tx = self._tx[1:-1]
+        pa_i = np.searchsorted(tx, Xa, side="right")
+        pb_i = np.searchsorted(tx, Y[1:, 0], side="right")
+        kinked = pa_i != pb_i
+        if not kinked.any():
+            el = np.arange(n_el)
+            piece = pa_i
+            xl = np.zeros(n_el)
+            xr = np.ones(n_el)
+        else:
+            kinked &= np.abs(dX) > 1e-12
+            lo = np.where(kinked, np.minimum(pa_i, pb_i), pa_i)
+            cnt = np.where(kinked, np.abs(pb_i - pa_i) + 1, 1)
+            el = np.repeat(np.arange(n_el), cnt)
+            first = np.repeat(np.cumsum(cnt) - cnt, cnt)
+            piece = lo[el] + (np.arange(el.size) - first)
+            kk_el = kinked[el]
+            safe = np.where(kk_el, dX[el], 1.0)
             t1 = (self._tx[piece] - Xa[el]) / safe
             t2 = (self._tx[piece + 1] - Xa[el]) / safe
-        xl = np.where(vertical[el], 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
-        xr = np.where(vertical[el], 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))
+            xl = np.where(kk_el, np.maximum(np.minimum(t1, t2), 0.0), 0.0)
+            xr = np.where(kk_el, np.minimum(np.maximum(t1, t2), 1.0), 1.0)
         slope = self._tslope[piece]
-        # sinkage is linear in xi on a piece: delta = d0 + xi * k
-        d0 = self._tinter[piece] + slope * Xa[el] - Y[:-1, 1][el]
-        kk = slope * dXe - Delta[el, 1]
-        cuts = [xl, xr]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for level in ((0.0,) if self._onset is None else (0.0, self._onset)):
-                xc = (level - d0) / kk
-                cuts.append(np.where(np.isfinite(xc), np.clip(xc, xl, xr), xl))
-        cuts = np.sort(np.stack(cuts, axis=1), axis=1)
+        # sinkage is linear in xi on a piece: delta = d0 + xi * kk
+        d0 = self._tinter[piece] + slope * Xa[el] - Za[el]
+        kk = slope * dX[el] - dZ[el]
+        levels = (0.0,) if self._onset is None else (0.0, self._onset)
+        cuts = np.empty((el.size, 2 + len(levels)))
+        cuts[:, 0] = xl
+        cuts[:, 1] = xr
+        safe_k = np.where(kk != 0.0, kk, 1.0)
+        for c, level in enumerate(levels):
+            xc = np.where(kk != 0.0, (level - d0) / safe_k, xl)
+            cuts[:, 2 + c] = np.minimum(np.maximum(xc, xl), xr)
+        cuts.sort(axis=1)
         lo_c, hi_c = cuts[:, :-1], cuts[:, 1:]
-        mid = 0.5 * (lo_c + hi_c)
-        keep = (hi_c > lo_c) & (d0[:, None] + kk[:, None] * mid > 0.0)
+        keep = (hi_c > lo_c) & (d0[:, None] + kk[:, None] * (0.5 * (lo_c + hi_c)) > 0.0)
         si, pj = np.nonzero(keep)
-        empty = si.size == 0
+
+        # kinks of the terrain inside a loaded element: the integration limit moves with X
+        nk = 0
+        if kinked.any():
+            nbk = np.where(kinked, cnt - 1, 0)
+            ek = np.repeat(np.arange(n_el), nbk)
+            jl = lo[ek] + (np.arange(ek.size) - np.repeat(np.cumsum(nbk) - nbk, nbk))
+            xb = self._tx[jl + 1]                      # breakpoint between pieces jl and jl+1
+            xib = (xb - Xa[ek]) / dX[ek]
+            sink_b = self._tinter[jl] + self._tslope[jl] * xb - (Za[ek] + xib * dZ[ek])
+            on = sink_b > 0.0
+            ek, jl, xib, sink_b = ek[on], jl[on], xib[on], sink_b[on]
+            nk = ek.size
+
+        ng = si.size * _GAUSS_GROUND[0].size
+        if ng + nk == 0:
+            return {"force": np.zeros(2), "samples": None}
         gx, gw = _GAUSS_GROUND
-        if not empty:
-            x1, x2 = lo_c[si, pj], hi_c[si, pj]
-            sub = si
-            xi = 0.5 * (x1 + x2)[:, None] + 0.5 * (x2 - x1)[:, None] * gx[None, :]
-            ep = el[sub]
-            W = (0.5 * (x2 - x1) * d[ep])[:, None] * gw[None, :]
-            xi = xi.ravel()
-            W = W.ravel()
-            ep = np.repeat(ep, gx.size)
-            sp = np.repeat(sub, gx.size)
-            f, fd, fj, jac_rows, samples = self._ground_points(Y, Delta, ctx, shear, ep, xi, slope[sp],
-                                                               d0[sp] + kk[sp] * xi, full)
-            pa, pb = 1.0 - xi, xi
-            Wf = W[:, None] * f
-            Fa = pa[:, None] * Wf
-            Fb = pb[:, None] * Wf
-            np.add.at(P, ep, Fa)
-            np.add.at(P, ep + 1, Fb)
-            # G = df/dy = fd (x) (slope, -1)
-            gvec = np.stack([slope[sp], -np.ones_like(xi)], axis=1)
-            G = fd[:, :, None] * gvec[:, None, :]
-            WG = W[:, None, None] * G
-            np.add.at(D, ep, (pa * pa)[:, None, None] * WG)
-            np.add.at(D, ep + 1, (pb * pb)[:, None, None] * WG)
-            Gab = (pa * pb)[:, None, None] * WG
-            np.add.at(U, ep, Gab)
-            np.add.at(Lo, ep, Gab)
-            force = Wf.sum(axis=0)
+        x1, x2 = lo_c[si, pj], hi_c[si, pj]
+        half = 0.5 * (x2 - x1)
+        xi_g = ((x1 + half)[:, None] + half[:, None] * gx[None, :]).ravel()
+        W = ((half * d[el[si]])[:, None] * gw[None, :]).ravel()
+        sp = np.repeat(si, gx.size)
+        ep_g = el[sp]
+        if nk:
+            ep = np.concatenate([ep_g, ek, ek])
+            xi = np.concatenate([xi_g, xib, xib])
+            sl = np.concatenate([slope[sp], self._tslope[jl], self._tslope[jl + 1]])
+            sink = np.concatenate([d0[sp] + kk[sp] * xi_g, sink_b, sink_b])
         else:
-            force = np.zeros(2)
-            samples = None
-        # --- kinks of the terrain inside a loaded element: the integration limit moves
-        kink = cnt > 1
-        if kink.any():
-            ek = np.repeat(np.arange(n_el), np.where(kink, cnt - 1, 0))
-            if ek.size:
-                startk = np.repeat(np.cumsum(np.where(kink, cnt - 1, 0)) - np.where(kink, cnt - 1, 0),
-                                   np.where(kink, cnt - 1, 0))
-                jl = lo[ek] + (np.arange(ek.size) - startk)   # breakpoint between pieces jl and jl+1
-                xb = self._tx[jl + 1]
-                xib = (xb - Xa[ek]) / dX[ek]
-                zb = Y[:-1, 1][ek] + xib * Delta[ek, 1]
-                hb = self._tinter[jl] + self._tslope[jl] * xb
-                sink = hb - zb
-                on = sink > 0.0
-                if on.any():
-                    ek, jl, xib, sink = ek[on], jl[on], xib[on], sink[on]
-                    both = np.concatenate([ek, ek])
-                    fj2, _, _, _, _ = self._ground_points(
-                        Y, Delta, ctx, shear, both, np.concatenate([xib, xib]),
-                        np.concatenate([self._tslope[jl], self._tslope[jl + 1]]),
-                        np.concatenate([sink, sink]), False)
-                    jump = (fj2[:ek.size] - fj2[ek.size:]) * (d[ek] / np.abs(dX[ek]))[:, None]
-                    ka, kb = 1.0 - xib, xib
-                    # d xi_b / d X_a = (xi_b - 1)/|dX| * sgn, folded into jump
-                    col_a = np.zeros((ek.size, 2, 2))
-                    col_b = np.zeros((ek.size, 2, 2))
-                    col_a[:, :, 0] = (xib - 1.0)[:, None] * jump
-                    col_b[:, :, 0] = (-xib)[:, None] * jump
-                    np.add.at(D, ek, ka[:, None, None] * col_a)
-                    np.add.at(U, ek, ka[:, None, None] * col_b)
-                    np.add.at(Lo, ek, kb[:, None, None] * col_a)
-                    np.add.at(D, ek + 1, kb[:, None, None] * col_b)
-        if full and not empty:
-            dPdd, dPdq_j, dPdqd_j = sens
-            np.add.at(dPdd, (ep, 0), Fa / d[ep][:, None])
-            np.add.at(dPdd, (ep, 1), Fb / d[ep][:, None])
-            dj_dq, dj_dqd = jac_rows
-            Wfj = W[:, None] * fj
-            np.add.at(dPdq_j, ep, (pa[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :])
-            np.add.at(dPdq_j, ep + 1, (pb[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :])
-            if dj_dqd is not None:
-                np.add.at(dPdqd_j, ep, (pa[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :])
-                np.add.at(dPdqd_j, ep + 1, (pb[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :])
+            ep, xi, sl, sink = ep_g, xi_g, slope[sp], d0[sp] + kk[sp] * xi_g
+        f, fd, fj, rows, samples = self._ground_points(Y, Delta, ctx, shear, ep, xi, sl, sink, full, ng)
+        force = np.zeros(2)
+        if ng:
+            pa, pb = 1.0 - xi_g, xi_g
+            Wf = W[:, None] * f[:ng]
+            force = Wf.sum(axis=0)
+            # G = df/dy = fd (x) (slope, -1), per element by sorted segment sums
+            wg = W[:, None] * fd[:ng]
+            sg = sl[:ng]
+            V = np.empty((ng, 16))
+            V[:, 0:2] = pa[:, None] * Wf
+            V[:, 2:4] = pb[:, None] * Wf
+            G4 = np.empty((ng, 4))
+            G4[:, 0] = wg[:, 0] * sg
+            G4[:, 1] = -wg[:, 0]
+            G4[:, 2] = wg[:, 1] * sg
+            G4[:, 3] = -wg[:, 1]
+            V[:, 4:8] = (pa * pa)[:, None] * G4
+            V[:, 8:12] = (pa * pb)[:, None] * G4
+            V[:, 12:16] = (pb * pb)[:, None] * G4
+            E = _element_sums(ep_g, V, n_el)
+            P[:-1] += E[:, 0:2]
+            P[1:] += E[:, 2:4]
+            D[:-1] += E[:, 4:8].reshape(-1, 2, 2)
+            Gab = E[:, 8:12].reshape(-1, 2, 2)
+            U += Gab
+            Lo += Gab
+            D[1:] += E[:, 12:16].reshape(-1, 2, 2)
+            if full:
+                dPdd, dPdq_j, dPdqd_j = sens
+                dPdd[:, 0] += E[:, 0:2] / d[:, None]
+                dPdd[:, 1] += E[:, 2:4] / d[:, None]
+                dj_dq, dj_dqd = rows
+                Wfj = W[:, None] * fj[:ng]
+                nq = dj_dq.shape[1]
+                Vj = np.empty((ng, 4, nq))
+                Vj[:, 0:2] = (pa[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :]
+                Vj[:, 2:4] = (pb[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :]
+                Ej = _element_sums(ep_g, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
+                dPdq_j[:-1] += Ej[:, 0:2]
+                dPdq_j[1:] += Ej[:, 2:4]
+                if dj_dqd is not None:
+                    Vj[:, 0:2] = (pa[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :]
+                    Vj[:, 2:4] = (pb[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :]
+                    Ej = _element_sums(ep_g, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
+                    dPdqd_j[:-1] += Ej[:, 0:2]
+                    dPdqd_j[1:] += Ej[:, 2:4]
+        if nk:
+            # d/dX of an integral whose limit xi_b = (x_b - X_a)/dX moves: the jump of the
+            # integrand times d xi_b / dX (signs of dX fold into |dX|)
+            jump = (f[ng:ng + nk] - f[ng + nk:]) * (d[ek] / np.abs(dX[ek]))[:, None]
+            ka, kb = 1.0 - xib, xib
+            col_a = np.zeros((nk, 2, 2))
+            col_b = np.zeros((nk, 2, 2))
+            col_a[:, :, 0] = (xib - 1.0)[:, None] * jump
+            col_b[:, :, 0] = (-xib)[:, None] * jump
+            np.add.at(D, ek, ka[:, None, None] * col_a)
+            np.add.at(U, ek, ka[:, None, None] * col_b)
+            np.add.at(Lo, ek, kb[:, None, None] * col_a)
+            np.add.at(D, ek + 1, kb[:, None, None] * col_b)
         if samples is not None:
             samples.weight = W
-            samples.element = ep
+            samples.element = ep_g
         return {"force": force, "samples": samples}
 
-    def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, full):
-        """Soil load per unit length at points (element ep, local xi) and its derivatives."""
+    def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, full, ng):
+        """Soil load per unit length at points (element ep, local xi) and its derivatives.
+
+        The first ``ng`` points are quadrature points: only they get the shear
+        displacement sensitivities and the output samples.
+        """
         b = self.track.width
-        soil = self.soil
         inv = 1.0 / np.sqrt(1.0 + slope * slope)
-        nt = np.stack([-slope * inv, inv], axis=1)
-        tt = np.stack([inv, slope * inv], axis=1)
-        s_a = ctx.coords.s[ep]
-        s_g = s_a + xi * ctx.d[ep]
-        sigma = ctx.sigma_A + s_g
-        jc, jslope = shear.sample(sigma)
+        sinv = slope * inv
+        s_g = ctx.coords.s[ep] + xi * ctx.d[ep]
+        jc, jslope = shear.sample(ctx.sigma_A + s_g)
         ratio = s_g / ctx.L
-        vs = (1.0 - ratio)[:, None] * ctx.vA[None, :] + ratio[:, None] * ctx.vB[None, :]
-        vt = np.einsum("pk,pk->p", vs, tt)
-        j = jc + vt * ctx.dt
-        p, dp = soil.pressure(sink, b)
-        tau, tau_p, tau_j, tau_d = soil.shear_stress(p, j, sink)
-        f = b * (p[:, None] * nt + tau[:, None] * tt)
-        fd = b * (dp[:, None] * nt + (tau_p * dp + tau_d)[:, None] * tt)
-        fj = (b * tau_j)[:, None] * tt
+        vA, vB = ctx.vA, ctx.vB
+        vAt = vA[0] * inv + vA[1] * sinv            # rim velocities along the terrain tangent
+        dvt = (vB[0] - vA[0]) * inv + (vB[1] - vA[1]) * sinv
+        j = jc + (vAt + ratio * dvt) * ctx.dt
+        p, dp = self.soil.pressure(sink, b)
+        tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
+        f = np.empty((ep.size, 2))
+        f[:, 0] = b * (-p * sinv + tau * inv)
+        f[:, 1] = b * (p * inv + tau * sinv)
+        td = tau_p * dp + tau_d
+        fd = np.empty((ep.size, 2))
+        fd[:, 0] = b * (-dp * sinv + td * inv)
+        fd[:, 1] = b * (dp * inv + td * sinv)
+        fj = np.empty((ep.size, 2))
+        fj[:, 0] = b * tau_j * inv
+        fj[:, 1] = b * tau_j * sinv
         rows = None
         samples = None
-        if full:
+        if full and ng:
+            g = slice(0, ng)
+            e, x = ep[g], xi[g]
             co = ctx.coords
-            alpha = (1.0 - xi) * co.a[ep] + xi * co.a[ep + 1]
-            betac = (1.0 - xi) * co.b[ep] + xi * co.b[ep + 1]
-            dvt = np.einsum("pk,k->p", tt, ctx.vB - ctx.vA)
+            alpha = (1.0 - x) * co.a[e] + x * co.a[e + 1]
+            betac = (1.0 - x) * co.b[e] + x * co.b[e + 1]
             dt = ctx.dt
-            cL = jslope * alpha + dt * dvt * (alpha / ctx.L - s_g / ctx.L ** 2)
-            cS = jslope * (1.0 + betac) + dt * dvt * betac / ctx.L
-            wA = dt * (1.0 - ratio)
-            wB = dt * ratio
+            L = ctx.L
+            cL = jslope[g] * alpha + dt * dvt[g] * (alpha / L - s_g[g] / L ** 2)
+            cS = jslope[g] * (1.0 + betac) + dt * dvt[g] * betac / L
+            tt = np.empty((ng, 2))
+            tt[:, 0] = inv[g]
+            tt[:, 1] = sinv[g]
+            wA = (dt * (1.0 - ratio[g]))[:, None] * tt
+            wB = (dt * ratio[g])[:, None] * tt
             dj_dq = (cL[:, None] * ctx.dL_dq[None, :] + cS[:, None] * ctx.dsigma_dq[None, :]
-                     + (wA[:, None] * tt) @ ctx.dvA_dq + (wB[:, None] * tt) @ ctx.dvB_dq)
-            dj_dqd = None
-            if dt:
-                dj_dqd = (wA[:, None] * tt) @ ctx.dvA_dqdot + (wB[:, None] * tt) @ ctx.dvB_dqdot
+                     + wA @ ctx.dvA_dq + wB @ ctx.dvB_dq)
+            dj_dqd = (wA @ ctx.dvA_dqdot + wB @ ctx.dvB_dqdot) if dt else None
             rows = (dj_dq, dj_dqd)
-        if full:
-            X = Y[:-1, 0][ep] + xi * Delta[ep, 0]
-            Z = Y[:-1, 1][ep] + xi * Delta[ep, 1]
-            samples = GroundSamples(x=X, z=Z, sinkage=sink, pressure=p, shear=tau, shear_displacement=j,
-                                    weight=np.zeros(0), element=ep)
+            samples = GroundSamples(x=Y[e, 0] + x * Delta[e, 0], z=Y[e, 1] + x * Delta[e, 1], sinkage=sink[g],
+                                    pressure=p[g], shear=tau[g], shear_displacement=j[g],
+                                    weight=np.zeros(0), element=e)
         return f, fd, fj, rows, samples
 
     # ------------------------------------------------------------------ linear algebra
@@ -726,7 +771,12 @@ class TrackSegment:
         cm = self._committed
         s = ctx.coords.s
         frac = s / ctx.L
-        if cm.nodes is not None:
+        if cm.du_dq is not None and cm.nodes.shape[0] == s.size:
+            # first-order predictor from the committed solution's sensitivities
+            Y = cm.nodes.copy()
+            du = cm.du_dq @ (ctx.q - cm.q).ravel() + cm.du_dqdot @ (ctx.qdot - cm.qdot).ravel()
+            Y[1:-1] += du.reshape(-1, 2)
+        elif cm.nodes is not None:
             fc = cm.s / cm.L
             Y = np.stack([np.interp(frac, fc, cm.nodes[:, 0]), np.interp(frac, fc, cm.nodes[:, 1])], axis=1)
             Y += (1.0 - frac)[:, None] * (ctx.A - cm.A)[None, :] + frac[:, None] * (ctx.B - cm.B)[None, :]
@@ -957,7 +1007,7 @@ class TrackSegment:
         samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
         weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
         state = _TrialState(ctx=ctx, mesh=mesh, serial=self._committed.serial, weight_force=weight,
-                            ground_slip=None)
+                            du_dq=X[:, :nq] if nf else None, du_dqdot=X[:, nq:] if nf else None)
         return SegmentSolution(forces=F, jacobian=J, damping=Dm, nodes=Y, s=ctx.coords.s.copy(), length=ctx.L,
                                tension=ev["T"], ground_force=gforce, ground=samples, converged=converged,
                                iterations=it, residual=res, wheel_contact_forces=C, _state=state)
@@ -1001,6 +1051,9 @@ class TrackSegment:
             jnew = np.where(contact, jc, 0.0)
             shear = ShearField(shear.spacing, int(k[0]), jnew)
         mesh = cm.mesh.remeshed(ctx.L, ctx.sigma_A)
+        same_topology = mesh is cm.mesh or np.array_equal(mesh.pins, cm.mesh.pins)
         self._serial += 1
         self._committed = _Committed(q=ctx.q.copy(), nodes=sol.nodes.copy(), s=sol.s.copy(), L=ctx.L, A=ctx.A,
-                                     B=ctx.B, sigma_A=ctx.sigma_A, mesh=mesh, shear=shear, serial=self._serial)
+                                     B=ctx.B, sigma_A=ctx.sigma_A, mesh=mesh, shear=shear, serial=self._serial,
+                                     qdot=ctx.qdot.copy(), du_dq=st.du_dq if same_topology else None,
+                                     du_dqdot=st.du_dqdot if same_topology else None)
