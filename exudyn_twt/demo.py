@@ -1,0 +1,108 @@
+"""Segment demo: an M1A1-like 7-wheel ground segment settled into LETE sand.
+
+Each roadwheel carries a seventh of the vehicle's weight; the wheel heights are found
+with the element's analytic Jacobian (`settle_wheels`). Prints the wheel forces, the
+track tension and the sinkage, and saves a figure of the track shape with the ground
+pressure drawn under it.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from . import soils
+from .segment import TrackSegment
+from .statics import settle_wheels
+from .terrain import Terrain
+from .track import Track, Wheel
+
+LBF = 4.4482216152605  # N per pound-force
+
+
+def build_segment(pitch: float | None = 0.19, elements: int = 150, soil: str = "LETE sand",
+                  bump_height: float = 0.05) -> tuple[TrackSegment, np.ndarray]:
+    """M1A1-like segment: 7 wheels r = 0.3175 m at 0.76 m, lumped track b = 1.27 m.
+
+    Track EA = 2e7 N, 110 kg/m lumped (both sides), pretension 60 kN; a 5 cm
+    trapezoid bump under the middle wheels. Values are estimates (see models/).
+    """
+    radius, spacing = 0.3175, 0.76
+    q = np.column_stack([np.arange(7) * spacing, np.full(7, radius - 0.01), np.zeros(7)])
+    track = Track(EA=2e7, mass_per_length=110.0, width=1.27, pitch=pitch)
+    wheels = [Wheel(radius, 2e8) for _ in range(7)]
+    terrain = Terrain.trapezoid(start=1.6, height=bump_height, ramp_length=0.5, top_length=0.8)
+    seg = TrackSegment(wheels, track, q, soil=soils.get(soil), terrain=terrain, elements=elements,
+                       pretension=6e4, name="M1A1 ground segment")
+    return seg, q
+
+
+def run_demo(out_dir: str | Path = "twt-results", *, pitch: float | None = 0.19, elements: int = 150,
+             soil: str = "LETE sand", vehicle_weight: float = 57.2e3 * 9.81, show: bool = False) -> dict:
+    """Settle the segment under the vehicle weight, print a report, save a PNG.
+
+    Parameters
+    ----------
+    out_dir : path
+        Folder for ``segment_demo.png``.
+    pitch : float or None
+        Link pitch [m]; None for a band track with ``elements`` elements.
+    soil : str
+        Registered soil name.
+    vehicle_weight : float
+        Weight shared equally by the 7 wheels [N].
+
+    Returns
+    -------
+    dict
+        ``forces`` (7, 3), ``tension`` (min, max) [N], ``max_sinkage`` [m],
+        ``max_pressure`` [Pa], ``figure`` path.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plotting import plot_segment
+
+    seg, q = build_segment(pitch=pitch, elements=elements, soil=soil)
+    loads = np.full(7, vehicle_weight / 7.0)
+    q, sol = settle_wheels(seg, q, loads)
+    g = sol.ground
+    kind = f"{seg.mesh.elements}-pitch adaptive" if pitch else f"band, {seg.mesh.elements} elements"
+    print(f"{seg.name}: {kind} track on {seg.soil.name}, {vehicle_weight / 1e3:.0f} kN on 7 wheels")
+    print(f"{'wheel':>5} {'X [m]':>8} {'Z [m]':>8} {'F_X [kN]':>9} {'F_Z [kN]':>9} {'M [kN m]':>9}")
+    for i, (qi, fi) in enumerate(zip(q, sol.forces), start=1):
+        print(f"{i:>5} {qi[0]:8.3f} {qi[1]:8.4f} {fi[0] / 1e3:9.2f} {fi[1] / 1e3:9.2f} {fi[2] / 1e3:9.3f}")
+    print(f"track tension      {sol.tension.min() / 1e3:.1f} .. {sol.tension.max() / 1e3:.1f} kN")
+    print(f"max sinkage        {g.sinkage.max() * 1e3:.1f} mm, max ground pressure {g.pressure.max() / 1e3:.0f} kPa")
+    print(f"ground force       F_X {sol.ground_force[0] / 1e3:.2f} kN, F_Z {sol.ground_force[1] / 1e3:.1f} kN "
+          f"(Newton iterations of the last solve: {sol.iterations}, residual {sol.residual:.1e})")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(11, 3.6))
+    plot_segment(ax, seg, sol, q, label=kind)
+    ax.set_title(f"{seg.name} on {seg.soil.name}: track shape and ground pressure "
+                 f"(peak {g.pressure.max() / 1e3:.0f} kPa)")
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    path = out / "segment_demo.png"
+    fig.savefig(path, dpi=130)
+    if show:
+        plt.show()
+    plt.close(fig)
+    print(f"figure             {path}")
+    return {"forces": sol.forces, "tension": (float(sol.tension.min()), float(sol.tension.max())),
+            "max_sinkage": float(g.sinkage.max()), "max_pressure": float(g.pressure.max()), "figure": path,
+            "q": q}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="twt-results", help="output folder (default: twt-results)")
+    parser.add_argument("--band", type=int, metavar="N", help="band track with N elements instead of 24 pitches")
+    parser.add_argument("--soil", default="LETE sand", help=f"soil name, one of: {', '.join(soils.names())}")
+
+
+def main(args: argparse.Namespace) -> int:
+    run_demo(args.out, pitch=None if args.band else 0.19, elements=args.band or 150, soil=args.soil)
+    return 0
