@@ -1,0 +1,179 @@
+"""The real TrackSegment in Exudyn: the two-wheel rig of examples/add_segment_to_model.py.
+
+Fixed steps (adaptiveStep = False), GeneralizedAlpha and TrapezoidalIndex2, full Newton.
+Iteration counts and wall times are printed (run with ``-s`` to see them).
+"""
+from __future__ import annotations
+
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_HERE = Path(__file__).resolve().parent
+_ROOT = _HERE.parent
+for _p in (str(_ROOT), str(_HERE)):
+    if _p not in sys.path:
+        sys.path.insert(0, _p)
+
+import exudyn as exu  # noqa: E402
+
+pytest.importorskip("exudyn_twt.segment")
+
+import exudyn_twt as twt  # noqa: E402
+from _fake_segment import WrongSign  # noqa: E402
+from exudyn_twt.exudyn import validate_graphics_data  # noqa: E402
+
+SOLVERS = [exu.DynamicSolverType.GeneralizedAlpha, exu.DynamicSolverType.TrapezoidalIndex2]
+SOLVER_IDS = ["GeneralizedAlpha", "TrapezoidalIndex2"]
+
+
+def _load_example():
+    path = _ROOT / "examples" / "add_segment_to_model.py"
+    spec = importlib.util.spec_from_file_location("add_segment_to_model", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+example = _load_example()
+
+
+def run(mbs, solver, end_time, *, step=1e-3, numerical_epsilon=None, max_iterations=None, solution_file=None):
+    ss = example.simulation_settings(end_time, step, solution_file)
+    if numerical_epsilon is not None:
+        ss.timeIntegration.newton.numericalDifferentiation.relativeEpsilon = numerical_epsilon
+    if max_iterations is not None:
+        ss.timeIntegration.newton.maxIterations = max_iterations
+    t0 = time.perf_counter()
+    mbs.SolveDynamic(ss, solverType=solver)
+    wall = time.perf_counter() - t0
+    it = mbs.sys["dynamicSolver"].it
+    return wall, it.newtonStepsCount / ss.timeIntegration.numberOfSteps
+
+
+@pytest.mark.parametrize("solver", SOLVERS, ids=SOLVER_IDS)
+def test_rig_settles_to_the_standalone_static_equilibrium(solver, capsys):
+    SC, mbs, h, info = example.build_model()
+    wall, it = run(mbs, solver, 0.3)
+    hist = h.history()
+    q, v = h.current_state()
+    assert np.abs(v[:, :2]).max() < 2e-3 and abs(v[0, 2]) < 1e-2     # settled
+    # the element's last committed forces = the standalone solve at that wheel state
+    sol = h.segment.solve(q, v, 0.0)
+    Fmax = np.abs(sol.forces).max()
+    assert np.allclose(hist.forces[-1], sol.forces, rtol=1e-6, atol=1e-7 * Fmax)
+    # ... which carry the rig (the track's own weight rests on the soil)
+    W = info["supported_weight"]
+    assert sol.forces[:, 1].sum() == pytest.approx(W, rel=2e-3)
+    assert abs(sol.forces[:, 0].sum()) < 2e-3 * W
+    assert abs(sol.forces[:, 2].sum()) < 2e-3 * W * 0.3175             # coupled wheels: no net torque
+    # cache: one solve per distinct state, Jacobian from the cache, commits = steps + 1
+    st = h.stats
+    assert st.cache_hits >= st.jacobian_calls and st.solves == st.force_calls and st.commit_resolves == 0
+    assert st.commits == 301
+    assert it < 2.0
+    with capsys.disabled():
+        print(f"\n[{solver}] real rig 0.3 s: {it:.3f} Newton it/step, wall {wall:.2f} s, "
+              f"{st.solves} solves ({1e3 * st.solve_time / st.solves:.2f} ms each), "
+              f"internal Newton {np.nanmean(hist.iterations):.2f} it/solve (committed)")
+
+
+@pytest.mark.parametrize("solver", SOLVERS, ids=SOLVER_IDS)
+def test_analytic_jacobian_iterations_equal_numerical_and_run_faster(solver, capsys):
+    T = 0.03
+    SC, mbs, h, info = example.build_model()
+    wall_a, it_a = run(mbs, solver, T)
+    q_a, _ = h.current_state()
+    SC2, mbs2, h2, _ = example.build_model(jacobian=False)
+    # relativeEpsilon 1e-6 instead of the default 1e-7: the element's forces carry the
+    # internal Newton's round-off (tolerance 1e-10 relative); with 1e-7 the numerical
+    # velocity derivative (through j = v dt) is noise-dominated (2.2 vs 2.0 it/step)
+    wall_n, it_n = run(mbs2, solver, T, numerical_epsilon=1e-6)
+    q_n, _ = h2.current_state()
+    assert it_a < 2.2
+    assert abs(it_a - it_n) <= 0.1
+    assert np.abs(q_a[:, 1] - q_n[:, 1]).max() < 1e-4            # same vertical response
+    with capsys.disabled():
+        print(f"\n[{solver}] real rig {T} s: Newton it/step analytic {it_a:.3f}, numerical {it_n:.3f}; "
+              f"wall analytic {wall_a:.2f} s, numerical {wall_n:.2f} s "
+              f"({h2.stats.force_calls} vs {h.stats.force_calls} force calls)")
+
+
+def test_jacobian_user_function_is_minus_the_force_derivative():
+    SC, mbs, h, info = example.build_model()
+    run(mbs, SOLVERS[0], 0.01)
+    n = 3 * h.n_wheels
+    q = list(np.asarray(mbs.systemData.GetODE2Coordinates())[mbs.systemData.GetObjectLTGODE2(h.object_number)])
+    v = list(np.asarray(mbs.systemData.GetODE2Coordinates_t())[mbs.systemData.GetObjectLTGODE2(h.object_number)])
+    t = mbs.systemData.GetTime()
+    h.reset()                                   # new time base: dt = 0 for this probe ...
+    h._t_accepted = t - 1e-3                    # ... then a step of 1 ms, as in the run
+    fq, fv = 0.37, 1.9e3
+    Jx = h._jacobian_uf(mbs, t, h.object_number, q, v, fq, fv)
+    eps_q, eps_v = 1e-7, 1e-5
+    Jfd = np.zeros((n, n))
+    for k in range(n):
+        qp, qm, vp, vm = list(q), list(q), list(v), list(v)
+        qp[k] += eps_q
+        qm[k] -= eps_q
+        vp[k] += eps_v
+        vm[k] -= eps_v
+        dFq = (h._force_uf(mbs, t, 0, qp, v) - h._force_uf(mbs, t, 0, qm, v)) / (2 * eps_q)
+        dFv = (h._force_uf(mbs, t, 0, q, vp) - h._force_uf(mbs, t, 0, q, vm)) / (2 * eps_v)
+        Jfd[:, k] = -(fq * dFq + fv * dFv)
+    # both terms matter here (|fv * dF/dqdot| ~ |fq * dF/dq|): a wrong sign or a missing
+    # velocity part fails by O(1); the tolerance allows the core's Jacobian accuracy
+    # (about 1.5e-4 of the largest entry at the time of writing)
+    assert np.abs(fv * np.asarray(h.segment.solve(*h.absolute(q, v), 1e-3).damping)).max() > 0.1 * np.abs(Jfd).max()
+    assert np.abs(Jx - Jfd).max() < 2e-3 * np.abs(Jfd).max()
+
+
+@pytest.mark.parametrize("solver", SOLVERS, ids=SOLVER_IDS)
+def test_wrong_jacobian_sign_does_not_converge_properly(solver):
+    # 2 ms steps: with the right sign 2 Newton iterations per step; with the wrong sign
+    # Newton diverges at the first ground contact (at 1 ms the rig's masses still pull
+    # it through, with 4.9 instead of 2.0 iterations per step)
+    SC, mbs, h, info = example.build_model()
+    _, it_ok = run(mbs, solver, 0.02, step=2e-3)
+    assert it_ok < 2.5
+    SC, mbs, h, info = example.build_model()
+    h.segment = WrongSign(h.segment)
+    failed, it_bad = False, np.inf
+    try:
+        _, it_bad = run(mbs, solver, 0.02, step=2e-3)
+    except Exception:
+        failed = True
+    assert failed or it_bad > 2.0 * it_ok
+
+
+def test_graphics_of_the_real_element(tmp_path):
+    SC, mbs, h, info = example.build_model()
+    run(mbs, SOLVERS[0], 0.02, solution_file=tmp_path / "sol.txt")
+    from exudyn.utilities import LoadSolutionFile, SetSolutionState
+    sol = LoadSolutionFile(str(tmp_path / "sol.txt"), verbose=False)
+    SetSolutionState(mbs, sol, 10, exu.ConfigurationType.Visualization, sendRedrawSignal=False)
+    gd = h.graphics_data(mbs, h.object_number)
+    types = [d["type"] for d in gd]
+    assert types.count("Circle") == h.history().nodes.shape[1]      # one per pin / node
+    assert "Line" in types and "TriangleList" in types               # links, pressure
+    validate_graphics_data(None, gd)
+
+
+def test_example_runs_headless(tmp_path, capsys):
+    hist = example.main(["--end-time", "0.02", "--solution-file", str(tmp_path / "ex.txt")])
+    out = capsys.readouterr().out
+    assert "Newton iterations per step" in out and "sum F_Z" in out
+    assert len(hist.time) == 21 and np.all(np.isfinite(hist.forces))
+
+
+def test_pitch_track_in_exudyn():
+    SC, mbs, h, info = example.build_model(pitch=0.19)
+    wall, it = run(mbs, SOLVERS[1], 0.05)
+    hist = h.history()
+    assert it < 2.5
+    assert h.stats.commits == 51 and h.stats.commit_resolves == 0
+    assert hist.nodes.shape[0] == 51 and np.all(np.isfinite(hist.forces))
