@@ -4,7 +4,7 @@ The physics core (`Track`, `Wheel`, `TrackSegment`, soils, terrain) does not imp
 Exudyn; the coupling lives in `exudyn_twt.exudyn`.
 """
 from .track import Track, Wheel
-from .segment import GroundSamples, SegmentSolution, TrackSegment, TrackSolveError
+from .segment import GroundSamples, SegmentSolution, TrackSegment, TrackSolveError, TrackSpan
 
-__all__ = ["Track", "Wheel", "TrackSegment", "SegmentSolution", "GroundSamples", "TrackSolveError"]
+__all__ = ["Track", "Wheel", "TrackSegment", "SegmentSolution", "GroundSamples", "TrackSolveError", "TrackSpan"]
 __version__ = "0.1.0"

@@ -237,7 +237,7 @@ class TrackSegment:
                  length: float | None = None, pretension: float = 0.0, gravity: float = 9.81,
                  *, min_pitch_fraction: float = 0.1, shear_grid: float | None = None,
                  tolerance: float = 1e-10, max_iterations: int = 60, on_failure: str = "raise",
-                 name: str = "track segment"):
+                 name: str = "track segment", _ordered_along_x: bool = True):
         wheels = list(wheels)
         if len(wheels) < 2:
             raise ValueError(f"a track segment needs at least 2 wheels, got {len(wheels)}")
@@ -254,7 +254,7 @@ class TrackSegment:
         self.k_wheel = np.array([w.contact_stiffness for w in wheels])
         q_ref = self._check_q(q_ref, "q_ref")
         dx = np.diff(q_ref[:, 0])
-        if np.any(dx <= 0.0):
+        if _ordered_along_x and np.any(dx <= 0.0):
             i = int(np.argmax(dx <= 0.0))
             raise ValueError(f"wheels must be ordered along X from A to B: q_ref X[{i}] = {q_ref[i, 0]!r} "
                              f">= X[{i + 1}] = {q_ref[i + 1, 0]!r}")
@@ -1057,3 +1057,35 @@ class TrackSegment:
                                      B=ctx.B, sigma_A=ctx.sigma_A, mesh=mesh, shear=shear, serial=self._serial,
                                      qdot=ctx.qdot.copy(), du_dq=st.du_dq if same_topology else None,
                                      du_dqdot=st.du_dqdot if same_topology else None)
+
+
+class TrackSpan(TrackSegment):
+    """A free span of the track loop: a straight, elastic, tension-only band.
+
+    It runs from wheel ``wheel_from`` to wheel ``wheel_to`` along their common external
+    tangent on the right-hand side of the direction of travel (the outside of a loop
+    traversed counter-clockwise, i.e. with the ground run going forward), with no slip on
+    either wheel, so its unstretched length follows the wheel rotations exactly as for a
+    `TrackSegment`. One element, no soil; its weight is lumped half on each wheel. Same
+    API as `TrackSegment` (``solve``/``commit``, forces, Jacobian), so the Exudyn adapter
+    registers it the same way.
+
+    Parameters
+    ----------
+    wheel_from, wheel_to : Wheel
+        The wheels the span leaves and reaches (any direction, e.g. idler -> roller).
+    track : Track
+        Track properties; a pitch track's spans are modelled as band (no pins).
+    q_ref : array_like, shape (2, 3)
+        Reference states of the two wheels.
+    length, pretension, gravity : see `TrackSegment`.
+    """
+
+    def __init__(self, wheel_from: Wheel, wheel_to: Wheel, track: Track, q_ref: Any,
+                 length: float | None = None, pretension: float = 0.0, gravity: float = 9.81,
+                 name: str = "track span"):
+        band = Track(EA=track.EA, mass_per_length=track.mass_per_length, width=track.width, pitch=None,
+                     compression_ratio=track.compression_ratio,
+                     compression_transition=track.compression_transition)
+        super().__init__([wheel_from, wheel_to], band, q_ref, elements=1, length=length, pretension=pretension,
+                         gravity=gravity, name=name, _ordered_along_x=False)

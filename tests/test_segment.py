@@ -324,3 +324,26 @@ def test_non_convergence_is_reported_not_silent():
     seg = make_segment(max_iterations=1, on_failure="return")
     sol = seg.solve(seven_wheel_states())
     assert not sol.converged and sol.residual > 1e-10
+
+
+# ---------------------------------------------------------------- free spans
+def test_free_span_tension_torques_and_jacobian():
+    track = twt.Track(EA=8e7, mass_per_length=190.0, width=1.27, pitch=0.19)
+    idler, roller = twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8)
+    q = np.array([[3.1, 0.5, 0.0], [1.0, 0.75, 0.0]])          # top run, travelling backwards (-X)
+    span = twt.TrackSpan(idler, roller, track, q, pretension=4e4)
+    sol = span.solve(q)
+    assert sol.tension[0] == pytest.approx(4e4, rel=1e-12)
+    # the span pulls the two wheels towards each other along the upper tangent
+    e = (sol.nodes[1] - sol.nodes[0]) / np.linalg.norm(sol.nodes[1] - sol.nodes[0])
+    assert np.allclose(sol.forces[0, :2] + sol.forces[1, :2], [0.0, -190.0 * 9.81 * sol.length])
+    half_weight = np.array([0.0, -190.0 * 9.81 * sol.length / 2])
+    assert np.dot(sol.forces[0, :2] - half_weight, e) == pytest.approx(4e4, rel=1e-12)
+    assert sol.nodes[0, 1] > q[0, 1] and sol.nodes[1, 1] > q[1, 1]          # upper side
+    # feeding track in by turning the idler clockwise slackens it by r * dphi / L * EA
+    q1 = q.copy()
+    q1[0, 2] -= 0.01
+    T1 = span.solve(q1).tension[0]
+    assert T1 == pytest.approx(4e4 - 8e7 * 0.32 * 0.01 / span.length_ref * (1 + 4e4 / 8e7), rel=2e-3)
+    J, _ = fd_jacobians(span, q1, np.zeros_like(q1), 0.0)
+    assert np.abs(span.solve(q1).jacobian - J).max() < 1e-6 * np.abs(J).max()
