@@ -340,10 +340,12 @@ def test_free_span_tension_torques_and_jacobian():
     half_weight = np.array([0.0, -190.0 * 9.81 * sol.length / 2])
     assert np.dot(sol.forces[0, :2] - half_weight, e) == pytest.approx(4e4, rel=1e-12)
     assert sol.nodes[0, 1] > q[0, 1] and sol.nodes[1, 1] > q[1, 1]          # upper side
-    # feeding track in by turning the idler clockwise slackens it by r * dphi / L * EA
+    # turning the idler counter-clockwise feeds r * dphi of track into the span: it slackens
     q1 = q.copy()
-    q1[0, 2] -= 0.01
+    q1[0, 2] += 5e-4
     T1 = span.solve(q1).tension[0]
-    assert T1 == pytest.approx(4e4 - 8e7 * 0.32 * 0.01 / span.length_ref * (1 + 4e4 / 8e7), rel=2e-3)
+    chord = np.linalg.norm(sol.nodes[1] - sol.nodes[0])
+    assert T1 == pytest.approx(8e7 * (chord / (span.length_ref + 0.32 * 5e-4) - 1.0), rel=1e-9)
+    assert T1 < 4e4 - 5e3
     J, _ = fd_jacobians(span, q1, np.zeros_like(q1), 0.0)
     assert np.abs(span.solve(q1).jacobian - J).max() < 1e-6 * np.abs(J).max()
