@@ -94,8 +94,10 @@ def test_analytic_jacobian_iterations_equal_numerical_and_run_faster(solver, cap
     # velocity derivative (through j = v dt) is noise-dominated (2.2 vs 2.0 it/step)
     wall_n, it_n = run(mbs2, solver, T, numerical_epsilon=1e-6)
     q_n, _ = h2.current_state()
+    # over this transient both take 2.0 it/step; later, at rest, the analytic Jacobian
+    # needs fewer (1.3-1.4 vs 2.0, see benchmarks/bench_exudyn.py): never more
     assert it_a < 2.2
-    assert abs(it_a - it_n) <= 0.1
+    assert it_a <= it_n + 0.1
     assert np.abs(q_a[:, 1] - q_n[:, 1]).max() < 1e-4            # same vertical response
     with capsys.disabled():
         print(f"\n[{solver}] real rig {T} s: Newton it/step analytic {it_a:.3f}, numerical {it_n:.3f}; "
