@@ -515,6 +515,16 @@ class TrackSegmentHandle:
         self.last_solution_time = None
         self.reset_stats()
 
+    def _refresh_reference(self) -> None:
+        """Re-read the nodes' reference coordinates (they may change before Assemble)."""
+        try:
+            ref = np.array([np.asarray(self._mbs.GetNodeParameter(n, "referenceCoordinates"), dtype=float)
+                            for n in self.wheel_nodes])
+        except Exception:
+            return
+        self.reference = ref
+        self._ref_flat = ref.ravel().copy()
+
     def absolute(self, q, q_t) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) absolute coordinates and velocities from Exudyn's displacement lists."""
         qa = (np.asarray(q, dtype=float) + self._ref_flat).reshape(self.n_wheels, 3)
@@ -539,6 +549,7 @@ class TrackSegmentHandle:
             # first call of a run (initial accelerations) or a new run from an earlier time
             if ta is not None:
                 self._cache.clear()
+            self._refresh_reference()
             self._t_accepted = t
             self._trial_t = None
             return 0.0
@@ -643,7 +654,15 @@ class TrackSegmentHandle:
         if sol is None:
             self.stats.commit_resolves += 1
             sol = self._solve(t, q.tolist(), v.tolist(), dt)
-        self.segment.commit(sol)
+        try:
+            self.segment.commit(sol)
+        except Exception as exc:
+            err = TrackElementError(
+                f"track segment '{self.name}' (Exudyn object {self.object_number}): commit failed at "
+                f"t = {t:.9g} s (dt = {dt:.3g} s): {type(exc).__name__}: {exc}",
+                name=self.name, object_number=self.object_number, time=t, dt=dt)
+            self.last_error = err
+            raise err from exc
         self.stats.commits += 1
         self._t_accepted = t
         self._trial_t = None
@@ -657,11 +676,14 @@ class TrackSegmentHandle:
     def graphics_data(self, mbs=None, itemNumber=None, configuration=exu.ConfigurationType.Visualization) -> list[dict]:
         """Graphics data (list of exudyn.graphics dicts) of the element.
 
-        This is the ``graphicsDataUserFunction`` of the ObjectGenericODE2.  The drawn
-        state is, in this order: the last committed solution if its time matches the
-        visualization time (live rendering), the nearest recorded snapshot (replay in
-        ``mbs.SolutionViewer()``), or a fresh ``solve`` at the visualization state
-        (dt = 0; failures draw nothing).
+        This is the ``graphicsDataUserFunction`` of the ObjectGenericODE2 (Exudyn calls
+        it from the renderer with ``(mbs, itemNumber)``).  The drawn state is, in this
+        order: the last committed solution if its time matches the visualization time
+        (live rendering), the recorded snapshot nearest to the visualization time
+        (replay in ``mbs.SolutionViewer()``; exact when the element records every step
+        and the solution file is written every step), the last committed solution, or,
+        before any simulation, a ``solve`` at the visualization state (dt = 0).  The
+        renderer thread never solves once a run has started; errors draw nothing.
         """
         mbs = self._mbs if mbs is None else mbs
         try:

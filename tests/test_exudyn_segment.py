@@ -179,3 +179,29 @@ def test_pitch_track_in_exudyn():
     assert it < 2.5
     assert h.stats.commits == 51 and h.stats.commit_resolves == 0
     assert hist.nodes.shape[0] == 51 and np.all(np.isfinite(hist.forces))
+
+
+@pytest.mark.skipif(not __import__("os").environ.get("DISPLAY"), reason="needs a display (e.g. xvfb-run)")
+def test_renderer_calls_the_graphics_user_function(tmp_path):
+    SC, mbs, h, info = example.build_model()
+    calls = []
+    draw = h.graphics_data
+
+    def counting(mbs_, item):
+        calls.append(item)
+        return draw(mbs_, item)
+    mbs.SetObjectParameter(h.object_number, "VgraphicsDataUserFunction", counting)
+    SC.visualizationSettings.exportImages.saveImageFileName = str(tmp_path / "frame")
+    SC.renderer.Start()
+    try:
+        run(mbs, SOLVERS[0], 0.1, solution_file=tmp_path / "sol.txt")
+        time.sleep(0.5)
+        from exudyn.utilities import LoadSolutionFile, SetSolutionState
+        sol = LoadSolutionFile(str(tmp_path / "sol.txt"), verbose=False)
+        n0 = len(calls)
+        SetSolutionState(mbs, sol, 50, exu.ConfigurationType.Visualization)   # as SolutionViewer does
+        SC.renderer.RedrawAndSaveImage()
+        time.sleep(0.3)
+    finally:
+        SC.renderer.Stop()
+    assert n0 > 0 and len(calls) > n0
