@@ -205,3 +205,16 @@ def test_renderer_calls_the_graphics_user_function(tmp_path):
     finally:
         SC.renderer.Stop()
     assert n0 > 0 and len(calls) > n0
+
+
+def test_internal_solver_failure_is_reported_with_time_name_and_residual():
+    SC, mbs, h, info = example.build_model()
+    run(mbs, SOLVERS[0], 0.005)                  # a few good steps first
+    h.segment.max_iterations = 0                 # then starve the internal Newton
+    with pytest.raises(exu.ExudynError) as info_:
+        run(mbs, SOLVERS[0], 0.005)
+    msg = str(info_.value)
+    assert "rigTrack" in msg and "t = " in msg and "residual = " in msg
+    err = h.last_error
+    assert err is not None and err.name == "rigTrack" and err.residual > 0
+    assert isinstance(err.__cause__, twt.TrackSolveError)
