@@ -1,6 +1,6 @@
 """Time per warm-started `TrackSegment.solve` (forces + Jacobian + damping).
 
-A 7-wheel M1A1-like segment on LETE sand rolls forward at 5 m/s with 5 % slip over a
+A 7-wheel M1A1-like segment on LETE sand rolls forward at 5 m/s with 0.2 % slip (traction well below the pretension) over a
 gentle bump, one solve and one commit per 1 ms step, as inside an implicit integrator
 (where the Newton iterates of one step are even closer to each other). Prints
 microseconds per call for a 24-element pitch track and for band meshes of 20, 150 and
@@ -32,7 +32,7 @@ def make(pitch, elements):
     return seg, q
 
 
-def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.05):
+def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002):
     seg, q = make(pitch, elements)
     qd = np.zeros_like(q)
     qd[:, 0] = speed
@@ -50,7 +50,7 @@ def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.05):
         iters.append(sol.iterations)
         seg.commit(sol)
     wall = time.perf_counter() - t0
-    return wall / steps * 1e6, float(np.mean(iters)), sol.nodes.shape[0] - 1
+    return wall / steps * 1e6, float(np.mean(iters)), sol.nodes.shape[0] - 1, float(sol.tension.min())
 
 
 def main(argv=None):
@@ -60,11 +60,11 @@ def main(argv=None):
     cases = [("pitch 24 (adaptive)", 0.19, 24), ("band 20", None, 20), ("band 150", None, 150),
              ("band 600", None, 600)]
     out = {}
-    print(f"{'mesh':<22}{'elements':>9}{'us/call':>10}{'Newton it':>11}")
+    print(f"{'mesh':<22}{'elements':>9}{'us/call':>10}{'Newton it':>11}{'min T [kN]':>12}")
     for label, pitch, n in cases:
-        us, it, nel = run(pitch, n, args.steps)
+        us, it, nel, tmin = run(pitch, n, args.steps)
         out[label] = us
-        print(f"{label:<22}{nel:>9}{us:>10.0f}{it:>11.2f}")
+        print(f"{label:<22}{nel:>9}{us:>10.0f}{it:>11.2f}{tmin / 1e3:>12.1f}")
     print(f"cost ratio band 150 / pitch 24: {out['band 150'] / out['pitch 24 (adaptive)']:.2f}")
     print(f"cost ratio band 600 / band 150: {out['band 600'] / out['band 150']:.2f}  (linear: 4.0)")
 

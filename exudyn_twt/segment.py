@@ -252,6 +252,7 @@ class TrackSegment:
         self.n_wheels = N = len(wheels)
         self.radii = np.array([w.radius for w in wheels])
         self.k_wheel = np.array([w.contact_stiffness for w in wheels])
+        self._r2 = self.radii ** 2
         q_ref = self._check_q(q_ref, "q_ref")
         dx = np.diff(q_ref[:, 0])
         if _ordered_along_x and np.any(dx <= 0.0):
@@ -398,32 +399,23 @@ class TrackSegment:
                         dvB_dqdot=dvB_dqdot, centres=q[:, :2].copy())
 
     # ------------------------------------------------------------------ evaluation
-    def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField, full: bool) -> dict:
+    def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField) -> dict:
         """Nodal forces P (m, 2) with their position derivatives as 2x2 blocks.
 
-        ``D[k] = dP_k/dy_k``, ``U[e] = dP_e/dy_{e+1}``, ``Lo[e] = dP_{e+1}/dy_e``. With
-        ``full`` also the sensitivities needed for the condensed Jacobian.
+        ``D[k] = dP_k/dy_k``, ``U[e] = dP_e/dy_{e+1}``, ``Lo[e] = dP_{e+1}/dy_e``. The
+        intermediate per-point data are kept so that `_sensitivities` can add the
+        derivatives with respect to q and qdot at the converged state without
+        evaluating again.
         """
         tr = self.track
         m = Y.shape[0]
         n_el = m - 1
-        N = self.n_wheels
-        nq = 3 * N
         d = ctx.d
         P = np.zeros((m, 2))
         D = np.zeros((m, 2, 2))
         U = np.zeros((n_el, 2, 2))
         Lo = np.zeros((n_el, 2, 2))
-        out: dict[str, Any] = {"full": full}
-        if full:
-            dPdd = np.zeros((n_el, 2, 2))    # [e, node a/b, component]
-            dPdc = np.zeros((m, 2, N, 2))
-            dPdq_j = np.zeros((m, 2, nq))
-            dPdqd_j = np.zeros((m, 2, nq))
-            C = np.zeros((N, 2))
-            dCdY = np.zeros((N, 2, m, 2))
-            dCdc = np.zeros((N, 2, N, 2))
-            dCdd = np.zeros((N, 2, n_el))
+        out: dict[str, Any] = {}
 
         # --- internal pulls (tension-only string)
         Delta = Y[1:] - Y[:-1]
@@ -442,92 +434,160 @@ class TrackSegment:
         D[1:] -= ke
         U += ke
         Lo += ke
-        out["T"] = T
+        out.update(T=T, Tp=Tp, lam=lam, e=e)
         if T.min() < 0.0:
             # Newton uses a tangent without the negative geometric stiffness of compressed
             # (slack) elements; the condensed Jacobian uses the exact one
             out["kneg"] = (np.minimum(T, 0.0) / ln)[:, None, None] * (np.eye(2) - ee)
-        if full:
-            dTdd = -Tp * lam / d
-            dPdd[:, 0, :] += dTdd[:, None] * e
-            dPdd[:, 1, :] -= dTdd[:, None] * e
 
         # --- self weight
         w = tr.mass_per_length * self.gravity
         if w:
             P[:-1, 1] -= 0.5 * w * d
             P[1:, 1] -= 0.5 * w * d
-            if full:
-                dPdd[:, :, 1] -= 0.5 * w
 
         # --- roadwheel contact (radial penalty, exact partial-contact integration)
         c = ctx.centres
         rel = Y[:-1, None, :] - c[None, :, :]                      # (n_el, N, 2)
+        bq = 2.0 * (rel[:, :, 0] * Delta[:, 0, None] + rel[:, :, 1] * Delta[:, 1, None])
+        cq = rel[:, :, 0] ** 2 + rel[:, :, 1] ** 2 - self._r2
         aq = (ln * ln)[:, None]
-        bq = 2.0 * np.einsum("ewk,ek->ew", rel, Delta)
-        cq = np.einsum("ewk,ewk->ew", rel, rel) - (self.radii ** 2)[None, :]
         disc = bq * bq - 4.0 * aq * cq
-        cand = disc > 0.0
-        if cand.any():
-            ei, wi = np.nonzero(cand)
+        ei, wi = np.nonzero(disc > 0.0)
+        if ei.size:
             sq = np.sqrt(disc[ei, wi])
             a2 = 2.0 * aq[ei, 0]
-            x1 = np.clip((-bq[ei, wi] - sq) / a2, 0.0, 1.0)
-            x2 = np.clip((-bq[ei, wi] + sq) / a2, 0.0, 1.0)
+            x1 = np.maximum((-bq[ei, wi] - sq) / a2, 0.0)
+            x2 = np.minimum((-bq[ei, wi] + sq) / a2, 1.0)
             ok = x2 > x1
-            if ok.any():
-                ei, wi, x1, x2 = ei[ok], wi[ok], x1[ok], x2[ok]
-                gx, gw = _GAUSS_WHEEL
-                xi = 0.5 * (x1 + x2)[:, None] + 0.5 * (x2 - x1)[:, None] * gx[None, :]   # (np, ng)
-                W = (0.5 * (x2 - x1) * d[ei])[:, None] * gw[None, :]
-                pt = Y[ei][:, None, :] + xi[:, :, None] * Delta[ei][:, None, :]
-                rv = pt - c[wi][:, None, :]
-                rho = np.sqrt(np.einsum("pgk,pgk->pg", rv, rv))
-                er = rv / rho[:, :, None]
-                kw = self.k_wheel[wi][:, None]
-                pen = self.radii[wi][:, None] - rho
-                f = (kw * pen)[:, :, None] * er                     # load on the track [N/m]
-                erer = er[:, :, :, None] * er[:, :, None, :]
-                G = kw[:, :, None, None] * (-erer + (pen / rho)[:, :, None, None] * (np.eye(2) - erer))
-                pa, pb = 1.0 - xi, xi
-                Fa = np.einsum("pg,pgk->pk", W * pa, f)
-                Fb = np.einsum("pg,pgk->pk", W * pb, f)
-                np.add.at(P, ei, Fa)
-                np.add.at(P, ei + 1, Fb)
-                Gaa = np.einsum("pg,pgij->pij", W * pa * pa, G)
-                Gab = np.einsum("pg,pgij->pij", W * pa * pb, G)
-                Gbb = np.einsum("pg,pgij->pij", W * pb * pb, G)
-                np.add.at(D, ei, Gaa)
-                np.add.at(D, ei + 1, Gbb)
-                np.add.at(U, ei, Gab)
-                np.add.at(Lo, ei, Gab)
-                if full:
-                    Ga = np.einsum("pg,pgij->pij", W * pa, G)
-                    Gb = np.einsum("pg,pgij->pij", W * pb, G)
-                    Gs = Ga + Gb
-                    np.add.at(dPdd, (ei, 0), Fa / d[ei][:, None])
-                    np.add.at(dPdd, (ei, 1), Fb / d[ei][:, None])
-                    np.add.at(dPdc, (ei, slice(None), wi), -Ga)
-                    np.add.at(dPdc, (ei + 1, slice(None), wi), -Gb)
-                    Fs = Fa + Fb
-                    np.add.at(C, wi, -Fs)
-                    np.add.at(dCdY, (wi, slice(None), ei), -Ga)
-                    np.add.at(dCdY, (wi, slice(None), ei + 1), -Gb)
-                    np.add.at(dCdc, (wi, slice(None), wi), Gs)
-                    np.add.at(dCdd, (wi, slice(None), ei), -Fs / d[ei][:, None])
+            ei, wi, x1, x2 = ei[ok], wi[ok], x1[ok], x2[ok]
+        if ei.size:
+            gx, gw = _GAUSS_WHEEL
+            npair, ng = ei.size, gx.size
+            half = 0.5 * (x2 - x1)
+            xi = ((x1 + half)[:, None] + half[:, None] * gx[None, :]).ravel()
+            W = ((half * d[ei])[:, None] * gw[None, :]).ravel()
+            ep = np.repeat(ei, ng)
+            wp = np.repeat(wi, ng)
+            rx = Y[ep, 0] + xi * Delta[ep, 0] - c[wp, 0]
+            rz = Y[ep, 1] + xi * Delta[ep, 1] - c[wp, 1]
+            rho = np.sqrt(rx * rx + rz * rz)
+            ex, ez = rx / rho, rz / rho
+            kw = self.k_wheel[wp]
+            pen = self.radii[wp] - rho
+            kp = kw * pen
+            # G = df/dy = k (-e e^T + (pen/rho)(I - e e^T)) = k (pen/rho) I - k (1 + pen/rho) e e^T
+            iso = kw * pen / rho
+            an = kw + iso
+            pa, pb = 1.0 - xi, xi
+            V = np.empty((npair * ng, 16))
+            V[:, 0] = W * kp * ex                                   # W f
+            V[:, 1] = W * kp * ez
+            V[:, 2] = W * (iso - an * ex * ex)                       # W G (row-major 2x2)
+            V[:, 3] = W * (-an * ex * ez)
+            V[:, 4] = V[:, 3]
+            V[:, 5] = W * (iso - an * ez * ez)
+            V[:, 6:8] = V[:, 0:2] * pa[:, None]                      # W pa f
+            V[:, 8:12] = V[:, 2:6] * (pa * pa)[:, None]              # W pa pa G
+            V[:, 12:16] = V[:, 2:6] * (pa * pb)[:, None]             # W pa pb G
+            Vp = V.reshape(npair, ng, 16).sum(axis=1)                # per (element, wheel) pair
+            Fs = Vp[:, 0:2]
+            Fa = Vp[:, 6:8]
+            Fb = Fs - Fa
+            Gaa = Vp[:, 8:12]
+            Gab = Vp[:, 12:16]
+            # pb pb G = G - 2 pa G + pa pa G, and pa G = pa pa G + pa pb G
+            Gs = Vp[:, 2:6]
+            Ga = Gaa + Gab
+            Gb = Gs - Ga
+            Gbb = Gb - Gab
+            E = _element_sums(ei, np.concatenate([Fa, Fb, Gaa, Gab, Gbb], axis=1), n_el)
+            P[:-1] += E[:, 0:2]
+            P[1:] += E[:, 2:4]
+            D[:-1] += E[:, 4:8].reshape(-1, 2, 2)
+            U += E[:, 8:12].reshape(-1, 2, 2)
+            Lo += E[:, 8:12].reshape(-1, 2, 2)
+            D[1:] += E[:, 12:16].reshape(-1, 2, 2)
+            out["wheel"] = (ei, wi, Fa, Fb, Ga.reshape(-1, 2, 2), Gb.reshape(-1, 2, 2))
 
         # --- terrain contact
-        ground = None
-        if self.has_ground:
-            ground = self._ground(Y, Delta, ctx, shear, P, D, U, Lo, full,
-                                  (dPdd, dPdq_j, dPdqd_j) if full else None)
+        ground = self._ground(Y, Delta, ctx, shear, P, D, U, Lo) if self.has_ground else None
         out.update(P=P, D=D, U=U, Lo=Lo, ground=ground)
-        if full:
-            out.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY,
-                       dCdc=dCdc, dCdd=dCdd)
         return out
 
-    def _ground(self, Y, Delta, ctx: _Context, shear: ShearField, P, D, U, Lo, full, sens):
+    def _sensitivities(self, ev: dict, ctx: _Context) -> None:
+        """Add to ``ev`` the derivatives of the nodal and wheel forces with respect to the
+        element lengths d, the wheel centres c and, through the shear displacement, q
+        and qdot (all at fixed node positions)."""
+        d = ctx.d
+        n_el = d.size
+        m = n_el + 1
+        N = self.n_wheels
+        nq = 3 * N
+        dPdd = np.zeros((n_el, 2, 2))    # [e, node a/b, component]
+        dTdd = -ev["Tp"] * ev["lam"] / d
+        dPdd[:, 0, :] += dTdd[:, None] * ev["e"]
+        dPdd[:, 1, :] -= dTdd[:, None] * ev["e"]
+        w = self.track.mass_per_length * self.gravity
+        dPdd[:, :, 1] -= 0.5 * w
+        dPdc = np.zeros((m, 2, N, 2))
+        C = np.zeros((N, 2))
+        dCdY = np.zeros((N, 2, m, 2))
+        dCdc = np.zeros((N, 2, N, 2))
+        dCdd = np.zeros((N, 2, n_el))
+        wheel = ev.get("wheel")
+        if wheel is not None:
+            ei, wi, Fa, Fb, Ga, Gb = wheel
+            de = d[ei][:, None]
+            Fs = Fa + Fb
+            np.add.at(dPdd, (ei, 0), Fa / de)
+            np.add.at(dPdd, (ei, 1), Fb / de)
+            np.add.at(dPdc, (ei, slice(None), wi), -Ga)
+            np.add.at(dPdc, (ei + 1, slice(None), wi), -Gb)
+            np.add.at(C, wi, -Fs)
+            np.add.at(dCdY, (wi, slice(None), ei), -Ga)
+            np.add.at(dCdY, (wi, slice(None), ei + 1), -Gb)
+            np.add.at(dCdc, (wi, slice(None), wi), Ga + Gb)
+            np.add.at(dCdd, (wi, slice(None), ei), -Fs / de)
+        dPdq_j = np.zeros((m, 2, nq))
+        dPdqd_j = np.zeros((m, 2, nq))
+        g = ev["ground"]
+        if g is not None and g["points"] is not None:
+            pt = g["points"]
+            dPdd += pt["E"][:, 0:4].reshape(-1, 2, 2) / d[:, None, None]
+            ep, x = pt["ep"], pt["xi"]
+            co = ctx.coords
+            alpha = (1.0 - x) * co.a[ep] + x * co.a[ep + 1]
+            betac = (1.0 - x) * co.b[ep] + x * co.b[ep + 1]
+            dt, L = ctx.dt, ctx.L
+            dvt, ratio = pt["dvt"], pt["ratio"]
+            cL = pt["jslope"] * alpha + dt * dvt * (alpha / L - pt["s"] / L ** 2)
+            cS = pt["jslope"] * (1.0 + betac) + dt * dvt * betac / L
+            tt = pt["tt"]
+            wA = (dt * (1.0 - ratio))[:, None] * tt
+            wB = (dt * ratio)[:, None] * tt
+            dj_dq = (cL[:, None] * ctx.dL_dq[None, :] + cS[:, None] * ctx.dsigma_dq[None, :]
+                     + wA @ ctx.dvA_dq + wB @ ctx.dvB_dq)
+            Wfj = pt["W"][:, None] * pt["fj"]
+            na = (1.0 - x)[:, None] * Wfj
+            nb = x[:, None] * Wfj
+            ng = x.size
+            Vj = np.empty((ng, 4, nq))
+            Vj[:, 0:2] = na[:, :, None] * dj_dq[:, None, :]
+            Vj[:, 2:4] = nb[:, :, None] * dj_dq[:, None, :]
+            Ej = _element_sums(ep, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
+            dPdq_j[:-1] += Ej[:, 0:2]
+            dPdq_j[1:] += Ej[:, 2:4]
+            if dt:
+                dj_dqd = wA @ ctx.dvA_dqdot + wB @ ctx.dvB_dqdot
+                Vj[:, 0:2] = na[:, :, None] * dj_dqd[:, None, :]
+                Vj[:, 2:4] = nb[:, :, None] * dj_dqd[:, None, :]
+                Ej = _element_sums(ep, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
+                dPdqd_j[:-1] += Ej[:, 0:2]
+                dPdqd_j[1:] += Ej[:, 2:4]
+        ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
+
+    def _ground(self, Y, Delta, ctx: _Context, shear: ShearField, P, D, U, Lo):
         """Soil loads on the elements, integrated exactly over the loaded part of each piece."""
         d = ctx.d
         n_el = d.size
@@ -587,7 +647,7 @@ class TrackSegment:
 
         ng = si.size * _GAUSS_GROUND[0].size
         if ng + nk == 0:
-            return {"force": np.zeros(2), "samples": None}
+            return {"force": np.zeros(2), "samples": None, "points": None}
         gx, gw = _GAUSS_GROUND
         x1, x2 = lo_c[si, pj], hi_c[si, pj]
         half = 0.5 * (x2 - x1)
@@ -602,7 +662,7 @@ class TrackSegment:
             sink = np.concatenate([d0[sp] + kk[sp] * xi_g, sink_b, sink_b])
         else:
             ep, xi, sl, sink = ep_g, xi_g, slope[sp], d0[sp] + kk[sp] * xi_g
-        f, fd, fj, rows, samples = self._ground_points(Y, Delta, ctx, shear, ep, xi, sl, sink, full, ng)
+        f, fd, fj, pts = self._ground_points(Y, Delta, ctx, shear, ep, xi, sl, sink, ng)
         force = np.zeros(2)
         if ng:
             pa, pb = 1.0 - xi_g, xi_g
@@ -630,25 +690,7 @@ class TrackSegment:
             U += Gab
             Lo += Gab
             D[1:] += E[:, 12:16].reshape(-1, 2, 2)
-            if full:
-                dPdd, dPdq_j, dPdqd_j = sens
-                dPdd[:, 0] += E[:, 0:2] / d[:, None]
-                dPdd[:, 1] += E[:, 2:4] / d[:, None]
-                dj_dq, dj_dqd = rows
-                Wfj = W[:, None] * fj[:ng]
-                nq = dj_dq.shape[1]
-                Vj = np.empty((ng, 4, nq))
-                Vj[:, 0:2] = (pa[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :]
-                Vj[:, 2:4] = (pb[:, None] * Wfj)[:, :, None] * dj_dq[:, None, :]
-                Ej = _element_sums(ep_g, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
-                dPdq_j[:-1] += Ej[:, 0:2]
-                dPdq_j[1:] += Ej[:, 2:4]
-                if dj_dqd is not None:
-                    Vj[:, 0:2] = (pa[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :]
-                    Vj[:, 2:4] = (pb[:, None] * Wfj)[:, :, None] * dj_dqd[:, None, :]
-                    Ej = _element_sums(ep_g, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
-                    dPdqd_j[:-1] += Ej[:, 0:2]
-                    dPdqd_j[1:] += Ej[:, 2:4]
+            pts.update(W=W, E=E[:, 0:4])
         if nk:
             # d/dX of an integral whose limit xi_b = (x_b - X_a)/dX moves: the jump of the
             # integrand times d xi_b / dX (signs of dX fold into |dX|)
@@ -662,16 +704,19 @@ class TrackSegment:
             np.add.at(U, ek, ka[:, None, None] * col_b)
             np.add.at(Lo, ek, kb[:, None, None] * col_a)
             np.add.at(D, ek + 1, kb[:, None, None] * col_b)
-        if samples is not None:
-            samples.weight = W
-            samples.element = ep_g
-        return {"force": force, "samples": samples}
+        samples = None
+        if ng:
+            p_, tau_, j_ = pts.pop("p"), pts.pop("tau"), pts.pop("j")
+            samples = GroundSamples(x=Y[ep_g, 0] + xi_g * Delta[ep_g, 0], z=Y[ep_g, 1] + xi_g * Delta[ep_g, 1],
+                                    sinkage=sink[:ng], pressure=p_, shear=tau_, shear_displacement=j_,
+                                    weight=W, element=ep_g)
+        return {"force": force, "samples": samples, "points": pts if ng else None}
 
-    def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, full, ng):
+    def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, ng):
         """Soil load per unit length at points (element ep, local xi) and its derivatives.
 
-        The first ``ng`` points are quadrature points: only they get the shear
-        displacement sensitivities and the output samples.
+        The first ``ng`` points are quadrature points: their data needed later for the
+        shear-displacement sensitivities and the output samples are returned in ``pts``.
         """
         b = self.track.width
         inv = 1.0 / np.sqrt(1.0 + slope * slope)
@@ -692,34 +737,14 @@ class TrackSegment:
         fd = np.empty((ep.size, 2))
         fd[:, 0] = b * (-dp * sinv + td * inv)
         fd[:, 1] = b * (dp * inv + td * sinv)
-        fj = np.empty((ep.size, 2))
-        fj[:, 0] = b * tau_j * inv
-        fj[:, 1] = b * tau_j * sinv
-        rows = None
-        samples = None
-        if full and ng:
-            g = slice(0, ng)
-            e, x = ep[g], xi[g]
-            co = ctx.coords
-            alpha = (1.0 - x) * co.a[e] + x * co.a[e + 1]
-            betac = (1.0 - x) * co.b[e] + x * co.b[e + 1]
-            dt = ctx.dt
-            L = ctx.L
-            cL = jslope[g] * alpha + dt * dvt[g] * (alpha / L - s_g[g] / L ** 2)
-            cS = jslope[g] * (1.0 + betac) + dt * dvt[g] * betac / L
-            tt = np.empty((ng, 2))
-            tt[:, 0] = inv[g]
-            tt[:, 1] = sinv[g]
-            wA = (dt * (1.0 - ratio[g]))[:, None] * tt
-            wB = (dt * ratio[g])[:, None] * tt
-            dj_dq = (cL[:, None] * ctx.dL_dq[None, :] + cS[:, None] * ctx.dsigma_dq[None, :]
-                     + wA @ ctx.dvA_dq + wB @ ctx.dvB_dq)
-            dj_dqd = (wA @ ctx.dvA_dqdot + wB @ ctx.dvB_dqdot) if dt else None
-            rows = (dj_dq, dj_dqd)
-            samples = GroundSamples(x=Y[e, 0] + x * Delta[e, 0], z=Y[e, 1] + x * Delta[e, 1], sinkage=sink[g],
-                                    pressure=p[g], shear=tau[g], shear_displacement=j[g],
-                                    weight=np.zeros(0), element=e)
-        return f, fd, fj, rows, samples
+        g = slice(0, ng)
+        tt = np.empty((ng, 2))
+        tt[:, 0] = inv[g]
+        tt[:, 1] = sinv[g]
+        fj = (b * tau_j[g])[:, None] * tt
+        pts = {"ep": ep[g], "xi": xi[g], "s": s_g[g], "jslope": jslope[g], "dvt": dvt[g], "ratio": ratio[g],
+               "tt": tt, "fj": fj, "p": p[g], "tau": tau[g], "j": j[g]}
+        return f, fd, fj, pts
 
     # ------------------------------------------------------------------ linear algebra
     def _band_index(self, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -877,7 +902,7 @@ class TrackSegment:
         m = Y.shape[0]
         shear = cm.shear
         nfree = 2 * (m - 2)
-        ev = self._evaluate(Y, ctx, shear, full=(nfree == 0))
+        ev = self._evaluate(Y, ctx, shear)
         it = 0
         res = math.inf
         mu = 0.0
@@ -887,8 +912,6 @@ class TrackSegment:
             scale = self._force_scale(ev, ctx)
             res = float(np.max(np.abs(R))) / scale if R.size else 0.0
             if res <= max(self.tolerance, self._roundoff_floor(Y, ctx) / scale):
-                if not ev["full"]:
-                    ev = self._evaluate(Y, ctx, shear, full=True)
                 converged = True
                 break
             if it >= self.max_iterations:
@@ -914,7 +937,7 @@ class TrackSegment:
                     Yt[1:-1] += du.reshape(-1, 2)
                     step_small = float(np.max(np.abs(du))) < 1e-7 * ctx.L
                     try:
-                        evt = self._evaluate(Yt, ctx, shear, full=step_small and not mu)
+                        evt = self._evaluate(Yt, ctx, shear)
                         rt = float(np.linalg.norm(evt["P"][1:-1]))
                     except TrackSolveError:
                         rt = math.inf
@@ -933,11 +956,10 @@ class TrackSegment:
                    f"(X = {Y[worst, 0] if worst >= 0 else math.nan:.4f} m)")
             if self.on_failure == "raise":
                 raise TrackSolveError(msg, residual=res, iterations=it, worst_node=worst)
-            if not ev["full"]:
-                ev = self._evaluate(Y, ctx, shear, full=True)
         return self._finish(Y, ev, ctx, mesh, converged, it, res)
 
     def _finish(self, Y, ev, ctx: _Context, mesh, converged: bool, it: int, res: float) -> SegmentSolution:
+        self._sensitivities(ev, ctx)
         N = self.n_wheels
         nq = 3 * N
         m = Y.shape[0]
