@@ -588,7 +588,12 @@ class TrackSegment:
         ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
 
     def _ground(self, Y, Delta, ctx: _Context, shear: ShearField, P, D, U, Lo):
-        """Soil loads on the elements, integrated exactly over the loaded part of each piece."""
+        """Soil loads on the elements, integrated over the loaded part of each terrain piece.
+
+        Each element is split at terrain breakpoints and where the sinkage crosses 0 and
+        delta_0; every loaded part gets Gauss-Legendre points. The position derivatives
+        are those of this quadrature, including the motion of the part's end points.
+        """
         d = ctx.d
         n_el = d.size
         Xa, Za = Y[:-1, 0], Y[:-1, 1]
@@ -596,14 +601,14 @@ class TrackSegment:
         tx = self._tx[1:-1]
         pa_i = np.searchsorted(tx, Xa, side="right")
         pb_i = np.searchsorted(tx, Y[1:, 0], side="right")
-        kinked = pa_i != pb_i
+        kinked = (pa_i != pb_i) & (np.abs(dX) > 1e-12)
         if not kinked.any():
             el = np.arange(n_el)
             piece = pa_i
             xl = np.zeros(n_el)
             xr = np.ones(n_el)
+            bp_l = bp_r = None
         else:
-            kinked &= np.abs(dX) > 1e-12
             lo = np.where(kinked, np.minimum(pa_i, pb_i), pa_i)
             cnt = np.where(kinked, np.abs(pb_i - pa_i) + 1, 1)
             el = np.repeat(np.arange(n_el), cnt)
@@ -615,102 +620,106 @@ class TrackSegment:
             t2 = (self._tx[piece + 1] - Xa[el]) / safe
             xl = np.where(kk_el, np.maximum(np.minimum(t1, t2), 0.0), 0.0)
             xr = np.where(kk_el, np.minimum(np.maximum(t1, t2), 1.0), 1.0)
+            bp_l = kk_el & (xl > 0.0)          # the limit is a terrain breakpoint (moves with X)
+            bp_r = kk_el & (xr < 1.0)
         slope = self._tslope[piece]
         # sinkage is linear in xi on a piece: delta = d0 + xi * kk
         d0 = self._tinter[piece] + slope * Xa[el] - Za[el]
         kk = slope * dX[el] - dZ[el]
         levels = (0.0,) if self._onset is None else (0.0, self._onset)
-        cuts = np.empty((el.size, 2 + len(levels)))
+        nsub = el.size
+        ncut = 2 + len(levels)
+        cuts = np.empty((nsub, ncut))
         cuts[:, 0] = xl
         cuts[:, 1] = xr
-        safe_k = np.where(kk != 0.0, kk, 1.0)
-        for c, level in enumerate(levels):
-            xc = np.where(kk != 0.0, (level - d0) / safe_k, xl)
-            cuts[:, 2 + c] = np.minimum(np.maximum(xc, xl), xr)
-        cuts.sort(axis=1)
+        # d xi_cut / d(X_a, Z_a, X_b, Z_b) of every cut
+        sens = np.zeros((nsub, ncut, 4))
+        if bp_l is not None:
+            inv_dx = 1.0 / np.where(kinked, dX, 1.0)[el]
+            for c, (val, mask) in enumerate(((xl, bp_l), (xr, bp_r))):
+                sens[:, c, 0] = np.where(mask, (val - 1.0) * inv_dx, 0.0)
+                sens[:, c, 2] = np.where(mask, -val * inv_dx, 0.0)
+        nonflat = kk != 0.0
+        safe_k = np.where(nonflat, kk, 1.0)
+        for c, level in enumerate(levels, start=2):
+            xc = np.where(nonflat, (level - d0) / safe_k, -1.0)
+            inner = nonflat & (xc > xl) & (xc < xr)
+            cuts[:, c] = np.where(inner, xc, np.where(xc <= xl, xl, xr))
+            lev = np.empty((nsub, 4))
+            lev[:, 0] = -slope * (1.0 - xc) / safe_k
+            lev[:, 1] = (1.0 - xc) / safe_k
+            lev[:, 2] = -slope * xc / safe_k
+            lev[:, 3] = xc / safe_k
+            sens[:, c] = np.where(inner[:, None], lev, np.where((xc <= xl)[:, None], sens[:, 0], sens[:, 1]))
+        order = np.argsort(cuts, axis=1)
+        cuts = np.take_along_axis(cuts, order, axis=1)
+        sens = np.take_along_axis(sens, order[:, :, None], axis=1)
         lo_c, hi_c = cuts[:, :-1], cuts[:, 1:]
         keep = (hi_c > lo_c) & (d0[:, None] + kk[:, None] * (0.5 * (lo_c + hi_c)) > 0.0)
         si, pj = np.nonzero(keep)
-
-        # kinks of the terrain inside a loaded element: the integration limit moves with X
-        nk = 0
-        if kinked.any():
-            nbk = np.where(kinked, cnt - 1, 0)
-            ek = np.repeat(np.arange(n_el), nbk)
-            jl = lo[ek] + (np.arange(ek.size) - np.repeat(np.cumsum(nbk) - nbk, nbk))
-            xb = self._tx[jl + 1]                      # breakpoint between pieces jl and jl+1
-            xib = (xb - Xa[ek]) / dX[ek]
-            sink_b = self._tinter[jl] + self._tslope[jl] * xb - (Za[ek] + xib * dZ[ek])
-            on = sink_b > 0.0
-            ek, jl, xib, sink_b = ek[on], jl[on], xib[on], sink_b[on]
-            nk = ek.size
-
-        ng = si.size * _GAUSS_GROUND[0].size
-        if ng + nk == 0:
+        if si.size == 0:
             return {"force": np.zeros(2), "samples": None, "points": None}
         gx, gw = _GAUSS_GROUND
+        npg = gx.size
         x1, x2 = lo_c[si, pj], hi_c[si, pj]
-        half = 0.5 * (x2 - x1)
-        xi_g = ((x1 + half)[:, None] + half[:, None] * gx[None, :]).ravel()
-        W = ((half * d[el[si]])[:, None] * gw[None, :]).ravel()
-        sp = np.repeat(si, gx.size)
+        s_lo, s_hi = sens[si, pj], sens[si, pj + 1]
+        span = x2 - x1
+        tk = 0.5 * (1.0 + gx)
+        xi_g = (x1[:, None] + span[:, None] * tk[None, :]).ravel()
+        ep_part = el[si]
+        W = ((0.5 * span * d[ep_part])[:, None] * gw[None, :]).ravel()
+        sp = np.repeat(si, npg)
         ep_g = el[sp]
-        if nk:
-            ep = np.concatenate([ep_g, ek, ek])
-            xi = np.concatenate([xi_g, xib, xib])
-            sl = np.concatenate([slope[sp], self._tslope[jl], self._tslope[jl + 1]])
-            sink = np.concatenate([d0[sp] + kk[sp] * xi_g, sink_b, sink_b])
-        else:
-            ep, xi, sl, sink = ep_g, xi_g, slope[sp], d0[sp] + kk[sp] * xi_g
-        f, fd, fj, pts = self._ground_points(Y, Delta, ctx, shear, ep, xi, sl, sink, ng)
-        force = np.zeros(2)
-        if ng:
-            pa, pb = 1.0 - xi_g, xi_g
-            Wf = W[:, None] * f[:ng]
-            force = Wf.sum(axis=0)
-            # G = df/dy = fd (x) (slope, -1), per element by sorted segment sums
-            wg = W[:, None] * fd[:ng]
-            sg = sl[:ng]
-            V = np.empty((ng, 16))
-            V[:, 0:2] = pa[:, None] * Wf
-            V[:, 2:4] = pb[:, None] * Wf
-            G4 = np.empty((ng, 4))
-            G4[:, 0] = wg[:, 0] * sg
-            G4[:, 1] = -wg[:, 0]
-            G4[:, 2] = wg[:, 1] * sg
-            G4[:, 3] = -wg[:, 1]
-            V[:, 4:8] = (pa * pa)[:, None] * G4
-            V[:, 8:12] = (pa * pb)[:, None] * G4
-            V[:, 12:16] = (pb * pb)[:, None] * G4
-            E = _element_sums(ep_g, V, n_el)
-            P[:-1] += E[:, 0:2]
-            P[1:] += E[:, 2:4]
-            D[:-1] += E[:, 4:8].reshape(-1, 2, 2)
-            Gab = E[:, 8:12].reshape(-1, 2, 2)
-            U += Gab
-            Lo += Gab
-            D[1:] += E[:, 12:16].reshape(-1, 2, 2)
-            pts.update(W=W, E=E[:, 0:4])
-        if nk:
-            # d/dX of an integral whose limit xi_b = (x_b - X_a)/dX moves: the jump of the
-            # integrand times d xi_b / dX (signs of dX fold into |dX|)
-            jump = (f[ng:ng + nk] - f[ng + nk:]) * (d[ek] / np.abs(dX[ek]))[:, None]
-            ka, kb = 1.0 - xib, xib
-            col_a = np.zeros((nk, 2, 2))
-            col_b = np.zeros((nk, 2, 2))
-            col_a[:, :, 0] = (xib - 1.0)[:, None] * jump
-            col_b[:, :, 0] = (-xib)[:, None] * jump
-            np.add.at(D, ek, ka[:, None, None] * col_a)
-            np.add.at(U, ek, ka[:, None, None] * col_b)
-            np.add.at(Lo, ek, kb[:, None, None] * col_a)
-            np.add.at(D, ek + 1, kb[:, None, None] * col_b)
-        samples = None
-        if ng:
-            p_, tau_, j_ = pts.pop("p"), pts.pop("tau"), pts.pop("j")
-            samples = GroundSamples(x=Y[ep_g, 0] + xi_g * Delta[ep_g, 0], z=Y[ep_g, 1] + xi_g * Delta[ep_g, 1],
-                                    sinkage=sink[:ng], pressure=p_, shear=tau_, shear_displacement=j_,
-                                    weight=W, element=ep_g)
-        return {"force": force, "samples": samples, "points": pts if ng else None}
+        ng = xi_g.size
+        sink = d0[sp] + kk[sp] * xi_g
+        sl = slope[sp]
+        f, fd, fj, pts = self._ground_points(Y, Delta, ctx, shear, ep_g, xi_g, sl, sink, ng)
+        pa, pb = 1.0 - xi_g, xi_g
+        Wf = W[:, None] * f
+        force = Wf.sum(axis=0)
+        # df/dy at fixed xi = fd (x) (slope, -1)
+        wg = W[:, None] * fd
+        G4 = np.empty((ng, 4))
+        G4[:, 0] = wg[:, 0] * sl
+        G4[:, 1] = -wg[:, 0]
+        G4[:, 2] = wg[:, 1] * sl
+        G4[:, 3] = -wg[:, 1]
+        # motion of the part's end points: d/dxi of the nodal loads at the Gauss points
+        djdxi = d[ep_g] * (pts["jslope"] + ctx.dt * pts["dvt"] / ctx.L)
+        fxi = fd * kk[sp][:, None] + fj * djdxi[:, None]
+        node_f = np.empty((ng, 4))               # phi_n f for n = a, b
+        node_f[:, 0:2] = pa[:, None] * f
+        node_f[:, 2:4] = pb[:, None] * f
+        dnode = np.empty((ng, 4))                # d(phi_n f)/dxi
+        dnode[:, 0:2] = -f + pa[:, None] * fxi
+        dnode[:, 2:4] = f + pb[:, None] * fxi
+        Wr = W / np.repeat(span, npg)
+        t_all = np.tile(tk, si.size)
+        A = W[:, None] * dnode
+        Bv = Wr[:, None] * node_f
+        c_lo = (A * (1.0 - t_all)[:, None] - Bv).reshape(si.size, npg, 4).sum(axis=1)
+        c_hi = (A * t_all[:, None] + Bv).reshape(si.size, npg, 4).sum(axis=1)
+        Mend = (c_lo[:, :, None] * s_lo[:, None, :] + c_hi[:, :, None] * s_hi[:, None, :]).reshape(-1, 16)
+        V = np.empty((ng, 16))
+        V[:, 0:2] = pa[:, None] * Wf
+        V[:, 2:4] = pb[:, None] * Wf
+        V[:, 4:8] = (pa * pa)[:, None] * G4
+        V[:, 8:12] = (pa * pb)[:, None] * G4
+        V[:, 12:16] = (pb * pb)[:, None] * G4
+        E = _element_sums(ep_g, V, n_el)
+        Em = _element_sums(ep_part, Mend, n_el).reshape(n_el, 4, 4)   # rows (a x, a z, b x, b z)
+        P[:-1] += E[:, 0:2]
+        P[1:] += E[:, 2:4]
+        D[:-1] += E[:, 4:8].reshape(-1, 2, 2) + Em[:, 0:2, 0:2]
+        U += E[:, 8:12].reshape(-1, 2, 2) + Em[:, 0:2, 2:4]
+        Lo += E[:, 8:12].reshape(-1, 2, 2) + Em[:, 2:4, 0:2]
+        D[1:] += E[:, 12:16].reshape(-1, 2, 2) + Em[:, 2:4, 2:4]
+        pts.update(W=W, E=E[:, 0:4])
+        p_, tau_, j_ = pts.pop("p"), pts.pop("tau"), pts.pop("j")
+        samples = GroundSamples(x=Y[ep_g, 0] + xi_g * Delta[ep_g, 0], z=Y[ep_g, 1] + xi_g * Delta[ep_g, 1],
+                                sinkage=sink, pressure=p_, shear=tau_, shear_displacement=j_, weight=W,
+                                element=ep_g)
+        return {"force": force, "samples": samples, "points": pts}
 
     def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, ng):
         """Soil load per unit length at points (element ep, local xi) and its derivatives.

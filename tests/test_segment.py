@@ -116,9 +116,31 @@ def test_jacobian_and_damping_match_finite_differences(pitch, adaptive):
     J, Dm = fd_jacobians(seg, q, qd, 1e-3)
     scale = np.abs(sol.jacobian).max()
     # central differences with h = 1e-7 m are accurate to ~1e-6 of the largest entry
-    assert np.abs(sol.jacobian - J).max() < 2e-5 * scale
-    assert np.abs(sol.damping - Dm).max() < 2e-5 * max(np.abs(sol.damping).max(), 1.0)
+    # (measured 1.0e-6 for the Jacobian, 0.4e-6 .. 1.1e-6 for the damping matrix)
+    assert np.abs(sol.jacobian - J).max() < 5e-6 * scale
+    assert np.abs(sol.damping - Dm).max() < 5e-6 * max(np.abs(sol.damping).max(), 1.0)
     assert np.abs(sol.damping).max() > 1e3    # the shear increment v_slip dt does act
+
+
+def test_jacobian_is_that_of_the_quadrature_across_the_onset_blend(lete):
+    # a lightly loaded band: the sinkage runs through the 2 mm onset blend and back to
+    # zero along the elements, so the loaded parts' end points move with the nodes. The
+    # Jacobian must differentiate the quadrature including those end points (before this
+    # was done it was off by 1.5e-4, found in an Exudyn rig).
+    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27)
+    wheels = [twt.Wheel(RADIUS, 2e8), twt.Wheel(RADIUS, 2e8)]
+    q = np.array([[0.0, RADIUS - 0.015, 0.0], [1.5, RADIUS - 0.012, 0.0]])
+    seg = twt.TrackSegment(wheels, track, q, soil=lete, terrain=Terrain.flat(), elements=20, pretension=1e3)
+    qd = np.array([[0.5, -0.2, -1.8], [0.5, -0.1, -1.7]])
+    for _ in range(5):
+        q = q + qd * 1e-3
+        seg.commit(seg.solve(q, qd, 1e-3))
+    sol = seg.solve(q, qd, 1e-3)
+    g = sol.ground
+    assert g.sinkage.min() < 2e-3 < g.sinkage.max()
+    J, Dm = fd_jacobians(seg, q, qd, 1e-3, hv=1e-4)   # small damping entries: a larger velocity step
+    assert np.abs(sol.jacobian - J).max() < 2e-6 * np.abs(sol.jacobian).max()
+    assert np.abs(sol.damping - Dm).max() < 2e-6 * np.abs(sol.damping).max()
 
 
 def test_jacobian_includes_track_wrapping_a_wheel():
@@ -129,7 +151,7 @@ def test_jacobian_includes_track_wrapping_a_wheel():
     sol = seg.solve(q)
     assert np.abs(sol.wheel_contact_forces[1]).max() > 1e3   # the middle wheel is wrapped
     J, _ = fd_jacobians(seg, q, np.zeros_like(q), 0.0)
-    assert np.abs(sol.jacobian - J).max() < 2e-5 * np.abs(sol.jacobian).max()
+    assert np.abs(sol.jacobian - J).max() < 2e-6 * np.abs(sol.jacobian).max()   # measured 3e-8
 
 
 # ---------------------------------------------------------------- terramechanics
