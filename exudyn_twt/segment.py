@@ -818,6 +818,10 @@ class TrackSegment:
             chord = ctx.B - ctx.A
             lc = math.hypot(*chord)
             Y = self._hanging_guess(ctx, frac, chord, lc)
+            # nodes start on or above the terrain surface (a guess sunk into the soil meets
+            # large pressures before the track has any tension to resist them)
+            if self.has_ground:
+                Y[1:-1, 1] = np.maximum(Y[1:-1, 1], self.terrain.height(Y[1:-1, 0]))
             # nodes inside a wheel start on its rim
             for c, r in zip(ctx.centres, self.radii):
                 rel = Y - c

@@ -371,3 +371,16 @@ def test_free_span_tension_torques_and_jacobian():
     assert T1 < 4e4 - 5e3
     J, _ = fd_jacobians(span, q1, np.zeros_like(q1), 0.0)
     assert np.abs(span.solve(q1).jacobian - J).max() < 1e-6 * np.abs(J).max()
+
+
+def test_cold_start_of_an_untensioned_band_sunk_into_the_sand(lete):
+    # no history, no pretension, wheels 17 mm deep: found failing in an Exudyn rig when a
+    # fresh segment was solved at a settled state; the first guess now starts on the surface
+    track = twt.Track(EA=2e7, mass_per_length=50.0, width=0.635)
+    wheels = [twt.Wheel(RADIUS, 2e8), twt.Wheel(RADIUS, 2e8)]
+    q = np.array([[0.0019, 0.30058, -5.8e-4], [1.4981, 0.30057, -5.8e-4]])
+    seg = twt.TrackSegment(wheels, track, q, soil=lete, terrain=Terrain.flat(), elements=20)
+    sol = seg.solve(q)
+    assert sol.converged and sol.iterations < 30
+    assert np.allclose(sol.forces[:, :2].sum(axis=0), sol.ground_force + sol.weight_force,
+                       atol=1e-8 * np.abs(sol.forces).max())
