@@ -1,0 +1,551 @@
+"""Full-vehicle Exudyn model: hull, road arms, roadwheels, idler, sprocket, rollers, track loop.
+
+``build_vehicle_model(vehicle, course, soil)`` turns a validated vehicle description
+(:func:`exudyn_twt.vehicle.load_vehicle`), a terrain and a soil into an Exudyn
+``MainSystem`` (pitch plane, both sides lumped, X forward, Z up, phi CCW):
+
+- hull: ``NodeRigidBody2D`` + ``ObjectRigidBody2D`` at its CoM;
+- 7 road arms (rigid bodies, CoM at mid-length) on ``RevoluteJoint2D`` pivots on the
+  hull; 7 roadwheels on ``RevoluteJoint2D`` joints at the arm ends;
+- torsion bar + rotary damper + bump stops of each arm: one
+  ``CoordinateSpringDamper`` between the rotation coordinates of hull and arm with a
+  user spring function ``M = preload + k (arm_angle - theta) + stop(theta) + c dtheta``;
+- idler wheel on a carriage that slides along the adjuster direction on a
+  ``JointPrismatic2D`` (rotation locked); the adjuster is a ``ConnectorSpringDamper``
+  from a hull point 1 m behind the idler, compressed by its preload at rest;
+- sprocket and 2 support rollers on revolute joints on the hull;
+- the ground run: a 7-wheel :class:`~exudyn_twt.segment.TrackSegment` (rear to front)
+  and the five free :class:`~exudyn_twt.segment.TrackSpan` (front roadwheel -> idler ->
+  roller 1 -> roller 2 -> sprocket -> rear roadwheel), each registered with
+  :func:`exudyn_twt.exudyn.add_track_segment`; every piece gets the static tension of
+  the adjuster preload (``vehicle.static_track_tension()``) as pretension at the
+  initial configuration, so the loop starts closed and tensioned;
+- drive: the vehicle file's prescribed sprocket torque (a ``LoadTorqueVector`` on the
+  sprocket, clockwise for forward, with the reaction on the hull), or its PI speed
+  controller (torque from the hull speed, integral state updated at accepted steps).
+
+Initial static equilibrium ("settling phase")
+--------------------------------------------
+1. The wheel heights: :func:`exudyn_twt.statics.settle_wheels` on a copy of the ground
+   segment with each wheel carrying 1/7 of the weight the wheels transmit (all bodies
+   plus the free spans' track); the mean wheel-centre height sets the vertical
+   position of the vehicle, which is otherwise in its design configuration (arms at
+   their rest angle, bars at their preload).
+2. A damped settling phase of ``settle_time`` seconds (default 0.8 s) before t = 0:
+   no drive torque and a temporary hull-to-ground dashpot (X, Z, pitch; about
+   critical for bounce and pitch) take out the small remaining imbalance (span
+   pulls on the end wheels, unequal station loads). At the end of the phase the
+   dashpot is switched off (its damping set to 0). The run's clock starts there:
+   reported time ``t = t_exudyn - settle_time``; nothing before is recorded.
+
+One-way mode
+------------
+:func:`one_way` feeds prescribed wheel motion (a time table of X, Z, phi per wheel)
+into a segment alone (the paper's setup), solving and committing at every table step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+import exudyn as exu
+import exudyn.graphics as exu_graphics
+from exudyn.itemInterface import (
+    CoordinateSpringDamper, LoadMassProportional, LoadTorqueVector, MarkerBodyMass, MarkerBodyPosition,
+    MarkerBodyRigid, MarkerNodeCoordinate, NodeRigidBody2D, ObjectConnectorCartesianSpringDamper,
+    ObjectConnectorSpringDamper, ObjectGround, ObjectJointPrismatic2D, RevoluteJoint2D, RigidBody2D,
+    VObjectConnectorCartesianSpringDamper, VRigidBody2D,
+)
+
+from . import soils as _soils
+from .exudyn import add_track_segment
+from .segment import TrackSegment, TrackSpan
+from .statics import settle_wheels
+from .track import Track, Wheel
+from .vehicle import GRAVITY, SpeedController, Vehicle, load_vehicle
+
+__all__ = ["TRACK_VARIANTS", "VehicleModel", "build_vehicle_model", "simulation_settings", "one_way",
+           "OneWayResult", "make_track", "release_settling", "rolling_table"]
+
+TRACK_VARIANTS = ("adaptive", "band", "fixed", "stiff")
+"""Track models of the comparison study (paper Figs. 19-21)."""
+
+BAND_ELEMENTS = 150
+
+
+def make_track(vehicle: Vehicle, variant: str = "adaptive") -> tuple[Track, int, bool]:
+    """(Track, elements, adaptive) of a track variant for ``vehicle``.
+
+    adaptive: the vehicle file's pitch track, adaptive mesh; band: 150-element
+    continuous band; fixed: pitch track, fixed (non-adaptive) mesh; stiff: 10 x EA,
+    adaptive mesh.
+    """
+    tr = vehicle.track
+    if variant not in TRACK_VARIANTS:
+        raise ValueError(f"track variant must be one of {TRACK_VARIANTS}, got {variant!r}")
+    EA = tr.EA * (10.0 if variant == "stiff" else 1.0)
+    pitch = None if variant == "band" else tr.pitch
+    if tr.variant == "band" and variant == "adaptive":
+        pitch = None
+    track = Track(EA=EA, mass_per_length=tr.mass_per_length, width=tr.width, pitch=pitch)
+    elements = BAND_ELEMENTS if pitch is None else tr.elements
+    adaptive = variant in ("adaptive", "stiff")
+    return track, elements, adaptive
+
+
+@dataclass
+class VehicleModel:
+    """What :func:`build_vehicle_model` returns.
+
+    Attributes: ``SC``, ``mbs``; ``vehicle``; ``nodes`` (dict: ``hull``, ``arms``,
+    ``wheels`` (rear to front), ``idler``, ``carriage``, ``sprocket``, ``rollers``);
+    ``segment`` (handle of the ground segment), ``spans`` (list of (label, handle));
+    ``settle_time`` [s] (Exudyn time at which the run's t = 0 starts);
+    ``drive_torque`` (callable t_run -> current torque [N m], + forward).
+    """
+
+    SC: Any
+    mbs: Any
+    vehicle: Vehicle
+    nodes: dict
+    segment: Any
+    spans: list
+    settle_time: float
+    terrain: Any
+    soil: Any
+    track_variant: str
+    settle_damper: int
+    arm_objects: list
+    info: dict = field(default_factory=dict)
+    _torque: list = field(default_factory=lambda: [0.0])
+    _ctrl: dict = field(default_factory=dict)
+
+    # -------------------------------------------------------------- state
+    def node_state(self, n: int, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
+        """Absolute (X, Z, phi) and velocities of node ``n``."""
+        mbs = self.mbs
+        ref = np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), float)
+        q = np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates, configuration=configuration), float)
+        v = np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates_t, configuration=configuration),
+                       float)
+        return ref + q, v
+
+    def hull_state(self):
+        return self.node_state(self.nodes["hull"])
+
+    def wheel_states(self) -> np.ndarray:
+        """(7, 3) roadwheel states, rear to front."""
+        return np.array([self.node_state(n)[0] for n in self.nodes["wheels"]])
+
+    @property
+    def drive_torque(self) -> float:
+        """Sprocket torque of the latest evaluation [N m] (+ drives forward)."""
+        return float(self._torque[0])
+
+    def handles(self) -> list:
+        return [self.segment] + [h for _, h in self.spans]
+
+    def loop_tensions(self) -> tuple[float, float]:
+        """(min, max) tension over the ground segment and the free spans [N] (last commit)."""
+        lo, hi = math.inf, -math.inf
+        for h in self.handles():
+            s = h.last_solution
+            if s is None or np.size(s.tension) == 0:
+                continue
+            lo = min(lo, float(np.min(s.tension)))
+            hi = max(hi, float(np.max(s.tension)))
+        return lo, hi
+
+    def span_tensions(self) -> dict[str, float]:
+        """Mean tension of each free span [N] (last commit)."""
+        return {lab: float(np.mean(h.last_solution.tension)) for lab, h in self.spans
+                if h.last_solution is not None}
+
+    def element_stats(self) -> dict[str, float]:
+        """Super-element calls (solves) and the wall time inside them, over all pieces."""
+        seg = self.segment.stats
+        sp = [h.stats for _, h in self.spans]
+        return {"segment_solves": seg.solves, "segment_time": seg.solve_time,
+                "segment_force_calls": seg.force_calls, "segment_jacobian_calls": seg.jacobian_calls,
+                "span_solves": sum(s.solves for s in sp), "span_time": sum(s.solve_time for s in sp)}
+
+    def total_mass(self) -> float:
+        """Mass of all rigid bodies [kg] (the track is not a body)."""
+        return float(self.info["body_mass"])
+
+
+def _deg(a):
+    return math.radians(a)
+
+
+def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soil: Any = None, *,
+                        track_variant: str = "adaptive", settle_time: float = 0.8, x_start: float = 0.0,
+                        record_interval: float | None = None, settle_damping: float = 1.0,
+                        graphics: bool = False, post_step: Callable | None = None) -> VehicleModel:
+    """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or name (``"m1a1"``)
+    course : Terrain, course name or CSV path (default: ``"profile4_like"``)
+    soil : soil law or name (default: the vehicle file's soil)
+    track_variant : one of :data:`TRACK_VARIANTS`
+    settle_time : length of the damped settling phase before t = 0 [s]
+    x_start : hull CoM X at t = 0 [m] (the design frame is shifted by it)
+    record_interval : recorder interval of the track pieces (None: every step)
+    settle_damping : settling dashpot as a fraction of critical damping
+    graphics : draw the track pieces in Exudyn's renderer
+    post_step : user post-step function ``f(mbs, t) -> bool``, installed before the
+        track pieces (the adapter composes it after their commits)
+    """
+    from .courses import get_course
+
+    if isinstance(vehicle, str):
+        vehicle = load_vehicle(vehicle)
+    if course is None:
+        course = "profile4_like"
+    terrain = get_course(course) if isinstance(course, str) else course
+    if soil is None:
+        soil = vehicle.soil.law
+    elif isinstance(soil, str):
+        soil = _soils.get(soil)
+
+    v = vehicle
+    g = GRAVITY
+    track, elements, adaptive = make_track(v, track_variant)
+    T0 = float(v.static_track_tension())
+    stations = v.stations_rear_to_front          # segment order
+    rw = v.roadwheel
+    wheel = Wheel(rw.radius, rw.contact_stiffness)
+
+    # ---------------------------------------------------------------- masses
+    idler_carriage_mass = 0.25 * v.idler.mass
+    idler_wheel_mass = v.idler.mass - idler_carriage_mass
+    body_mass = (v.hull.mass + sum(a.arm_mass for a in stations) + len(stations) * rw.mass
+                 + v.idler.mass + v.sprocket.mass + sum(r.mass for r in v.support_rollers))
+
+    # ---------------------------------------------------------------- vertical placement
+    # design frame: hull CoM at the origin; shift by (x_start, dz) so the wheels sit in the soil
+    centres = np.array([a.wheel_centre for a in stations])
+    pieces, _ = v.track_loop()
+    span_len = 0.0
+    for p in pieces:
+        if not (p.frm.startswith("roadwheel") and p.to.startswith("roadwheel")):
+            span_len += p.length
+    transmitted = (body_mass + track.mass_per_length * span_len) * g
+    z_guess = float(terrain.height(np.array([x_start]))[0]) + rw.radius - 0.005
+    q_try = np.column_stack([centres[:, 0] + x_start, np.full(len(stations), z_guess), np.zeros(len(stations))])
+    probe = TrackSegment([wheel] * len(stations), track, q_try, soil=soil, terrain=terrain, elements=elements,
+                         adaptive=adaptive, pretension=T0, name="settle probe")
+    q_set, _ = settle_wheels(probe, q_try, np.full(len(stations), transmitted / len(stations)))
+    dz = float(np.mean(q_set[:, 1]) - np.mean(centres[:, 1]))
+    shift = np.array([x_start, dz])
+
+    def P(p):
+        return np.asarray(p, float) + shift
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    if post_step is not None:
+        mbs.SetPostStepUserFunction(post_step)
+    ground = mbs.AddObject(ObjectGround())
+
+    bodies = []
+
+    def rigid(pos, mass, inertia, gfx=None):
+        n = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[float(pos[0]), float(pos[1]), 0.0]))
+        vis = VRigidBody2D(graphicsData=gfx or [])
+        b = mbs.AddObject(RigidBody2D(nodeNumber=n, mass=float(mass), inertia=float(inertia), visualization=vis))
+        bodies.append(b)
+        return n, b
+
+    def circle_gfx(r, color):
+        return [exu_graphics.Circle([0, 0, 0], r, color=color), exu_graphics.Lines([[0, 0, 0], [r, 0, 0]], color=color)]
+
+    def revolute(b0, p0_local, b1, p1_local):
+        m0 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b0, localPosition=[p0_local[0], p0_local[1], 0.0]))
+        m1 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b1, localPosition=[p1_local[0], p1_local[1], 0.0]))
+        return mbs.AddObject(RevoluteJoint2D(markerNumbers=[m0, m1]))
+
+    hull_pos = P(v.hull.com)
+    hull_gfx = [exu_graphics.Quad([[-3.8, -0.55, 0], [3.8, -0.55, 0], [3.8, 0.6, 0], [-3.8, 0.6, 0]],
+                                  color=[0.5, 0.55, 0.4, 1.0])] if graphics else []
+    n_hull, b_hull = rigid(hull_pos, v.hull.mass, v.hull.pitch_inertia, hull_gfx)
+
+    def hull_local(p_global):
+        return (np.asarray(p_global) - hull_pos).tolist()
+
+    # ---------------------------------------------------------------- suspension
+    arm_nodes, wheel_nodes, arm_objects = [], [], []
+    m_hull_phi = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_hull, coordinate=2))
+    for arm in stations:
+        piv = P(arm.pivot)
+        wc = P(arm.wheel_centre)
+        com = 0.5 * (piv + wc)
+        na, ba = rigid(com, arm.arm_mass, arm.arm_inertia)
+        revolute(b_hull, hull_local(piv), ba, (piv - com).tolist())
+        nw, bw = rigid(wc, rw.mass, rw.inertia, circle_gfx(rw.radius, [0.2, 0.2, 0.2, 1]) if graphics else None)
+        revolute(ba, (wc - com).tolist(), bw, [0.0, 0.0])
+        # torsion bar + damper + stops on the relative rotation rel = phi_arm - phi_hull,
+        # theta = arm_angle + rel; torque on the arm (CCW) = M(theta) + stop - c rel_t.
+        # Exudyn's CoordinateSpringDamper applies -f to marker 1 (arm): f = -(torque on arm).
+        m_arm_phi = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=na, coordinate=2))
+        uf = _bar_function(arm)
+        oc = mbs.AddObject(CoordinateSpringDamper(markerNumbers=[m_hull_phi, m_arm_phi], stiffness=arm.torsion_rate,
+                                                  damping=arm.damper_rate, offset=0.0,
+                                                  springForceUserFunction=uf))
+        arm_nodes.append(na)
+        wheel_nodes.append(nw)
+        arm_objects.append(oc)
+
+    # ---------------------------------------------------------------- idler on its adjuster
+    ipos = P(v.idler.position)
+    ten = v.idler.tensioner
+    u = ten.direction
+    n_car, b_car = rigid(ipos, idler_carriage_mass, 0.1 * v.idler.inertia)
+    m_h = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_hull, localPosition=hull_local(ipos) + [0.0]))
+    m_c = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_car, localPosition=[0.0, 0.0, 0.0]))
+    mbs.AddObject(ObjectJointPrismatic2D(markerNumbers=[m_h, m_c], axisMarker0=[u[0], u[1], 0.0],
+                                         normalMarker1=[-u[1], u[0], 0.0], constrainRotation=True))
+    L_adj = 1.0
+    m_back = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b_hull, localPosition=hull_local(ipos - L_adj * u) + [0.0]))
+    # f = k (L - L0) + d L_t + force; f > 0 pulls the markers together: force = -preload pushes
+    mbs.AddObject(ObjectConnectorSpringDamper(markerNumbers=[m_back, m_c], referenceLength=L_adj,
+                                              stiffness=ten.stiffness, damping=ten.damping, force=-ten.preload))
+    n_idl, b_idl = rigid(ipos, idler_wheel_mass, v.idler.inertia,
+                         circle_gfx(v.idler.radius, [0.3, 0.3, 0.3, 1]) if graphics else None)
+    revolute(b_car, [0.0, 0.0], b_idl, [0.0, 0.0])
+
+    # ---------------------------------------------------------------- sprocket and rollers
+    spos = P(v.sprocket.position)
+    n_spr, b_spr = rigid(spos, v.sprocket.mass, v.sprocket.inertia,
+                         circle_gfx(v.sprocket.radius, [0.4, 0.2, 0.2, 1]) if graphics else None)
+    revolute(b_hull, hull_local(spos), b_spr, [0.0, 0.0])
+    roller_nodes = []
+    for r in v.support_rollers:
+        rp = P(r.position)
+        nr, br = rigid(rp, r.mass, r.inertia, circle_gfx(r.radius, [0.3, 0.3, 0.3, 1]) if graphics else None)
+        revolute(b_hull, hull_local(rp), br, [0.0, 0.0])
+        roller_nodes.append(nr)
+
+    # ---------------------------------------------------------------- gravity
+    for b in bodies:
+        mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=b))
+        mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[0.0, -g, 0.0]))
+
+    # ---------------------------------------------------------------- settling dashpot
+    kz = sum(a.vertical_stiffness for a in stations)
+    kt = sum(a.vertical_stiffness * (a.wheel_centre[0] - v.hull.com[0]) ** 2 for a in stations)
+    c_z = settle_damping * 2.0 * math.sqrt(kz * body_mass)
+    c_t = settle_damping * 2.0 * math.sqrt(kt * v.hull.pitch_inertia)
+    c_x = c_z
+    m_g = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[float(hull_pos[0]), float(hull_pos[1]), 0.0]))
+    m_hr = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
+    # rotational part via a coordinate dashpot on the pitch coordinate
+    m_gc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=[float(hull_pos[0]), float(hull_pos[1]), 0.0]))
+    m_hc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
+    settle_obj = mbs.AddObject(ObjectConnectorCartesianSpringDamper(
+        markerNumbers=[m_gc, m_hc], stiffness=[0.0, 0.0, 0.0], damping=[c_x, c_z, 0.0],
+        visualization=VObjectConnectorCartesianSpringDamper(show=False)))
+    n_gnd = mbs.AddNode(exu.itemInterface.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    m_gphi = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_gnd, coordinate=0))
+    settle_rot = mbs.AddObject(CoordinateSpringDamper(markerNumbers=[m_gphi, m_hull_phi], stiffness=0.0,
+                                                      damping=c_t))
+    del m_g, m_hr
+
+    # ---------------------------------------------------------------- drive
+    torque_state = [0.0]
+    ctrl = {"integral": 0.0, "t_last": None}
+    drive = v.drive
+    model_ref: dict = {}
+
+    def drive_torque(mbs_, t):
+        tr = t - settle_time
+        if tr <= 0.0:
+            T = 0.0
+        elif isinstance(drive, SpeedController):
+            vx = float(mbs_.GetNodeOutput(n_hull, exu.OutputVariableType.Velocity)[0])
+            e = drive.target_speed(tr) - vx
+            T = drive.kp * e + drive.ki * ctrl["integral"]
+            T = max(-drive.torque_limit, min(drive.torque_limit, T))
+        else:
+            T = float(drive.torque_at(tr))
+        torque_state[0] = T
+        return T
+
+    def spr_load(mbs_, t, load):
+        return [0.0, 0.0, -drive_torque(mbs_, t)]      # clockwise drives forward
+
+    def hull_load(mbs_, t, load):
+        return [0.0, 0.0, torque_state[0]]             # reaction
+
+    m_spr = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_spr, localPosition=[0.0, 0.0, 0.0]))
+    m_hull = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
+    mbs.AddLoad(LoadTorqueVector(markerNumber=m_spr, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=spr_load))
+    mbs.AddLoad(LoadTorqueVector(markerNumber=m_hull, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=hull_load))
+
+    # ---------------------------------------------------------------- track loop
+    def ref_state(n):
+        return np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), float)
+
+    q_seg = np.array([ref_state(n) for n in wheel_nodes])
+    seg = TrackSegment([wheel] * len(stations), track, q_seg, soil=soil, terrain=terrain, elements=elements,
+                       adaptive=adaptive, pretension=T0, gravity=g, name="ground segment")
+    h_seg = add_track_segment(mbs, seg, wheel_nodes, record_interval=record_interval, name="groundSegment",
+                              graphics=graphics)
+    chain = [("roadwheel front", wheel_nodes[-1], wheel), ("idler", n_idl, Wheel(v.idler.radius, rw.contact_stiffness))]
+    for i, (r, nr) in enumerate(zip(v.support_rollers, roller_nodes)):
+        chain.append((f"roller {i + 1}", nr, Wheel(r.radius, rw.contact_stiffness)))
+    chain.append(("sprocket", n_spr, Wheel(v.sprocket.radius, rw.contact_stiffness)))
+    chain.append(("roadwheel rear", wheel_nodes[0], wheel))
+    spans = []
+    for (la, na_, wa), (lb, nb_, wb) in zip(chain[:-1], chain[1:]):
+        qr = np.array([ref_state(na_), ref_state(nb_)])
+        sp = TrackSpan(wa, wb, track, qr, pretension=T0, gravity=g, name=f"span {la} -> {lb}")
+        label = f"{la}->{lb}"
+        h = add_track_segment(mbs, sp, [na_, nb_], record_interval=record_interval,
+                              name="span_" + label.replace(" ", "_").replace("->", "_to_"), graphics=graphics)
+        spans.append((label, h))
+
+    mbs.Assemble()
+    model = VehicleModel(SC=SC, mbs=mbs, vehicle=v,
+                         nodes={"hull": n_hull, "arms": arm_nodes, "wheels": wheel_nodes, "idler": n_idl,
+                                "carriage": n_car, "sprocket": n_spr, "rollers": roller_nodes},
+                         segment=h_seg, spans=spans, settle_time=float(settle_time), terrain=terrain, soil=soil,
+                         track_variant=track_variant, settle_damper=settle_obj, arm_objects=arm_objects,
+                         info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
+                               "settle_rot": settle_rot, "span_length": span_len,
+                               "transmitted_weight": transmitted, "elements": elements, "adaptive": adaptive,
+                               "track": track})
+    model._torque = torque_state
+    model._ctrl = ctrl
+    model_ref["m"] = model
+    return model
+
+
+def _bar_function(arm) -> Callable:
+    """Spring user function of a station: torsion bar, damper and bump stops.
+
+    ``rel`` = phi_arm - phi_hull, theta = arm_angle + rel (below horizontal); the torque
+    pushing the wheel down (CCW on the arm) is ``M = preload + k (arm_angle - theta)
+    + stop(theta) - c rel_t``; Exudyn applies ``-f`` on the arm's coordinate, so
+    ``f = -M``.
+    """
+    th0 = arm.arm_angle
+    P0, k, c = arm.torsion_preload, arm.torsion_rate, arm.damper_rate
+    jn, rb, ks = arm.jounce_stop, arm.rebound_stop, arm.stop_stiffness
+
+    def f(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        th = th0 + displacement
+        M = P0 - k * displacement - c * velocity
+        if th < jn:
+            M += ks * (jn - th)
+        elif th > rb:
+            M -= ks * (th - rb)
+        return -M
+
+    return f
+
+
+def release_settling(model: VehicleModel) -> None:
+    """Switch the settling dashpot off (called at t = settle_time)."""
+    mbs = model.mbs
+    mbs.SetObjectParameter(model.settle_damper, "damping", [0.0, 0.0, 0.0])
+    mbs.SetObjectParameter(model.info["settle_rot"], "damping", 0.0)
+
+
+def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius: float = 0.8,
+                        verbose: int = 0) -> Any:
+    """Fixed-step GeneralizedAlpha settings with numerical damping (spectral radius)."""
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.endTime = float(end_time)
+    ss.timeIntegration.numberOfSteps = max(1, int(round(end_time / step)))
+    ss.timeIntegration.adaptiveStep = False
+    ss.timeIntegration.newton.useModifiedNewton = False
+    ss.timeIntegration.newton.relativeTolerance = 1e-8
+    ss.timeIntegration.newton.absoluteTolerance = 1e-4
+    ss.timeIntegration.newton.maxIterations = 12
+    ss.timeIntegration.generalizedAlpha.spectralRadius = float(spectral_radius)
+    ss.timeIntegration.verboseMode = verbose
+    ss.solution.file.write = False
+    return ss
+
+
+# ---------------------------------------------------------------------------
+# one-way mode (the paper's setup): prescribed wheel motion into a segment alone
+# ---------------------------------------------------------------------------
+
+@dataclass
+class OneWayResult:
+    """Outputs of :func:`one_way` at each table time (arrays, one row per time)."""
+
+    time: np.ndarray          # (n,)
+    forces: np.ndarray        # (n, N, 3)
+    tension_min: np.ndarray   # (n,)
+    tension_max: np.ndarray   # (n,)
+    max_sinkage: np.ndarray   # (n,)
+    ground_x: list            # per time: arrays of the ground samples
+    ground_pressure: list
+    solutions: list | None = None
+
+
+def one_way(segment: TrackSegment, time: Sequence[float], q_table: Any, *, qdot_table: Any = None,
+            keep_solutions: bool = False, callback: Callable | None = None) -> OneWayResult:
+    """Drive ``segment`` with prescribed wheel motion (one-way coupling, paper Sec. 4.2).
+
+    Parameters
+    ----------
+    segment : TrackSegment (fresh: its committed state is the start)
+    time : (n,) increasing times [s]
+    q_table : (n, N, 3) wheel states X, Z, phi per wheel at those times
+    qdot_table : (n, N, 3) velocities; default: finite differences of q_table
+        (np.gradient)
+    callback : called as ``callback(i, t, q, sol)`` after each commit
+
+    The first row is solved with dt = 0; every later row with dt = t_i - t_{i-1} and
+    committed, as the Exudyn adapter does at accepted steps.
+    """
+    t = np.asarray(time, float)
+    q = np.asarray(q_table, float)
+    if q.ndim != 3 or q.shape[0] != t.size or q.shape[2] != 3:
+        raise ValueError(f"q_table must have shape (n, N, 3) with n = len(time) = {t.size}, got {q.shape}")
+    if qdot_table is None:
+        qd = np.gradient(q, t, axis=0) if t.size > 1 else np.zeros_like(q)
+    else:
+        qd = np.asarray(qdot_table, float)
+    n = t.size
+    N = q.shape[1]
+    F = np.zeros((n, N, 3))
+    tmin, tmax, smax = np.zeros(n), np.zeros(n), np.zeros(n)
+    gx, gp, sols = [], [], []
+    for i in range(n):
+        dt = 0.0 if i == 0 else float(t[i] - t[i - 1])
+        sol = segment.solve(q[i], qd[i], dt)
+        segment.commit(sol)
+        F[i] = sol.forces
+        tmin[i], tmax[i] = float(np.min(sol.tension)), float(np.max(sol.tension))
+        smax[i] = float(np.max(sol.ground.sinkage)) if sol.ground.sinkage.size else 0.0
+        gx.append(sol.ground.x.copy())
+        gp.append(sol.ground.pressure.copy())
+        if keep_solutions:
+            sols.append(sol)
+        if callback is not None:
+            callback(i, float(t[i]), q[i], sol)
+    return OneWayResult(t, F, tmin, tmax, smax, gx, gp, sols if keep_solutions else None)
+
+
+def rolling_table(q0: np.ndarray, radius: float, speed: float, duration: float, dt: float,
+                  accel: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Time table of wheels rolling forward without slip at speed ``speed + accel t``.
+
+    X = X0 + s(t), Z = Z0, phi = -s(t) / radius (forward rolling = phi decreasing).
+    """
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    s = speed * t + 0.5 * accel * t * t
+    q = np.repeat(np.asarray(q0, float)[None], t.size, axis=0)
+    q[:, :, 0] += s[:, None]
+    q[:, :, 2] -= s[:, None] / radius
+    return t, q
