@@ -19,6 +19,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import lapack
 
+from . import _kernels
 from .geometry import _ROT90, lower_tangent, wrap_angle
 from .mesh import NodeCoordinates, PinMesh, ShearField, UniformMesh
 from .track import Track, Wheel
@@ -160,23 +161,6 @@ class _TrialState:
     du_dqdot: np.ndarray | None = None
 
 
-def _tension_law(lam: np.ndarray, EA: float, eps: float, width: float) -> tuple[np.ndarray, np.ndarray]:
-    """Tension T(lambda) [N] and dT/dlambda [N]; tension-only with a C1 compression blend."""
-    e = lam - 1.0
-    T = EA * e
-    Tp = np.full_like(lam, EA)
-    comp = e < 0.0
-    if comp.any():
-        ec = e[comp]
-        blend = ec > -width
-        Tc = np.where(blend, EA * (ec + (1.0 - eps) * ec * ec / (2.0 * width)),
-                      EA * (eps * (ec + width) - width * (1.0 + eps) / 2.0))
-        Tpc = np.where(blend, EA * (1.0 + (1.0 - eps) * ec / width), eps * EA)
-        T[comp] = Tc
-        Tp[comp] = Tpc
-    return T, Tp
-
-
 def _element_sums(index: np.ndarray, values: np.ndarray, n_el: int) -> np.ndarray:
     """Sum rows of ``values`` that share an element ``index`` (sorted ascending)."""
     out = np.zeros((n_el, values.shape[1]))
@@ -277,6 +261,7 @@ class TrackSegment:
             self._tinter = np.asarray(terrain.piece_intercept, float)
             onset = getattr(soil, "onset_sinkage", None)
             self._onset = float(onset) if onset else None
+            self._levels = np.array([0.0] if self._onset is None else [0.0, self._onset])
         for nm, val in (("gravity", gravity), ("pretension", pretension)):
             if not math.isfinite(float(val)):
                 raise ValueError(f"{nm} must be finite, got {val!r}")
@@ -408,110 +393,20 @@ class TrackSegment:
         evaluating again.
         """
         tr = self.track
-        m = Y.shape[0]
-        n_el = m - 1
-        d = ctx.d
-        P = np.zeros((m, 2))
-        D = np.zeros((m, 2, 2))
-        U = np.zeros((n_el, 2, 2))
-        Lo = np.zeros((n_el, 2, 2))
-        out: dict[str, Any] = {}
-
-        # --- internal pulls (tension-only string)
-        Delta = Y[1:] - Y[:-1]
-        ln = np.sqrt(np.einsum("ij,ij->i", Delta, Delta))
-        if np.any(ln <= 0.0):
-            raise TrackSolveError(f"{self.name}: two track nodes coincide (element of zero length)")
-        e = Delta / ln[:, None]
-        lam = ln / d
-        T, Tp = _tension_law(lam, tr.EA, tr.compression_ratio, tr.compression_transition)
-        pull = T[:, None] * e
-        P[:-1] += pull
-        P[1:] -= pull
-        ee = e[:, :, None] * e[:, None, :]
-        ke = (Tp / d)[:, None, None] * ee + (T / ln)[:, None, None] * (np.eye(2) - ee)
-        D[:-1] -= ke
-        D[1:] -= ke
-        U += ke
-        Lo += ke
-        out.update(T=T, Tp=Tp, lam=lam, e=e)
-        if T.min() < 0.0:
+        (P, D, U, Lo, T, Tp, lam, unit, kneg, any_negative, pe, pw, Fa, Fb, Ga, Gb, status) = \
+            _kernels.string_and_wheels(Y, ctx.d, tr.EA, tr.compression_ratio, tr.compression_transition,
+                                       tr.mass_per_length * self.gravity, ctx.centres, self.radii,
+                                       self.k_wheel, *_GAUSS_WHEEL)
+        if status:
+            raise TrackSolveError(f"{self.name}: nodes {status - 1} and {status} coincide (element of zero length)")
+        out: dict[str, Any] = {"T": T, "Tp": Tp, "lam": lam, "e": unit}
+        if any_negative:
             # Newton uses a tangent without the negative geometric stiffness of compressed
             # (slack) elements; the condensed Jacobian uses the exact one
-            out["kneg"] = (np.minimum(T, 0.0) / ln)[:, None, None] * (np.eye(2) - ee)
-
-        # --- self weight
-        w = tr.mass_per_length * self.gravity
-        if w:
-            P[:-1, 1] -= 0.5 * w * d
-            P[1:, 1] -= 0.5 * w * d
-
-        # --- roadwheel contact (radial penalty, exact partial-contact integration)
-        c = ctx.centres
-        rel = Y[:-1, None, :] - c[None, :, :]                      # (n_el, N, 2)
-        bq = 2.0 * (rel[:, :, 0] * Delta[:, 0, None] + rel[:, :, 1] * Delta[:, 1, None])
-        cq = rel[:, :, 0] ** 2 + rel[:, :, 1] ** 2 - self._r2
-        aq = (ln * ln)[:, None]
-        disc = bq * bq - 4.0 * aq * cq
-        ei, wi = np.nonzero(disc > 0.0)
-        if ei.size:
-            sq = np.sqrt(disc[ei, wi])
-            a2 = 2.0 * aq[ei, 0]
-            x1 = np.maximum((-bq[ei, wi] - sq) / a2, 0.0)
-            x2 = np.minimum((-bq[ei, wi] + sq) / a2, 1.0)
-            ok = x2 > x1
-            ei, wi, x1, x2 = ei[ok], wi[ok], x1[ok], x2[ok]
-        if ei.size:
-            gx, gw = _GAUSS_WHEEL
-            npair, ng = ei.size, gx.size
-            half = 0.5 * (x2 - x1)
-            xi = ((x1 + half)[:, None] + half[:, None] * gx[None, :]).ravel()
-            W = ((half * d[ei])[:, None] * gw[None, :]).ravel()
-            ep = np.repeat(ei, ng)
-            wp = np.repeat(wi, ng)
-            rx = Y[ep, 0] + xi * Delta[ep, 0] - c[wp, 0]
-            rz = Y[ep, 1] + xi * Delta[ep, 1] - c[wp, 1]
-            rho = np.sqrt(rx * rx + rz * rz)
-            ex, ez = rx / rho, rz / rho
-            kw = self.k_wheel[wp]
-            pen = self.radii[wp] - rho
-            kp = kw * pen
-            # G = df/dy = k (-e e^T + (pen/rho)(I - e e^T)) = k (pen/rho) I - k (1 + pen/rho) e e^T
-            iso = kw * pen / rho
-            an = kw + iso
-            pa, pb = 1.0 - xi, xi
-            V = np.empty((npair * ng, 16))
-            V[:, 0] = W * kp * ex                                   # W f
-            V[:, 1] = W * kp * ez
-            V[:, 2] = W * (iso - an * ex * ex)                       # W G (row-major 2x2)
-            V[:, 3] = W * (-an * ex * ez)
-            V[:, 4] = V[:, 3]
-            V[:, 5] = W * (iso - an * ez * ez)
-            V[:, 6:8] = V[:, 0:2] * pa[:, None]                      # W pa f
-            V[:, 8:12] = V[:, 2:6] * (pa * pa)[:, None]              # W pa pa G
-            V[:, 12:16] = V[:, 2:6] * (pa * pb)[:, None]             # W pa pb G
-            Vp = V.reshape(npair, ng, 16).sum(axis=1)                # per (element, wheel) pair
-            Fs = Vp[:, 0:2]
-            Fa = Vp[:, 6:8]
-            Fb = Fs - Fa
-            Gaa = Vp[:, 8:12]
-            Gab = Vp[:, 12:16]
-            # pb pb G = G - 2 pa G + pa pa G, and pa G = pa pa G + pa pb G
-            Gs = Vp[:, 2:6]
-            Ga = Gaa + Gab
-            Gb = Gs - Ga
-            Gbb = Gb - Gab
-            E = _element_sums(ei, np.concatenate([Fa, Fb, Gaa, Gab, Gbb], axis=1), n_el)
-            P[:-1] += E[:, 0:2]
-            P[1:] += E[:, 2:4]
-            D[:-1] += E[:, 4:8].reshape(-1, 2, 2)
-            U += E[:, 8:12].reshape(-1, 2, 2)
-            Lo += E[:, 8:12].reshape(-1, 2, 2)
-            D[1:] += E[:, 12:16].reshape(-1, 2, 2)
-            out["wheel"] = (ei, wi, Fa, Fb, Ga.reshape(-1, 2, 2), Gb.reshape(-1, 2, 2))
-
-        # --- terrain contact
-        ground = self._ground(Y, Delta, ctx, shear, P, D, U, Lo) if self.has_ground else None
+            out["kneg"] = kneg
+        if pe.size:
+            out["wheel"] = (pe, pw, Fa, Fb, Ga, Gb)
+        ground = self._ground(Y, ctx, shear, P, D, U, Lo) if self.has_ground else None
         out.update(P=P, D=D, U=U, Lo=Lo, ground=ground)
         return out
 
@@ -587,146 +482,32 @@ class TrackSegment:
                 dPdqd_j[1:] += Ej[:, 2:4]
         ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
 
-    def _ground(self, Y, Delta, ctx: _Context, shear: ShearField, P, D, U, Lo):
+    def _ground(self, Y, ctx: _Context, shear: ShearField, P, D, U, Lo):
         """Soil loads on the elements, integrated over the loaded part of each terrain piece.
 
         Each element is split at terrain breakpoints and where the sinkage crosses 0 and
         delta_0; every loaded part gets Gauss-Legendre points. The position derivatives
         are those of this quadrature, including the motion of the part's end points.
         """
-        d = ctx.d
-        n_el = d.size
-        Xa, Za = Y[:-1, 0], Y[:-1, 1]
-        dX, dZ = Delta[:, 0], Delta[:, 1]
-        tx = self._tx[1:-1]
-        pa_i = np.searchsorted(tx, Xa, side="right")
-        pb_i = np.searchsorted(tx, Y[1:, 0], side="right")
-        kinked = (pa_i != pb_i) & (np.abs(dX) > 1e-12)
-        if not kinked.any():
-            el = np.arange(n_el)
-            piece = pa_i
-            xl = np.zeros(n_el)
-            xr = np.ones(n_el)
-            bp_l = bp_r = None
-        else:
-            lo = np.where(kinked, np.minimum(pa_i, pb_i), pa_i)
-            cnt = np.where(kinked, np.abs(pb_i - pa_i) + 1, 1)
-            el = np.repeat(np.arange(n_el), cnt)
-            first = np.repeat(np.cumsum(cnt) - cnt, cnt)
-            piece = lo[el] + (np.arange(el.size) - first)
-            kk_el = kinked[el]
-            safe = np.where(kk_el, dX[el], 1.0)
-            t1 = (self._tx[piece] - Xa[el]) / safe
-            t2 = (self._tx[piece + 1] - Xa[el]) / safe
-            xl = np.where(kk_el, np.maximum(np.minimum(t1, t2), 0.0), 0.0)
-            xr = np.where(kk_el, np.minimum(np.maximum(t1, t2), 1.0), 1.0)
-            bp_l = kk_el & (xl > 0.0)          # the limit is a terrain breakpoint (moves with X)
-            bp_r = kk_el & (xr < 1.0)
-        slope = self._tslope[piece]
-        # sinkage is linear in xi on a piece: delta = d0 + xi * kk
-        d0 = self._tinter[piece] + slope * Xa[el] - Za[el]
-        kk = slope * dX[el] - dZ[el]
-        levels = (0.0,) if self._onset is None else (0.0, self._onset)
-        nsub = el.size
-        ncut = 2 + len(levels)
-        cuts = np.empty((nsub, ncut))
-        cuts[:, 0] = xl
-        cuts[:, 1] = xr
-        # d xi_cut / d(X_a, Z_a, X_b, Z_b) of every cut
-        sens = np.zeros((nsub, ncut, 4))
-        if bp_l is not None:
-            inv_dx = 1.0 / np.where(kinked, dX, 1.0)[el]
-            for c, (val, mask) in enumerate(((xl, bp_l), (xr, bp_r))):
-                sens[:, c, 0] = np.where(mask, (val - 1.0) * inv_dx, 0.0)
-                sens[:, c, 2] = np.where(mask, -val * inv_dx, 0.0)
-        nonflat = kk != 0.0
-        safe_k = np.where(nonflat, kk, 1.0)
-        for c, level in enumerate(levels, start=2):
-            xc = np.where(nonflat, (level - d0) / safe_k, -1.0)
-            inner = nonflat & (xc > xl) & (xc < xr)
-            cuts[:, c] = np.where(inner, xc, np.where(xc <= xl, xl, xr))
-            lev = np.empty((nsub, 4))
-            lev[:, 0] = -slope * (1.0 - xc) / safe_k
-            lev[:, 1] = (1.0 - xc) / safe_k
-            lev[:, 2] = -slope * xc / safe_k
-            lev[:, 3] = xc / safe_k
-            sens[:, c] = np.where(inner[:, None], lev, np.where((xc <= xl)[:, None], sens[:, 0], sens[:, 1]))
-        order = np.argsort(cuts, axis=1)
-        cuts = np.take_along_axis(cuts, order, axis=1)
-        sens = np.take_along_axis(sens, order[:, :, None], axis=1)
-        lo_c, hi_c = cuts[:, :-1], cuts[:, 1:]
-        keep = (hi_c > lo_c) & (d0[:, None] + kk[:, None] * (0.5 * (lo_c + hi_c)) > 0.0)
-        si, pj = np.nonzero(keep)
-        if si.size == 0:
+        (ep, xi, W, slope, sink, dsink, tpos, pid, part_e, part_span, part_slo, part_shi) = \
+            _kernels.ground_parts(Y, ctx.d, self._tx, self._tslope, self._tinter, self._levels, *_GAUSS_GROUND)
+        if ep.size == 0:
             return {"force": np.zeros(2), "samples": None, "points": None}
-        gx, gw = _GAUSS_GROUND
-        npg = gx.size
-        x1, x2 = lo_c[si, pj], hi_c[si, pj]
-        s_lo, s_hi = sens[si, pj], sens[si, pj + 1]
-        span = x2 - x1
-        tk = 0.5 * (1.0 + gx)
-        xi_g = (x1[:, None] + span[:, None] * tk[None, :]).ravel()
-        ep_part = el[si]
-        W = ((0.5 * span * d[ep_part])[:, None] * gw[None, :]).ravel()
-        sp = np.repeat(si, npg)
-        ep_g = el[sp]
-        ng = xi_g.size
-        sink = d0[sp] + kk[sp] * xi_g
-        sl = slope[sp]
-        f, fd, fj, pts = self._ground_points(Y, Delta, ctx, shear, ep_g, xi_g, sl, sink, ng)
-        pa, pb = 1.0 - xi_g, xi_g
-        Wf = W[:, None] * f
-        force = Wf.sum(axis=0)
-        # df/dy at fixed xi = fd (x) (slope, -1)
-        wg = W[:, None] * fd
-        G4 = np.empty((ng, 4))
-        G4[:, 0] = wg[:, 0] * sl
-        G4[:, 1] = -wg[:, 0]
-        G4[:, 2] = wg[:, 1] * sl
-        G4[:, 3] = -wg[:, 1]
-        # motion of the part's end points: d/dxi of the nodal loads at the Gauss points
-        djdxi = d[ep_g] * (pts["jslope"] + ctx.dt * pts["dvt"] / ctx.L)
-        fxi = fd * kk[sp][:, None] + fj * djdxi[:, None]
-        node_f = np.empty((ng, 4))               # phi_n f for n = a, b
-        node_f[:, 0:2] = pa[:, None] * f
-        node_f[:, 2:4] = pb[:, None] * f
-        dnode = np.empty((ng, 4))                # d(phi_n f)/dxi
-        dnode[:, 0:2] = -f + pa[:, None] * fxi
-        dnode[:, 2:4] = f + pb[:, None] * fxi
-        Wr = W / np.repeat(span, npg)
-        t_all = np.tile(tk, si.size)
-        A = W[:, None] * dnode
-        Bv = Wr[:, None] * node_f
-        c_lo = (A * (1.0 - t_all)[:, None] - Bv).reshape(si.size, npg, 4).sum(axis=1)
-        c_hi = (A * t_all[:, None] + Bv).reshape(si.size, npg, 4).sum(axis=1)
-        Mend = (c_lo[:, :, None] * s_lo[:, None, :] + c_hi[:, :, None] * s_hi[:, None, :]).reshape(-1, 16)
-        V = np.empty((ng, 16))
-        V[:, 0:2] = pa[:, None] * Wf
-        V[:, 2:4] = pb[:, None] * Wf
-        V[:, 4:8] = (pa * pa)[:, None] * G4
-        V[:, 8:12] = (pa * pb)[:, None] * G4
-        V[:, 12:16] = (pb * pb)[:, None] * G4
-        E = _element_sums(ep_g, V, n_el)
-        Em = _element_sums(ep_part, Mend, n_el).reshape(n_el, 4, 4)   # rows (a x, a z, b x, b z)
-        P[:-1] += E[:, 0:2]
-        P[1:] += E[:, 2:4]
-        D[:-1] += E[:, 4:8].reshape(-1, 2, 2) + Em[:, 0:2, 0:2]
-        U += E[:, 8:12].reshape(-1, 2, 2) + Em[:, 0:2, 2:4]
-        Lo += E[:, 8:12].reshape(-1, 2, 2) + Em[:, 2:4, 0:2]
-        D[1:] += E[:, 12:16].reshape(-1, 2, 2) + Em[:, 2:4, 2:4]
-        pts.update(W=W, E=E[:, 0:4])
-        p_, tau_, j_ = pts.pop("p"), pts.pop("tau"), pts.pop("j")
-        samples = GroundSamples(x=Y[ep_g, 0] + xi_g * Delta[ep_g, 0], z=Y[ep_g, 1] + xi_g * Delta[ep_g, 1],
-                                sinkage=sink, pressure=p_, shear=tau_, shear_displacement=j_, weight=W,
-                                element=ep_g)
+        f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink)
+        djdxi = ctx.d[ep] * (pts["jslope"] + ctx.dt * pts["dvt"] / ctx.L)
+        fxi = fd * dsink[:, None] + fj * djdxi[:, None]
+        force, E = _kernels.ground_assemble(P, D, U, Lo, ep, xi, W, slope, f, fd, fxi, tpos, pid, part_e,
+                                            part_span, part_slo, part_shi)
+        pts.update(W=W, E=E)
+        Delta = Y[ep + 1] - Y[ep]
+        samples = GroundSamples(x=Y[ep, 0] + xi * Delta[:, 0], z=Y[ep, 1] + xi * Delta[:, 1], sinkage=sink,
+                                pressure=pts.pop("p"), shear=pts.pop("tau"), shear_displacement=pts.pop("j"),
+                                weight=W, element=ep)
         return {"force": force, "samples": samples, "points": pts}
 
-    def _ground_points(self, Y, Delta, ctx: _Context, shear: ShearField, ep, xi, slope, sink, ng):
-        """Soil load per unit length at points (element ep, local xi) and its derivatives.
-
-        The first ``ng`` points are quadrature points: their data needed later for the
-        shear-displacement sensitivities and the output samples are returned in ``pts``.
-        """
+    def _ground_points(self, ctx: _Context, shear: ShearField, ep, xi, slope, sink):
+        """Soil load per unit length at points (element ep, local xi) and its derivatives
+        df/dsinkage and df/dj, plus the point data the sensitivities and samples need."""
         b = self.track.width
         inv = 1.0 / np.sqrt(1.0 + slope * slope)
         sinv = slope * inv
@@ -739,20 +520,20 @@ class TrackSegment:
         j = jc + (vAt + ratio * dvt) * ctx.dt
         p, dp = self.soil.pressure(sink, b)
         tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
-        f = np.empty((ep.size, 2))
+        n = ep.size
+        f = np.empty((n, 2))
         f[:, 0] = b * (-p * sinv + tau * inv)
         f[:, 1] = b * (p * inv + tau * sinv)
         td = tau_p * dp + tau_d
-        fd = np.empty((ep.size, 2))
+        fd = np.empty((n, 2))
         fd[:, 0] = b * (-dp * sinv + td * inv)
         fd[:, 1] = b * (dp * inv + td * sinv)
-        g = slice(0, ng)
-        tt = np.empty((ng, 2))
-        tt[:, 0] = inv[g]
-        tt[:, 1] = sinv[g]
-        fj = (b * tau_j[g])[:, None] * tt
-        pts = {"ep": ep[g], "xi": xi[g], "s": s_g[g], "jslope": jslope[g], "dvt": dvt[g], "ratio": ratio[g],
-               "tt": tt, "fj": fj, "p": p[g], "tau": tau[g], "j": j[g]}
+        tt = np.empty((n, 2))
+        tt[:, 0] = inv
+        tt[:, 1] = sinv
+        fj = (b * tau_j)[:, None] * tt
+        pts = {"ep": ep, "xi": xi, "s": s_g, "jslope": jslope, "dvt": dvt, "ratio": ratio, "tt": tt, "fj": fj,
+               "p": p, "tau": tau, "j": j}
         return f, fd, fj, pts
 
     # ------------------------------------------------------------------ linear algebra

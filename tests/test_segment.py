@@ -289,7 +289,12 @@ def test_track_bridges_a_ditch(lete):
 
 
 def test_tension_only_law_is_c1_and_soft_in_compression():
-    from exudyn_twt.segment import _tension_law
+    from exudyn_twt._kernels import tension_law
+
+    def _tension_law(lam, EA, eps, width):
+        out = np.array([tension_law(float(v), EA, eps, width) for v in np.atleast_1d(lam)])
+        return out[:, 0], out[:, 1]
+
     EA, eps, width = 1e7, 1e-3, 1e-4
     # derivative against central differences away from the two joints (-width and 0)
     lam = 1.0 + np.array([-1e-2, -1.5e-4, -5e-5, 1e-3])
