@@ -11,6 +11,7 @@ import sys
 # command -> (module, help); each module has add_arguments(parser) and main(args) -> int
 COMMANDS = {
     "demo": ("exudyn_twt.demo", "7-wheel M1A1-like segment settled into LETE sand (figure + report)"),
+    "two-wheel": ("exudyn_twt.two_wheel", "two-wheel study of the paper's Sec. 4.1: band vs multi-pitch (Table I, Fig. 7)"),
     "run": ("exudyn_twt.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
 }
 DEFAULT_COMMAND = "demo"
