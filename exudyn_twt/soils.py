@@ -279,7 +279,248 @@ class BekkerSoil:
     def _cohesion_ramp(self, sinkage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cohesion ramp h(delta) [-] and dh/d(delta) [1/m] (smoothstep over delta_0)."""
         d0 = self.onset_sinkage
-        x = np.clip(sinkage / d0, 0.0, 1.0)
+        x = np.minimum(np.maximum(np.asarray(sinkage, dtype=float) * (1.0 / d0), 0.0), 1.0)
+        h = x * x * (3.0 - 2.0 * x)
+        dh = (6.0 / d0) * x * (1.0 - x)
+        return h, dh
+
+    # --------------------------------------------------------------- the laws
+    def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+        """Normal pressure p [Pa] and dp/d(sinkage) [Pa/m], elementwise.
+
+        Parameters
+        ----------
+        sinkage : array_like
+            Sinkage delta [m] (positive into the soil).
+        width : float
+            Track width b [m], > 0.
+
+        Returns
+        -------
+        p : numpy.ndarray
+            Pressure [Pa], 0 where ``sinkage <= 0`` (NaN where sinkage is NaN).
+        dp_dsinkage : numpy.ndarray
+            Slope dp/d(delta) [Pa/m], 0 where ``sinkage <= 0``.
+        """
+        k = self.kc / _check_width(width) + self.kphi
+        n = self.n
+        d = np.asarray(sinkage, dtype=float)
+        pos = np.maximum(d, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if n < 1.0:
+                d0 = self.onset_sinkage
+                p0 = k * d0**n
+                a = (2.0 - n) * p0 / d0
+                c2 = (n - 1.0) * p0 / (d0 * d0)
+                high = d >= d0
+                dh = np.where(high, d, d0)               # keeps the power law finite everywhere
+                dl = np.minimum(pos, d0)
+                p = np.where(high, k * dh**n, dl * (a + c2 * dl))
+                dp = np.where(high, (n * k) * dh ** (n - 1.0), np.where(d > 0.0, a + 2.0 * c2 * dl, 0.0))
+            else:
+                p = k * pos**n
+                dp = np.where(d > 0.0, (n * k) * pos ** (n - 1.0), 0.0)
+        if np.isnan(d).any():
+            nan = np.isnan(d)
+            p = np.where(nan, np.nan, p)
+            dp = np.where(nan, np.nan, dp)
+        return p, dp
+
+    def shear_stress(
+        self, pressure: np.ndarray, shear_displacement: np.ndarray, sinkage: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Shear stress and its partial derivatives.
+
+        Parameters
+        ----------
+        pressure : numpy.ndarray
+            Normal pressure p [Pa] (normally the output of :meth:`pressure`).
+        shear_displacement : numpy.ndarray
+            Shear displacement j [m].
+        sinkage : numpy.ndarray
+            Sinkage delta [m].
+
+        Returns
+        -------
+        tau : numpy.ndarray
+            Shear stress [Pa].
+        dtau_dpressure : numpy.ndarray
+            d(tau)/dp [-].
+        dtau_dj : numpy.ndarray
+            d(tau)/dj [Pa/m].
+        dtau_dsinkage : numpy.ndarray
+            d(tau)/d(delta) [Pa/m], partial derivative at fixed pressure.
+        """
+        ...
+
+
+_PARAMETERS = (
+    "n",
+    "kc",
+    "kphi",
+    "cohesion",
+    "friction_angle",
+    "shear_modulus",
+    "onset_sinkage",
+)
+
+
+class _ParameterError(ValueError):
+    """Invalid soil parameter; ``key`` names the parameter."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def _check_width(width: float) -> float:
+    try:
+        b = float(width)
+    except (TypeError, ValueError):
+        raise ValueError(f"width must be a positive number in m, got {width!r}") from None
+    if not (math.isfinite(b) and b > 0.0):
+        raise ValueError(f"width must be a finite number > 0 in m, got {width!r}")
+    return b
+
+
+@dataclass(frozen=True)
+class BekkerSoil:
+    """Bekker pressure-sinkage law with Janosi-Hanamoto shear (Ma & Perkins Eq. 11-13).
+
+    Parameters
+    ----------
+    n : float
+        Sinkage exponent [-], > 0.
+    kc : float
+        Cohesive modulus of deformation k_c [N/m^(n+1)], >= 0.
+    kphi : float
+        Frictional modulus of deformation k_phi [N/m^(n+2)], >= 0; ``kc + kphi > 0``.
+    cohesion : float
+        Cohesion c [Pa], >= 0.
+    friction_angle : float
+        Internal friction angle phi [rad], 0 <= phi < pi/2.
+    shear_modulus : float
+        Shear deformation modulus K [m], > 0.
+    name : str, optional (keyword only)
+        Name of the soil, default ``"custom"``.
+    onset_sinkage : float, optional (keyword only)
+        Regularisation length delta_0 [m], > 0, default 2e-3 m (see Notes).
+    source : str, optional (keyword only)
+        Where the numbers come from.
+    uncertain : tuple of str, optional (keyword only)
+        Names of the parameters whose values are uncertain (estimates), a subset of
+        ``n, kc, kphi, cohesion, friction_angle, shear_modulus, onset_sinkage``.
+
+    Notes
+    -----
+    Pressure. For sinkage delta > 0 and track width b,
+    ``p = (kc/b + kphi) delta^n`` and ``p = 0`` for ``delta <= 0``.
+
+    For ``n < 1`` the slope of Bekker's law is infinite at delta = 0, which stalls
+    Newton at every contact onset. Below the onset sinkage delta_0 the law is then
+    replaced by the quadratic ``p = a delta + c2 delta^2`` with
+    ``a = (2 - n) P0 / delta_0`` and ``c2 = (n - 1) P0 / delta_0^2``,
+    ``P0 = (kc/b + kphi) delta_0^n``, which matches value and slope of Bekker's law at
+    delta_0 (the law is C1 there) and is increasing on (0, delta_0) (its slope falls
+    linearly from ``(2 - n) P0/delta_0`` to ``n P0/delta_0``). The slope jumps from 0
+    to the finite value ``a`` at delta = 0, like a penalty contact.
+
+    For ``n >= 1`` no regularisation is applied: the slope ``n k delta^(n-1)`` is
+    finite at delta = 0 (it tends to 0 for ``n > 1``, so the law is C1 at the onset;
+    for ``n = 1`` it has a finite kink of slope ``kc/b + kphi``, as a linear penalty
+    contact). Newton does not stall in either case.
+
+    Shear. ``tau = -sgn(j) (c h(delta) + p tan(phi)) (1 - exp(-|j|/K))`` where
+    ``h`` is a cohesion ramp: 0 for ``delta <= 0``, ``3x^2 - 2x^3`` with
+    ``x = delta/delta_0`` for ``0 < delta < delta_0``, 1 beyond. Without it the
+    cohesion term would switch on as a jump at contact onset. The ramp uses the same
+    delta_0 for all n. ``sgn(j)(1 - exp(-|j|/K))`` is C1 at j = 0 with slope 1/K,
+    and d(tau)/dj is evaluated with that slope at j = 0.
+    """
+
+    n: float
+    kc: float
+    kphi: float
+    cohesion: float
+    friction_angle: float
+    shear_modulus: float
+    _: KW_ONLY
+    name: str = "custom"
+    onset_sinkage: float = 2e-3
+    source: str = ""
+    uncertain: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for key in _PARAMETERS:
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise _ParameterError(key, f"{key} must be a real number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise _ParameterError(key, f"{key} must be finite, got {value!r}")
+            object.__setattr__(self, key, value)
+        checks = (
+            ("n", self.n > 0.0, "must be > 0"),
+            ("kc", self.kc >= 0.0, "must be >= 0 [N/m^(n+1)]"),
+            ("kphi", self.kphi >= 0.0, "must be >= 0 [N/m^(n+2)]"),
+            ("cohesion", self.cohesion >= 0.0, "must be >= 0 [Pa]"),
+            (
+                "friction_angle",
+                0.0 <= self.friction_angle < 0.5 * math.pi,
+                "must satisfy 0 <= friction_angle < pi/2 [rad]",
+            ),
+            ("shear_modulus", self.shear_modulus > 0.0, "must be > 0 [m]"),
+            ("onset_sinkage", self.onset_sinkage > 0.0, "must be > 0 [m]"),
+        )
+        for key, ok, what in checks:
+            if not ok:
+                raise _ParameterError(key, f"{key} {what}, got {getattr(self, key)!r}")
+        if self.kc + self.kphi <= 0.0:
+            raise ValueError(
+                f"kc and kphi must not both be zero (kc/b + kphi > 0 is required), "
+                f"got kc={self.kc!r}, kphi={self.kphi!r}"
+            )
+        if not isinstance(self.name, str):
+            raise ValueError(f"name must be a string, got {self.name!r}")
+        if not isinstance(self.source, str):
+            raise ValueError(f"source must be a string, got {self.source!r}")
+        if isinstance(self.uncertain, str):
+            raise ValueError(
+                f"uncertain must be a sequence of parameter names, got the string "
+                f"{self.uncertain!r}"
+            )
+        uncertain = tuple(self.uncertain)
+        for key in uncertain:
+            if key not in _PARAMETERS:
+                raise ValueError(
+                    f"uncertain lists unknown parameter {key!r}; "
+                    f"known parameters: {', '.join(_PARAMETERS)}"
+                )
+        object.__setattr__(self, "uncertain", uncertain)
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def friction_angle_deg(self) -> float:
+        """Internal friction angle phi [deg]."""
+        return math.degrees(self.friction_angle)
+
+    @property
+    def tan_phi(self) -> float:
+        """tan(phi) [-], the friction coefficient of the shear law."""
+        return math.tan(self.friction_angle)
+
+    def pressure_coefficient(self, width: float) -> float:
+        """Bekker sinkage modulus ``kc/b + kphi`` [N/m^(n+2)] for track width b [m]."""
+        return self.kc / _check_width(width) + self.kphi
+
+    def with_onset(self, delta_0: float) -> "BekkerSoil":
+        """Return a copy with onset (regularisation) sinkage ``delta_0`` [m]."""
+        return dataclasses.replace(self, onset_sinkage=delta_0)
+
+    def _cohesion_ramp(self, sinkage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cohesion ramp h(delta) [-] and dh/d(delta) [1/m] (smoothstep over delta_0)."""
+        d0 = self.onset_sinkage
+        x = np.minimum(np.maximum(np.asarray(sinkage, dtype=float) * (1.0 / d0), 0.0), 1.0)
         h = x * x * (3.0 - 2.0 * x)
         dh = (6.0 / d0) * x * (1.0 - x)
         return h, dh
@@ -354,22 +595,22 @@ class BekkerSoil:
         dtau_dsinkage : numpy.ndarray
             d(tau)/d(delta) [Pa/m] at fixed pressure (from the cohesion ramp only).
         """
-        p, j, d = np.broadcast_arrays(
-            np.asarray(pressure, dtype=float),
-            np.asarray(shear_displacement, dtype=float),
-            np.asarray(sinkage, dtype=float),
-        )
+        p = np.asarray(pressure, dtype=float)
+        j = np.asarray(shear_displacement, dtype=float)
+        d = np.asarray(sinkage, dtype=float)
         inv_k = 1.0 / self.shear_modulus
         tan_phi = math.tan(self.friction_angle)
         h, dh = self._cohesion_ramp(d)
         strength = self.cohesion * h + p * tan_phi
-        u = np.abs(j) * inv_k
-        mobilised = np.sign(j) * -np.expm1(-u)  # sgn(j) (1 - exp(-|j|/K))
-        slope = np.exp(-u) * inv_k  # its derivative, 1/K at j = 0
+        decay = np.exp(-np.abs(j) * inv_k)
+        mobilised = np.copysign(-np.expm1(-np.abs(j) * inv_k), j)  # sgn(j) (1 - exp(-|j|/K))
         tau = -strength * mobilised
         dtau_dp = -tan_phi * mobilised
-        dtau_dj = -strength * slope
+        dtau_dj = -strength * (decay * inv_k)     # slope 1/K at j = 0
         dtau_dd = -self.cohesion * dh * mobilised
+        if not (p.shape == j.shape == d.shape):
+            shape = np.broadcast_shapes(p.shape, j.shape, d.shape)
+            return tuple(np.broadcast_to(a, shape).copy() for a in (tau, dtau_dp, dtau_dj, dtau_dd))
         return tau, dtau_dp, dtau_dj, dtau_dd
 
 
