@@ -14,7 +14,7 @@ COMMANDS = {
     "two-wheel": ("exudyn_twt.two_wheel", "two-wheel study of the paper's Sec. 4.1: band vs multi-pitch (Table I, Fig. 7)"),
     "run": ("exudyn_twt.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
 }
-DEFAULT_COMMAND = "demo"
+DEFAULT_COMMAND = "run"
 
 
 def main(argv: list[str] | None = None) -> int:

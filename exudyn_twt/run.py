@@ -112,8 +112,12 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         step: float = DEFAULT_STEP, settle_time: float = 0.8, snapshot_times=None, gif: bool = True,
         gif_interval: float = 0.2, pressure_interval: float = 0.05, progress: bool = True,
         spectrum_window: tuple[float, float] | None = None, figures: bool = True,
-        model_hook=None) -> RunResult:
+        drive: str = "file", torque_scale: float = 1.0, model_hook=None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
+
+    drive: ``"file"`` (the vehicle file's drive, torque profile times ``torque_scale``)
+    or ``"speed"`` (:data:`SPEED_DRIVE`: PI speed controller on the planned speed
+    history of the course, 0.367 m/s^2 up to 11 m/s).
 
     Returns the summary (also in ``summary.json``); ``summary["status"]`` is ``"ok"``
     or ``"failed"`` (with ``summary["error"]``).
@@ -129,6 +133,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     for old in list(out.glob("snapshot_t*.png")):
         old.unlink()
     veh = load_vehicle(vehicle) if isinstance(vehicle, (str, Path)) else vehicle
+    veh = _drive_variant(veh, drive, torque_scale)
     n_w = len(veh.stations)
     cols = _columns(n_w)
     csv_path = out / "timeseries.csv"
@@ -163,13 +168,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         if not state["released"] and tr >= -1e-9:
             release_settling(model)
             state["released"] = True
-        ctrl = model._ctrl
-        from .vehicle import SpeedController
-        if isinstance(model.vehicle.drive, SpeedController) and tr > 0:
-            vx = float(model.hull_state()[1][0])
-            last = ctrl["t_last"] if ctrl["t_last"] is not None else tr
-            ctrl["integral"] += (model.vehicle.drive.target_speed(tr) - vx) * (tr - last)
-            ctrl["t_last"] = tr
+        model.update_controller(t)
         if tr < state["next_sample"] - 1e-9:
             return True
         state["next_sample"] += sample_interval
@@ -238,6 +237,13 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     wall = _time.perf_counter() - t_wall0
     write_npz()
     summary = _summarise(out, model, veh, status, error, wall, duration, track, course, step, settle_time)
+    summary["drive"] = drive if torque_scale == 1.0 else f"{drive} x {torque_scale:g}"
+    try:
+        it = mbs.sys["dynamicSolver"].it
+        summary["steps"] = int(round((state["t_run"] + settle_time) / step))
+        summary["newton_per_step"] = float(it.newtonStepsCount) / max(1, summary["steps"])
+    except Exception:  # noqa: BLE001
+        pass
     if figures:
         try:
             _figures(out, veh, summary, spectrum_window)
@@ -249,6 +255,25 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     if error:
         print(f"twt run: {error}", file=sys.stderr)
     return summary
+
+
+SPEED_DRIVE = {"template": "SpeedController", "time": [0.0, 30.0, 600.0], "speed": [0.0, 11.0, 11.0],
+               "kp": 2.0e4, "ki": 2.0e4, "torque_limit": 6.0e4}
+"""The ``--drive speed`` controller: the course's planned speed history (a = 0.367 m/s^2)."""
+
+
+def _drive_variant(veh, drive: str, torque_scale: float):
+    if drive == "speed":
+        return veh.with_drive(dict(SPEED_DRIVE))
+    if drive != "file":
+        raise ValueError(f"drive must be 'file' or 'speed', got {drive!r}")
+    if torque_scale != 1.0:
+        d = veh.drive
+        if not hasattr(d, "torque"):
+            raise ValueError("torque_scale needs a TorqueProfile drive")
+        return veh.with_drive({"template": "TorqueProfile", "time": list(d.time),
+                               "torque": [float(x) * torque_scale for x in d.torque]})
+    return veh
 
 
 def _failure_message(model, exc: BaseException, settle_time: float) -> str:
@@ -494,6 +519,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="time-series sample interval [s] (default: 0.004)")
     parser.add_argument("--step", type=float, default=DEFAULT_STEP, help="fixed time step [s] (default: 0.002)")
     parser.add_argument("--settle-time", type=float, default=0.8, help="damped settling phase before t = 0 [s]")
+    parser.add_argument("--drive", choices=["file", "speed"], default="file",
+                        help="file: the vehicle file's drive (default); speed: PI speed controller on the "
+                             "planned speed history (0.367 m/s^2 to 11 m/s)")
+    parser.add_argument("--torque-scale", type=float, default=1.0,
+                        help="scale the vehicle file's torque profile (default 1)")
     parser.add_argument("--snapshots", type=float, nargs="*", default=None, help="snapshot times [s]")
     parser.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -502,7 +532,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     s = run(args.vehicle, args.course, args.soil, args.track, duration=args.duration, out=args.out,
             sample_interval=args.sample_interval, step=args.step, settle_time=args.settle_time,
-            snapshot_times=args.snapshots, gif=not args.no_gif, progress=not args.quiet)
+            snapshot_times=args.snapshots, gif=not args.no_gif, progress=not args.quiet, drive=args.drive,
+            torque_scale=args.torque_scale)
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     return 0 if s["status"] == "ok" else 1

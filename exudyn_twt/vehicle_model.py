@@ -145,6 +145,18 @@ class VehicleModel:
         """Sprocket torque of the latest evaluation [N m] (+ drives forward)."""
         return float(self._torque[0])
 
+    def update_controller(self, t: float) -> None:
+        """Integrate the speed controller's error at an accepted step (Exudyn time ``t``)."""
+        drive = self.vehicle.drive
+        tr = t - self.settle_time
+        if not isinstance(drive, SpeedController) or tr <= 0.0:
+            return
+        ctrl = self._ctrl
+        vx = float(self.hull_state()[1][0])
+        last = ctrl["t_last"] if ctrl["t_last"] is not None else 0.0
+        ctrl["integral"] += (drive.target_speed(tr) - vx) * (tr - last)
+        ctrl["t_last"] = tr
+
     def handles(self) -> list:
         return [self.segment] + [h for _, h in self.spans]
 

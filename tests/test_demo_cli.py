@@ -27,7 +27,7 @@ def test_settle_wheels_rejects_bad_loads():
 
 
 def test_default_job_writes_the_figure_and_reports(tmp_path, capsys):
-    assert cli.main(["--out", str(tmp_path)]) == 0          # no command: the default job
+    assert cli.main(["demo", "--out", str(tmp_path)]) == 0   # the default job is now "run" (issue 4)
     out = capsys.readouterr().out
     assert "track tension" in out and "max sinkage" in out
     png = tmp_path / "segment_demo.png"

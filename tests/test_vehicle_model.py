@@ -216,3 +216,18 @@ def test_release_settling_switches_the_dashpot_off(settled):
     m = settled
     release_settling(m)
     assert np.allclose(m.mbs.GetObjectParameter(m.settle_damper, "damping"), 0.0)
+
+
+def test_default_command_is_the_main_run(monkeypatch):
+    from exudyn_twt import cli
+    from exudyn_twt import run as run_module
+    seen = {}
+
+    def fake_main(args):
+        seen.update(vars(args))
+        return 0
+
+    monkeypatch.setattr(run_module, "main", fake_main)
+    assert cli.main(["--duration", "1", "--track", "band"]) == 0
+    assert seen["duration"] == 1.0 and seen["track"] == "band" and seen["vehicle"] == "m1a1"
+    assert seen["course"] == "profile4_like" and seen["drive"] == "file" and seen["out"] == "twt-results"
