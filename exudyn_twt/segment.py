@@ -905,3 +905,66 @@ class TrackSpan(TrackSegment):
                      compression_transition=track.compression_transition)
         super().__init__([wheel_from, wheel_to], band, q_ref, elements=1, length=length, pretension=pretension,
                          gravity=gravity, name=name, _ordered_along_x=False)
+
+    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0) -> SegmentSolution:
+        """Closed-form forces and Jacobian of the span (no internal unknowns).
+
+        Same results as the general one-element `TrackSegment.solve`, at a fraction of
+        its cost; the span has no history, so qdot and dt do not enter (damping is 0).
+        """
+        q = self._check_q(q, "q")
+        r0, r1 = self.radii
+        tan = lower_tangent(q[0, :2], r0, q[1, :2], r1)
+        n = tan.normal
+        dn = np.zeros((2, 6))
+        dn[:, 0:2] = -tan.dnormal_dd
+        dn[:, 3:5] = tan.dnormal_dd
+        dbeta = np.zeros(6)
+        dbeta[0:2] = -tan.dbeta_dd
+        dbeta[3:5] = tan.dbeta_dd
+        db = wrap_angle(tan.beta - self.beta_ref)
+        L = self.length_ref + r0 * (q[0, 2] - self.q_ref[0, 2] - db) - r1 * (q[1, 2] - self.q_ref[1, 2] - db)
+        if not L > 0.0:
+            raise TrackSolveError(f"{self.name}: unstretched length L = {L:.6g} m is not positive")
+        dL = (r1 - r0) * dbeta
+        dL[2] += r0
+        dL[5] -= r1
+        dDelta = (r1 - r0) * dn                   # d(B - A)/dq
+        dDelta[0, 0] -= 1.0
+        dDelta[1, 1] -= 1.0
+        dDelta[0, 3] += 1.0
+        dDelta[1, 4] += 1.0
+        delta = tan.B - tan.A
+        ln = tan.chord
+        e = delta / ln
+        lam = ln / L
+        T, Tp = _kernels.tension_law(lam, self.track.EA, self.track.compression_ratio,
+                                     self.track.compression_transition)
+        ee = np.outer(e, e)
+        ke = (Tp / L) * ee + (T / ln) * (np.eye(2) - ee)
+        half_w = 0.5 * self.track.mass_per_length * self.gravity
+        weight = np.array([0.0, -half_w * L])
+        pull = T * e
+        dpull = ke @ dDelta + np.outer(e, -Tp * lam / L * dL)
+        dweight = np.outer([0.0, -half_w], dL)
+        F = np.zeros((2, 3))
+        J = np.zeros((2, 3, 6))
+        for i, (sign, r) in enumerate(((1.0, r0), (-1.0, r1))):
+            P = sign * pull + weight
+            dP = sign * dpull + dweight
+            F[i, :2] = P
+            F[i, 2] = r * (n[0] * P[1] - n[1] * P[0])
+            J[i, :2] = dP
+            J[i, 2] = r * (dn[0] * P[1] + n[0] * dP[1] - dn[1] * P[0] - n[1] * dP[0])
+        state = _TrialState(ctx=None, mesh=self._committed.mesh, serial=self._committed.serial,
+                            weight_force=2.0 * weight)
+        return SegmentSolution(forces=F, jacobian=J.reshape(6, 6), damping=np.zeros((6, 6)),
+                               nodes=np.stack([tan.A, tan.B]), s=np.array([0.0, L]), length=L,
+                               tension=np.array([T]), ground_force=np.zeros(2), ground=GroundSamples.empty(),
+                               converged=True, iterations=0, residual=0.0, wheel_contact_forces=np.zeros((2, 2)),
+                               _state=state)
+
+    def commit(self, sol: SegmentSolution) -> None:
+        """A span has no history: nothing to commit."""
+        if sol._state is None or sol._state.serial != self._committed.serial:
+            raise ValueError("commit() needs a solution of this span")

@@ -389,3 +389,16 @@ def test_cold_start_of_an_untensioned_band_sunk_into_the_sand(lete):
     assert sol.converged and sol.iterations < 30
     assert np.allclose(sol.forces[:, :2].sum(axis=0), sol.ground_force + sol.weight_force,
                        atol=1e-8 * np.abs(sol.forces).max())
+
+
+def test_free_span_closed_form_equals_the_general_one_element_solve():
+    track = twt.Track(EA=8e7, mass_per_length=190.0, width=1.27)
+    a, b = twt.Wheel(0.3175, 3e8), twt.Wheel(0.34, 3e8)
+    q_ref = np.array([[-2.3, -0.5, 0.0], [-3.0, -0.36, 0.0]])          # rear wheel -> sprocket, upwards
+    span = twt.TrackSpan(a, b, track, q_ref, pretension=6e4)
+    general = twt.TrackSegment([a, b], track, q_ref, elements=1, pretension=6e4, _ordered_along_x=False)
+    q = q_ref + np.array([[0.01, -0.02, -0.3], [0.003, 0.01, -0.25]])
+    fast, slow = span.solve(q), general.solve(q)
+    assert np.allclose(fast.forces, slow.forces, rtol=1e-12, atol=1e-9)
+    assert np.allclose(fast.jacobian, slow.jacobian, rtol=1e-10, atol=1e-6)
+    assert fast.tension[0] == pytest.approx(slow.tension[0], rel=1e-12)
