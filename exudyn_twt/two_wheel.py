@@ -215,15 +215,16 @@ def run_study(out_dir: str | Path = "twt-results", *, band_elements=BAND_ELEMENT
     with open(path_csv, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["track", "elements", "tension_N", "F_x_N", "F_z_N", "tension_lbf", "F_x_lbf", "F_z_lbf",
-                    "ground_F_z_N", "max_pressure_Pa", "max_track_sinkage_m", "hanging_sag_m"])
+                    "force_over_tension", "ground_F_z_N", "max_pressure_Pa", "max_track_sinkage_m",
+                    "hanging_sag_m"])
         for r in rows:
             w.writerow([r.track, r.elements, f"{r.tension:.6g}", f"{r.F_x:.6g}", f"{r.F_z:.6g}",
                         f"{r.tension / LBF:.6g}", f"{r.F_x / LBF:.6g}", f"{r.F_z / LBF:.6g}",
-                        f"{r.ground_z:.6g}", f"{r.max_pressure:.6g}", f"{r.max_track_sinkage:.6g}",
+                        f"{math.hypot(r.F_x, r.F_z) / r.tension:.4f}", f"{r.ground_z:.6g}", f"{r.max_pressure:.6g}", f"{r.max_track_sinkage:.6g}",
                         f"{r.hanging_sag:.6g}"])
         for name, (t, fx, fz) in PAPER_TABLE.items():
             w.writerow([f"paper Table I: {name}", "", f"{t * LBF:.6g}", f"{fx * LBF:.6g}", f"{fz * LBF:.6g}",
-                        f"{t:.6g}", f"{fx:.6g}", f"{fz:.6g}", "", "", "", ""])
+                        f"{t:.6g}", f"{fx:.6g}", f"{fz:.6g}", f"{math.hypot(fx, fz) / t:.4f}", "", "", "", ""])
     path_png = out / "two_wheel.png" if figure else None
     if figure:
         plot_study(solutions, rows, path_png)
@@ -242,16 +243,19 @@ def format_report(result: dict) -> str:
              f"wheel sinkage {SINKAGE * 100:.0f} cm, bump {BUMP['height']} m",
              "tension = max element tension; F_x, F_z = force by the track on the first wheel",
              f"{'track':<32} {'el':>4} {'tension':>9} {'F_x':>9} {'F_z':>9} {'tension':>9} {'F_x':>9} "
-             f"{'F_z':>9} {'p_max':>6} {'sag':>7}",
+             f"{'F_z':>9} {'|F|/T':>6} {'p_max':>6} {'sag':>7}",
              f"{'':<32} {'':>4} {'[kN]':>9} {'[kN]':>9} {'[kN]':>9} {'[lbf]':>9} {'[lbf]':>9} {'[lbf]':>9} "
-             f"{'[kPa]':>6} {'[m]':>7}"]
+             f"{'':>6} {'[kPa]':>6} {'[m]':>7}"]
     for r in rows:
         lines.append(f"{r.track:<32} {r.elements:>4} {r.tension / 1e3:9.1f} {r.F_x / 1e3:9.1f} {r.F_z / 1e3:9.1f} "
-                     f"{r.tension / LBF:9.4g} {r.F_x / LBF:9.4g} {r.F_z / LBF:9.4g} {r.max_pressure / 1e3:6.0f} "
+                     f"{r.tension / LBF:9.4g} {r.F_x / LBF:9.4g} {r.F_z / LBF:9.4g} "
+                     f"{math.hypot(r.F_x, r.F_z) / r.tension:6.3f} {r.max_pressure / 1e3:6.0f} "
                      f"{r.hanging_sag:7.4f}")
     for name, (t, fx, fz) in PAPER_TABLE.items():
         lines.append(f"{'paper Table I: ' + name:<32} {'':>4} {t * LBF / 1e3:9.1f} {fx * LBF / 1e3:9.1f} "
-                     f"{fz * LBF / 1e3:9.1f} {t:9.4g} {fx:9.4g} {fz:9.4g}")
+                     f"{fz * LBF / 1e3:9.1f} {t:9.4g} {fx:9.4g} {fz:9.4g} {math.hypot(fx, fz) / t:6.3f}")
+    lines.append("|F|/T: resultant track force on the first wheel over the tension; 1 if the wheel only feels "
+                 "the tension where the track leaves it, > 1 if the ground pushes on the wheel through the track")
     lines.append(f"hanging sag, elastic catenary (Irvine): {result['catenary_sag']:.4f} m "
                  f"(H = {result['catenary_H'] / 1e3:.2f} kN)")
     band = {r.elements: r for r in rows if r.track == "band"}
@@ -306,13 +310,14 @@ def plot_study(solutions: dict, rows, path: Path) -> Path:
             plot_segment(ax, seg, sol, q, label=title, pressure_scale=scale, margin=0.25)
             if other is not None:
                 o = solutions[other][2 + 3 * i]
-                ax.plot(o.nodes[:, 0], o.nodes[:, 1], "--", color="tab:blue", lw=1.0, label=other_label)
+                ax.plot(o.nodes[:, 0], o.nodes[:, 1], "--", color="tab:red", lw=1.0, label=other_label)
             ax.legend(loc="upper center", fontsize=7, ncol=2)
         axes[0, j].set_title(f"(a) {title}: hanging, mid-span sag {mid_span_sag(hsol) * 100:.1f} cm", fontsize=9)
         axes[1, j].set_title(f"(b) pressed: T = {psol.tension.max() / 1e3:.0f} kN, F_x = {psol.forces[0, 0] / 1e3:.0f} kN, "
                              f"F_z = {psol.forces[0, 1] / 1e3:.0f} kN, p_max = {psol.ground.pressure.max() / 1e3:.0f} kPa",
                              fontsize=9)
     axes[1, 0].set_ylim(-0.2, 1.05)
+    axes[1, 0].set_xlim(-0.45, SPAN + 0.45)
     fig.suptitle(f"Two-wheel track-wheel-terrain model on {SOIL} (cf. Ma & Perkins 2005, Fig. 7); "
                  "ground pressure in yellow (same scale), forces on the first wheel", fontsize=10)
     fig.tight_layout()

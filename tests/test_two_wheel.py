@@ -92,3 +92,12 @@ def test_force_balance_of_each_case(study, key):
     # pressed: the ground carries the wheels; symmetric rig, so both wheels carry the same
     assert psol.ground_force[1] > 1e5
     assert psol.forces[0, 1] == pytest.approx(psol.forces[1, 1], rel=1e-6)
+
+
+@pytest.mark.parametrize("pitch,elements", [(None, 20), (tw.PITCH, 0)])
+def test_pressed_state_does_not_depend_on_the_continuation_path(pitch, elements):
+    # static, dt = 0: no shear history, so the continuation only has to reach the same equilibrium
+    a = tw.solve_pressed(pitch, elements)[2]
+    b = tw.solve_pressed(pitch, elements, slack=0.12, steps=60)[2]
+    assert np.abs(a.forces - b.forces).max() < 1e-9 * np.abs(a.forces).max()
+    assert np.abs(a.nodes - b.nodes).max() < 1e-9
