@@ -44,28 +44,34 @@ def lower_tangent(c_first: np.ndarray, r_first: float, c_last: np.ndarray, r_las
     Tangent
         Tangent points, common normal, polar angle and their derivatives.
     """
-    d = np.asarray(c_last, float) - np.asarray(c_first, float)
-    D = math.hypot(d[0], d[1])
+    x1, z1 = float(c_first[0]), float(c_first[1])
+    dx, dz = float(c_last[0]) - x1, float(c_last[1]) - z1
+    D = math.hypot(dx, dz)
     dr = r_first - r_last
     if not D > abs(dr) * (1.0 + 1e-9) + 1e-12:
         raise ValueError(
             f"wheel centres {np.asarray(c_first).tolist()} and {np.asarray(c_last).tolist()} are too close "
             f"(distance {D:.6g} m) for an external tangent of radii {r_first} and {r_last} m")
-    e = d / D
-    Re = _ROT90 @ e
+    ex, ez = dx / D, dz / D
+    rex, rez = -ez, ex                              # R90 e
     sg = dr / D
     cg = math.sqrt(1.0 - sg * sg)
-    n = sg * e - cg * Re
-    P = (np.eye(2) - np.outer(e, e)) / D
-    dsg = -(dr / D**2) * e
-    dcg = -(sg / cg) * dsg
-    dn = np.outer(e, dsg) + sg * P - np.outer(Re, dcg) - cg * (_ROT90 @ P)
-    A = np.asarray(c_first, float) + r_first * n
-    B = np.asarray(c_last, float) + r_last * n
-    beta = math.atan2(n[1], n[0])
-    dbeta = (_ROT90 @ n) @ dn
-    return Tangent(A=A, B=B, normal=n, beta=beta, chord=math.sqrt(D * D - dr * dr),
-                   dnormal_dd=dn, dbeta_dd=dbeta)
+    nx, nz = sg * ex - cg * rex, sg * ez - cg * rez
+    # dn/dd = e dsg^T + sg P - (R90 e) dcg^T - cg R90 P, P = (I - e e^T) / D
+    p00, p01, p11 = (1.0 - ex * ex) / D, -ex * ez / D, (1.0 - ez * ez) / D
+    k = -dr / (D * D)                               # dsg/dd = k e^T
+    kc = -(sg / cg) * k                             # dcg/dd = kc e^T
+    a = k * ex, k * ez
+    c = kc * ex, kc * ez
+    dn = np.array([
+        [ex * a[0] + sg * p00 - rex * c[0] + cg * p01, ex * a[1] + sg * p01 - rex * c[1] + cg * p11],
+        [ez * a[0] + sg * p01 - rez * c[0] - cg * p00, ez * a[1] + sg * p11 - rez * c[1] - cg * p01],
+    ])
+    A = np.array([x1 + r_first * nx, z1 + r_first * nz])
+    B = np.array([x1 + dx + r_last * nx, z1 + dz + r_last * nz])
+    dbeta = np.array([-nz * dn[0, 0] + nx * dn[1, 0], -nz * dn[0, 1] + nx * dn[1, 1]])
+    return Tangent(A=A, B=B, normal=np.array([nx, nz]), beta=math.atan2(nz, nx),
+                   chord=math.sqrt(D * D - dr * dr), dnormal_dd=dn, dbeta_dd=dbeta)
 
 
 def wrap_angle(angle: float) -> float:

@@ -459,27 +459,28 @@ class TrackSegment:
             cL = pt["jslope"] * alpha + dt * dvt * (alpha / L - pt["s"] / L ** 2)
             cS = pt["jslope"] * (1.0 + betac) + dt * dvt * betac / L
             tt = pt["tt"]
-            wA = (dt * (1.0 - ratio))[:, None] * tt
-            wB = (dt * ratio)[:, None] * tt
-            dj_dq = (cL[:, None] * ctx.dL_dq[None, :] + cS[:, None] * ctx.dsigma_dq[None, :]
-                     + wA @ ctx.dvA_dq + wB @ ctx.dvB_dq)
+            wA = dt * (1.0 - ratio)
+            wB = dt * ratio
+            # dj/dq = coefficients (ng, 6) @ basis rows (6, nq): sum the coefficients per
+            # element first, then multiply by the basis
+            coef = np.empty((x.size, 6))
+            coef[:, 0] = cL
+            coef[:, 1] = cS
+            coef[:, 2:4] = wA[:, None] * tt
+            coef[:, 4:6] = wB[:, None] * tt
+            basis = np.vstack([ctx.dL_dq, ctx.dsigma_dq, ctx.dvA_dq, ctx.dvB_dq])
             Wfj = pt["W"][:, None] * pt["fj"]
-            na = (1.0 - x)[:, None] * Wfj
-            nb = x[:, None] * Wfj
-            ng = x.size
-            Vj = np.empty((ng, 4, nq))
-            Vj[:, 0:2] = na[:, :, None] * dj_dq[:, None, :]
-            Vj[:, 2:4] = nb[:, :, None] * dj_dq[:, None, :]
-            Ej = _element_sums(ep, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
+            nodal = np.empty((x.size, 4))
+            nodal[:, 0:2] = (1.0 - x)[:, None] * Wfj
+            nodal[:, 2:4] = x[:, None] * Wfj
+            C4 = _element_sums(ep, (nodal[:, :, None] * coef[:, None, :]).reshape(x.size, 24), n_el)
+            Ej = C4.reshape(n_el, 4, 6) @ basis
             dPdq_j[:-1] += Ej[:, 0:2]
             dPdq_j[1:] += Ej[:, 2:4]
             if dt:
-                dj_dqd = wA @ ctx.dvA_dqdot + wB @ ctx.dvB_dqdot
-                Vj[:, 0:2] = na[:, :, None] * dj_dqd[:, None, :]
-                Vj[:, 2:4] = nb[:, :, None] * dj_dqd[:, None, :]
-                Ej = _element_sums(ep, Vj.reshape(ng, -1), n_el).reshape(n_el, 4, nq)
-                dPdqd_j[:-1] += Ej[:, 0:2]
-                dPdqd_j[1:] += Ej[:, 2:4]
+                Ejd = C4.reshape(n_el, 4, 6)[:, :, 2:6] @ np.vstack([ctx.dvA_dqdot, ctx.dvB_dqdot])
+                dPdqd_j[:-1] += Ejd[:, 0:2]
+                dPdqd_j[1:] += Ejd[:, 2:4]
         ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
 
     def _ground(self, Y, ctx: _Context, shear: ShearField, P, D, U, Lo):
