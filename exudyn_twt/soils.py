@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 
 from exudyn_twt._paths import models_dir
 
@@ -276,14 +277,6 @@ class BekkerSoil:
         """Return a copy with onset (regularisation) sinkage ``delta_0`` [m]."""
         return dataclasses.replace(self, onset_sinkage=delta_0)
 
-    def _cohesion_ramp(self, sinkage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Cohesion ramp h(delta) [-] and dh/d(delta) [1/m] (smoothstep over delta_0)."""
-        d0 = self.onset_sinkage
-        x = np.minimum(np.maximum(np.asarray(sinkage, dtype=float) * (1.0 / d0), 0.0), 1.0)
-        h = x * x * (3.0 - 2.0 * x)
-        dh = (6.0 / d0) * x * (1.0 - x)
-        return h, dh
-
     # --------------------------------------------------------------- the laws
     def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
         """Normal pressure p [Pa] and dp/d(sinkage) [Pa/m], elementwise.
@@ -303,28 +296,9 @@ class BekkerSoil:
             Slope dp/d(delta) [Pa/m], 0 where ``sinkage <= 0``.
         """
         k = self.kc / _check_width(width) + self.kphi
-        n = self.n
         d = np.asarray(sinkage, dtype=float)
-        pos = np.maximum(d, 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            if n < 1.0:
-                d0 = self.onset_sinkage
-                p0 = k * d0**n
-                a = (2.0 - n) * p0 / d0
-                c2 = (n - 1.0) * p0 / (d0 * d0)
-                high = d >= d0
-                dh = np.where(high, d, d0)               # keeps the power law finite everywhere
-                dl = np.minimum(pos, d0)
-                p = np.where(high, k * dh**n, dl * (a + c2 * dl))
-                dp = np.where(high, (n * k) * dh ** (n - 1.0), np.where(d > 0.0, a + 2.0 * c2 * dl, 0.0))
-            else:
-                p = k * pos**n
-                dp = np.where(d > 0.0, (n * k) * pos ** (n - 1.0), 0.0)
-        if np.isnan(d).any():
-            nan = np.isnan(d)
-            p = np.where(nan, np.nan, p)
-            dp = np.where(nan, np.nan, dp)
-        return p, dp
+        p, dp = _bekker_pressure(np.ascontiguousarray(d).ravel(), k, self.n, self.onset_sinkage)
+        return p.reshape(d.shape), dp.reshape(d.shape)
 
     def shear_stress(
         self, pressure: np.ndarray, shear_displacement: np.ndarray, sinkage: np.ndarray
@@ -351,23 +325,59 @@ class BekkerSoil:
         dtau_dsinkage : numpy.ndarray
             d(tau)/d(delta) [Pa/m] at fixed pressure (from the cohesion ramp only).
         """
-        p = np.asarray(pressure, dtype=float)
-        j = np.asarray(shear_displacement, dtype=float)
-        d = np.asarray(sinkage, dtype=float)
-        inv_k = 1.0 / self.shear_modulus
-        tan_phi = math.tan(self.friction_angle)
-        h, dh = self._cohesion_ramp(d)
-        strength = self.cohesion * h + p * tan_phi
-        decay = np.exp(-np.abs(j) * inv_k)
-        mobilised = np.copysign(-np.expm1(-np.abs(j) * inv_k), j)  # sgn(j) (1 - exp(-|j|/K))
-        tau = -strength * mobilised
-        dtau_dp = -tan_phi * mobilised
-        dtau_dj = -strength * (decay * inv_k)     # slope 1/K at j = 0
-        dtau_dd = -self.cohesion * dh * mobilised
-        if not (p.shape == j.shape == d.shape):
-            shape = np.broadcast_shapes(p.shape, j.shape, d.shape)
-            return tuple(np.broadcast_to(v, shape).copy() for v in (tau, dtau_dp, dtau_dj, dtau_dd))
-        return tau, dtau_dp, dtau_dj, dtau_dd
+        p, j, d = np.broadcast_arrays(np.asarray(pressure, dtype=float),
+                                      np.asarray(shear_displacement, dtype=float),
+                                      np.asarray(sinkage, dtype=float))
+        out = _janosi_hanamoto(np.ascontiguousarray(p).ravel(), np.ascontiguousarray(j).ravel(),
+                               np.ascontiguousarray(d).ravel(), self.cohesion, math.tan(self.friction_angle),
+                               self.shear_modulus, self.onset_sinkage)
+        return tuple(v.reshape(p.shape) for v in out)
+
+
+@njit(cache=True)
+def _bekker_pressure(d, k, n, d0):
+    """Bekker p = k delta^n, C1 quadratic below delta_0 when n < 1; and dp/ddelta."""
+    p = np.empty_like(d)
+    dp = np.empty_like(d)
+    p0 = k * d0 ** n
+    a = (2.0 - n) * p0 / d0
+    c2 = (n - 1.0) * p0 / (d0 * d0)
+    for i in range(d.size):
+        x = d[i]
+        if math.isnan(x):
+            p[i] = dp[i] = math.nan
+        elif x <= 0.0:
+            p[i] = dp[i] = 0.0
+        elif n < 1.0 and x < d0:
+            p[i] = x * (a + c2 * x)
+            dp[i] = a + 2.0 * c2 * x
+        else:
+            p[i] = k * x ** n
+            dp[i] = n * k * x ** (n - 1.0)
+    return p, dp
+
+
+@njit(cache=True)
+def _janosi_hanamoto(p, j, d, cohesion, tan_phi, K, d0):
+    """tau = -sgn(j) (c h(delta) + p tan phi)(1 - exp(-|j|/K)), h the smoothstep cohesion
+    ramp over delta_0; and dtau/dp, dtau/dj, dtau/ddelta (at fixed p)."""
+    tau = np.empty_like(p)
+    t_p = np.empty_like(p)
+    t_j = np.empty_like(p)
+    t_d = np.empty_like(p)
+    for i in range(p.size):
+        x = min(max(d[i] / d0, 0.0), 1.0)
+        h = x * x * (3.0 - 2.0 * x)
+        dh = (6.0 / d0) * x * (1.0 - x)
+        strength = cohesion * h + p[i] * tan_phi
+        u = abs(j[i]) / K
+        decay = math.exp(-u)
+        mob = math.copysign(-math.expm1(-u), j[i])      # sgn(j) (1 - exp(-|j|/K))
+        tau[i] = -strength * mob
+        t_p[i] = -tan_phi * mob
+        t_j[i] = -strength * decay / K                  # slope 1/K at j = 0
+        t_d[i] = -cohesion * dh * mob
+    return tau, t_p, t_j, t_d
 
 
 # ---------------------------------------------------------------------------
