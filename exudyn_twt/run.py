@@ -112,7 +112,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         step: float = DEFAULT_STEP, settle_time: float = 0.8, snapshot_times=None, gif: bool = True,
         gif_interval: float = 0.2, pressure_interval: float = 0.05, progress: bool = True,
         spectrum_window: tuple[float, float] | None = None, figures: bool = True,
-        drive: str = "file", torque_scale: float = 1.0, model_hook=None) -> RunResult:
+        drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
+        accept_residual: float | None = 0.05, model_hook=None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     drive: ``"file"`` (the vehicle file's drive, torque profile times ``torque_scale``)
@@ -190,7 +191,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
         pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
         idler_x = model.node_state(model.nodes["idler"])[0][0] - qh[0]
-        row = [tr, qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
+        row = [round(tr, 9), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
                sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
         writer.writerow([f"{x:.9g}" for x in row])
         fh.flush()
@@ -217,12 +218,13 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
 
     t_wall0 = _time.perf_counter()
     model = build_vehicle_model(veh, course, soil, track_variant=track, settle_time=settle_time,
-                                record_interval=max(sample_interval, 0.05), post_step=post_step)
+                                record_interval=max(sample_interval, 0.05), post_step=post_step, x_start=x_start,
+                                accept_residual=accept_residual)
     holder["model"] = model
     if model_hook is not None:
         model_hook(model)
     mbs = model.mbs
-    ss = simulation_settings(settle_time + duration, step)
+    ss = simulation_settings(settle_time + duration, step, adaptive=adaptive_step)
     status, error = "ok", None
     try:
         mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
@@ -339,6 +341,8 @@ def _summarise(out, model, veh, status, error, wall, duration, track, course, st
         element_calls=int(st["segment_solves"]), element_time=float(st["segment_time"]),
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
+        accepted_inexact_solves=int(sum(getattr(h.segment, "accepted", 0) for h in model.handles())),
+        worst_accepted_residual=float(max([getattr(h.segment, "worst_residual", 0.0) for h in model.handles()])),
     )
     return s
 
@@ -524,6 +528,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "planned speed history (0.367 m/s^2 to 11 m/s)")
     parser.add_argument("--torque-scale", type=float, default=1.0,
                         help="scale the vehicle file's torque profile (default 1)")
+    parser.add_argument("--x-start", type=float, default=0.0, help="hull CoM X at t = 0 [m] (default 0)")
+    parser.add_argument("--fixed-step", action="store_true",
+                        help="fixed steps (default: Exudyn halves a step whose Newton fails, then grows it back)")
+    parser.add_argument("--accept-residual", type=float, default=0.05,
+                        help="accept internal track solves that stop short of their tolerance up to this "
+                             "relative residual; Exudyn's Newton then judges the step (default 0.05; 0: never)")
     parser.add_argument("--snapshots", type=float, nargs="*", default=None, help="snapshot times [s]")
     parser.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -533,7 +543,8 @@ def main(args: argparse.Namespace) -> int:
     s = run(args.vehicle, args.course, args.soil, args.track, duration=args.duration, out=args.out,
             sample_interval=args.sample_interval, step=args.step, settle_time=args.settle_time,
             snapshot_times=args.snapshots, gif=not args.no_gif, progress=not args.quiet, drive=args.drive,
-            torque_scale=args.torque_scale)
+            torque_scale=args.torque_scale, x_start=args.x_start, adaptive_step=not args.fixed_step,
+            accept_residual=args.accept_residual or None)
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     return 0 if s["status"] == "ok" else 1

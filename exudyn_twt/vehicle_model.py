@@ -189,6 +189,49 @@ class VehicleModel:
         return float(self.info["body_mass"])
 
 
+class TolerantSegment:
+    """Wraps a segment: accept a nearly converged internal solve instead of stopping.
+
+    The segment runs with ``on_failure = "return"``; a solve that did not reach the
+    segment's tolerance but whose relative residual is below ``accept_residual`` is
+    returned as converged (counted in ``accepted``, worst residual in
+    ``worst_residual``); above it :class:`~exudyn_twt.segment.TrackSolveError` is
+    raised as before. All other attributes are the segment's.
+    """
+
+    def __init__(self, segment, accept_residual: float = 1e-3):
+        self.__dict__["_seg"] = segment
+        self.__dict__["accept_residual"] = float(accept_residual)
+        self.__dict__["accepted"] = 0
+        self.__dict__["worst_residual"] = 0.0
+        segment.on_failure = "return"
+
+    def solve(self, q, qdot=None, dt=0.0):
+        from dataclasses import replace
+
+        from .segment import TrackSolveError
+        sol = self._seg.solve(q, qdot, dt)
+        if sol.converged:
+            return sol
+        res = float(sol.residual)
+        if math.isfinite(res) and res <= self.accept_residual and np.all(np.isfinite(sol.forces)):
+            self.__dict__["accepted"] += 1
+            self.__dict__["worst_residual"] = max(self.worst_residual, res)
+            return replace(sol, converged=True)
+        raise TrackSolveError(f"{self._seg.name}: internal Newton did not converge after {sol.iterations} "
+                              f"iterations, relative residual {res:.3e} (accepted up to {self.accept_residual:.1e})",
+                              residual=res, iterations=int(sol.iterations))
+
+    def commit(self, sol):
+        return self._seg.commit(sol)
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["_seg"], name)
+
+    def __setattr__(self, name, value):
+        setattr(self._seg, name, value)
+
+
 def _deg(a):
     return math.radians(a)
 
@@ -196,7 +239,8 @@ def _deg(a):
 def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soil: Any = None, *,
                         track_variant: str = "adaptive", settle_time: float = 0.8, x_start: float = 0.0,
                         record_interval: float | None = None, settle_damping: float = 1.0,
-                        graphics: bool = False, post_step: Callable | None = None) -> VehicleModel:
+                        graphics: bool = False, post_step: Callable | None = None,
+                        accept_residual: float | None = 1e-3) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -212,6 +256,9 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     graphics : draw the track pieces in Exudyn's renderer
     post_step : user post-step function ``f(mbs, t) -> bool``, installed before the
         track pieces (the adapter composes it after their commits)
+    accept_residual : internal solves of the track pieces that stop short of their
+        tolerance are accepted up to this relative residual (:class:`TolerantSegment`);
+        None: any non-converged solve stops the run
     """
     from .courses import get_course
 
@@ -406,6 +453,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     q_seg = np.array([ref_state(n) for n in wheel_nodes])
     seg = TrackSegment([wheel] * len(stations), track, q_seg, soil=soil, terrain=terrain, elements=elements,
                        adaptive=adaptive, pretension=T0, gravity=g, name="ground segment")
+    if accept_residual is not None:
+        seg = TolerantSegment(seg, accept_residual)
     h_seg = add_track_segment(mbs, seg, wheel_nodes, record_interval=record_interval, name="groundSegment",
                               graphics=graphics)
     chain = [("roadwheel front", wheel_nodes[-1], wheel), ("idler", n_idl, Wheel(v.idler.radius, rw.contact_stiffness))]
@@ -417,6 +466,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     for (la, na_, wa), (lb, nb_, wb) in zip(chain[:-1], chain[1:]):
         qr = np.array([ref_state(na_), ref_state(nb_)])
         sp = TrackSpan(wa, wb, track, qr, pretension=T0, gravity=g, name=f"span {la} -> {lb}")
+        if accept_residual is not None:
+            sp = TolerantSegment(sp, accept_residual)
         label = f"{la}->{lb}"
         h = add_track_segment(mbs, sp, [na_, nb_], record_interval=record_interval,
                               name="span_" + label.replace(" ", "_").replace("->", "_to_"), graphics=graphics)
@@ -470,12 +521,14 @@ def release_settling(model: VehicleModel) -> None:
 
 
 def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius: float = 0.8,
-                        verbose: int = 0) -> Any:
-    """Fixed-step GeneralizedAlpha settings with numerical damping (spectral radius)."""
+                        verbose: int = 0, adaptive: bool = False, min_step: float = 1e-5) -> Any:
+    """GeneralizedAlpha settings with numerical damping (spectral radius): fixed steps, or
+    ``adaptive`` (Exudyn halves a step whose Newton fails, down to ``min_step``)."""
     ss = exu.SimulationSettings()
     ss.timeIntegration.endTime = float(end_time)
     ss.timeIntegration.numberOfSteps = max(1, int(round(end_time / step)))
-    ss.timeIntegration.adaptiveStep = False
+    ss.timeIntegration.adaptiveStep = bool(adaptive)
+    ss.timeIntegration.minimumStepSize = float(min_step)
     ss.timeIntegration.newton.useModifiedNewton = False
     ss.timeIntegration.newton.relativeTolerance = 1e-8
     ss.timeIntegration.newton.absoluteTolerance = 1e-4

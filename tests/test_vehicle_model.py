@@ -115,7 +115,7 @@ def test_results_folder(driven):
     out, s = driven
     cols, data = _csv(out / "timeseries.csv")
     assert cols == CSV_COLUMNS
-    assert data.shape[0] == 41 and data[0, 0] == 0.0
+    assert data.shape[0] == 41 and abs(data[0, 0]) < 1e-9
     for name in ("speed.png", "displacement.png", "wheel4_force.png", "wheel4_spectrum.png", "track.gif",
                  "pressure.npz", "summary.txt", "snapshot_t00.20.png"):
         assert (out / name).exists(), name
@@ -231,3 +231,31 @@ def test_default_command_is_the_main_run(monkeypatch):
     assert cli.main(["--duration", "1", "--track", "band"]) == 0
     assert seen["duration"] == 1.0 and seen["track"] == "band" and seen["vehicle"] == "m1a1"
     assert seen["course"] == "profile4_like" and seen["drive"] == "file" and seen["out"] == "twt-results"
+
+
+def test_tolerant_segment_accepts_nearly_converged_solves_only():
+    from types import SimpleNamespace
+
+    from exudyn_twt.segment import SegmentSolution, TrackSolveError
+    from exudyn_twt.vehicle_model import TolerantSegment
+
+    seg, q = _seven_wheel_segment()
+    sol = seg.solve(q)
+    state = {"res": 1e-5}
+
+    class Stub:
+        name, n_wheels, on_failure = "stub", 7, "raise"
+
+        def solve(self, q, qdot=None, dt=0.0):
+            return SegmentSolution(**{**sol.__dict__, "converged": False, "residual": state["res"]})
+
+        def commit(self, s):
+            pass
+
+    t = TolerantSegment(Stub(), accept_residual=1e-3)
+    assert t.on_failure == "return" and t.n_wheels == 7
+    assert t.solve(q).converged and t.accepted == 1 and t.worst_residual == 1e-5
+    state["res"] = 1e-2
+    with pytest.raises(TrackSolveError, match="1.000e-02"):
+        t.solve(q)
+    del SimpleNamespace
