@@ -77,7 +77,9 @@ def rotate(q, angle, about):
 @pytest.mark.parametrize("pitch", [None, 0.19])
 def test_frame_invariance_under_rigid_rotation(pitch):
     track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=pitch)
-    wheels = [twt.Wheel(RADIUS, 2e8) for _ in range(7)]
+    # unequal first and last radii: without the beta terms in L (and in the pin labels) a
+    # rigid rotation would change L by (r_1 - r_N) * angle
+    wheels = [twt.Wheel(RADIUS, 2e8) for _ in range(6)] + [twt.Wheel(0.4, 2e8)]
     q = seven_wheel_states()
     q[3, 1] -= 0.05                     # the centre wheel presses the taut track
     seg = twt.TrackSegment(wheels, track, q, pretension=3e4, gravity=0.0, elements=24)
@@ -202,13 +204,25 @@ def test_steady_slip_traction_matches_wong(lete):
 
 
 def test_onset_regularisation_does_not_change_the_result(lete):
-    forces = []
-    for onset in (2e-3, 5e-4):
-        seg = make_segment(soil=lete.with_onset(onset))
-        forces.append(seg.solve(seven_wheel_states()).forces)
-    scale = np.abs(forces[0][:, :2]).max()
-    # the blend changes p only below delta_0, where sinkage is small: 0.5 % of the peak load
-    assert np.abs(forces[0][:, :2] - forces[1][:, :2]).max() < 5e-3 * scale
+    # two wheels 3 cm deep with a bump between them: the track leaves the ground and
+    # re-enters it, so part of the contact lies in the onset blend delta < delta_0
+    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27)
+    wheels = [twt.Wheel(RADIUS, 2e8), twt.Wheel(RADIUS, 2e8)]
+    q = np.array([[0.0, RADIUS - 0.03, 0.0], [1.5, RADIUS - 0.03, 0.0]])
+    bump = Terrain.trapezoid(0.45, 0.03, 0.2, 0.2)
+    forces, blended = {}, {}
+    for onset in (4e-3, 2e-3, 1e-3, 2.5e-4):
+        sol = twt.TrackSegment(wheels, track, q, soil=lete.with_onset(onset), terrain=bump, elements=100,
+                               pretension=2e4).solve(q)
+        forces[onset] = sol.forces[:, :2]
+        blended[onset] = np.mean(sol.ground.sinkage < onset)
+    assert blended[2e-3] > 0.1                       # the blend is really used
+    ref = forces[2.5e-4]
+    diff = {o: np.abs(f - ref).max() / np.abs(ref).max() for o, f in forces.items() if o != 2.5e-4}
+    # the default 2 mm changes the wheel forces by 4e-4 of the peak (measured), and the
+    # change vanishes as delta_0 -> 0 (roughly linearly or faster)
+    assert diff[2e-3] < 1e-3
+    assert diff[4e-3] > diff[2e-3] > diff[1e-3]
 
 
 # ---------------------------------------------------------------- band convergence, meshes
