@@ -20,23 +20,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import sys
 from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
+import tomllib as _toml
 
 import numpy as np
 from numba import njit
 
 from exudyn_twt._paths import models_dir
 
-if sys.version_info >= (3, 11):
-    import tomllib as _toml
-else:  # pragma: no cover - Python 3.10 fallback
-    try:
-        import tomli as _toml
-    except ImportError:  # pragma: no cover
-        _toml = None
 
 __all__ = [
     "SoilLaw",
@@ -421,8 +414,6 @@ def load(path: str | Path) -> BekkerSoil:
         value is invalid; the message names the file, the key and the bad value.
     """
     path = Path(path)
-    if _toml is None:  # pragma: no cover
-        raise ValueError(f"{path}: reading TOML needs Python >= 3.11 or the 'tomli' package")
     try:
         with open(path, "rb") as fh:
             data = _toml.load(fh)

@@ -59,17 +59,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import tomllib as _toml
+
 import numpy as np
 
 from exudyn_twt._paths import models_dir
 
-if sys.version_info >= (3, 11):
-    import tomllib as _toml
-else:  # pragma: no cover - Python 3.10 fallback
-    try:
-        import tomli as _toml
-    except ImportError:  # pragma: no cover
-        _toml = None
 
 __all__ = [
     "GRAVITY",
@@ -1255,8 +1250,6 @@ def load_vehicle(path_or_name: str | Path) -> Vehicle:
                 f"{', '.join(vehicle_names()) or 'none'}")
     else:
         raise ValueError(f"vehicle: expected a file path or a vehicle name, got {path_or_name!r}")
-    if _toml is None:  # pragma: no cover
-        raise ValueError(f"{path}: reading TOML needs Python >= 3.11 or the 'tomli' package")
     try:
         with open(path, "rb") as fh:
             raw = _toml.load(fh)
