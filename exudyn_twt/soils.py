@@ -20,10 +20,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import tomllib as _toml
 from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
-import tomllib as _toml
 
 import numpy as np
 from numba import njit

@@ -54,12 +54,10 @@ import dataclasses
 import difflib
 import math
 import re
-import sys
+import tomllib as _toml
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
-
-import tomllib as _toml
 
 import numpy as np
 
