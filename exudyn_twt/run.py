@@ -240,6 +240,11 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     write_npz()
     summary = _summarise(out, model, veh, status, error, wall, duration, track, course, step, settle_time)
     summary["drive"] = drive if torque_scale == 1.0 else f"{drive} x {torque_scale:g}"
+    if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
+        summary["warning"] = (
+            f"the vehicle did not break away from rest (moved {summary['distance']:.3f} m in "
+            f"{summary['simulated_time']:.1f} s): with the pitch track the roadwheels sit between pins and the "
+            "drive must exceed the cogging resistance; try --drive speed or --torque-scale 1.5")
     try:
         it = mbs.sys["dynamicSolver"].it
         summary["steps"] = int(round((state["t_run"] + settle_time) / step))
@@ -256,6 +261,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     _write_summary(out, summary)
     if error:
         print(f"twt run: {error}", file=sys.stderr)
+    if summary.get("warning"):
+        print(f"twt run: warning: {summary['warning']}", file=sys.stderr)
     return summary
 
 
@@ -342,6 +349,7 @@ def _summarise(out, model, veh, status, error, wall, duration, track, course, st
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
         accepted_inexact_solves=int(sum(getattr(h.segment, "accepted", 0) for h in model.handles())),
+        retried_solves=int(sum(getattr(h.segment, "retries", 0) for h in model.handles())),
         worst_accepted_residual=float(max([getattr(h.segment, "worst_residual", 0.0) for h in model.handles()])),
     )
     return s
@@ -351,7 +359,8 @@ def _write_summary(out: Path, s: dict) -> None:
     (out / "summary.json").write_text(json.dumps(s, indent=2, default=float))
     lines = [f"{k:24s} {v}" for k, v in s.items()]
     nice = [
-        f"status                   {s['status']}" + (f": {s['error']}" if s.get("error") else ""),
+        f"status                   {s['status']}" + (f": {s['error']}" if s.get("error") else "")
+        + (f" (warning: {s['warning']})" if s.get("warning") else ""),
         f"simulated                {s['simulated_time']:.3f} s of {s['duration_requested']:g} s "
         f"({s['vehicle']}, {s['track']} track, {s['soil']}, course {s['course']})",
         f"max speed                {s['max_speed']:.3f} m/s ({s['max_speed'] / 0.44704:.2f} mph)",

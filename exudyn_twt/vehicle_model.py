@@ -192,15 +192,18 @@ class VehicleModel:
 class TolerantSegment:
     """Wraps a segment: accept a nearly converged internal solve instead of stopping.
 
-    The segment runs with ``on_failure = "return"``; a solve that did not reach the
-    segment's tolerance but whose relative residual is below ``accept_residual`` is
+    The segment runs with ``on_failure = "return"``; a solve that does not converge is
+    retried once with ``retry_iterations`` internal iterations; one that still did not
+    reach the segment's tolerance but whose relative residual is below ``accept_residual`` is
     returned as converged (counted in ``accepted``, worst residual in
     ``worst_residual``); above it :class:`~exudyn_twt.segment.TrackSolveError` is
     raised as before. All other attributes are the segment's.
     """
 
-    def __init__(self, segment, accept_residual: float = 1e-3):
+    def __init__(self, segment, accept_residual: float = 1e-3, retry_iterations: int = 400):
         self.__dict__["_seg"] = segment
+        self.__dict__["retry_iterations"] = int(retry_iterations)
+        self.__dict__["retries"] = 0
         self.__dict__["accept_residual"] = float(accept_residual)
         self.__dict__["accepted"] = 0
         self.__dict__["worst_residual"] = 0.0
@@ -211,6 +214,20 @@ class TolerantSegment:
 
         from .segment import TrackSolveError
         sol = self._seg.solve(q, qdot, dt)
+        if sol.converged:
+            return sol
+        # retry once with a longer internal iteration limit (the damped Newton of the
+        # segment often just needs more steps near slack elements)
+        seg = self._seg
+        limit = seg.max_iterations
+        try:
+            seg.max_iterations = max(limit, self.retry_iterations)
+            sol2 = seg.solve(q, qdot, dt)
+        finally:
+            seg.max_iterations = limit
+        self.__dict__["retries"] += 1
+        if sol2.converged or float(sol2.residual) < float(sol.residual):
+            sol = sol2
         if sol.converged:
             return sol
         res = float(sol.residual)

@@ -244,7 +244,7 @@ def test_tolerant_segment_accepts_nearly_converged_solves_only():
     state = {"res": 1e-5}
 
     class Stub:
-        name, n_wheels, on_failure = "stub", 7, "raise"
+        name, n_wheels, on_failure, max_iterations = "stub", 7, "raise", 60
 
         def solve(self, q, qdot=None, dt=0.0):
             return SegmentSolution(**{**sol.__dict__, "converged": False, "residual": state["res"]})
@@ -254,7 +254,8 @@ def test_tolerant_segment_accepts_nearly_converged_solves_only():
 
     t = TolerantSegment(Stub(), accept_residual=1e-3)
     assert t.on_failure == "return" and t.n_wheels == 7
-    assert t.solve(q).converged and t.accepted == 1 and t.worst_residual == 1e-5
+    assert t.solve(q).converged and t.accepted == 1 and t.worst_residual == 1e-5 and t.retries == 1
+    assert t.max_iterations == 60                      # restored after the retry
     state["res"] = 1e-2
     with pytest.raises(TrackSolveError, match="1.000e-02"):
         t.solve(q)
