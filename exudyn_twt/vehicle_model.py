@@ -257,7 +257,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         track_variant: str = "adaptive", settle_time: float = 0.8, x_start: float = 0.0,
                         record_interval: float | None = None, settle_damping: float = 1.0,
                         graphics: bool = False, post_step: Callable | None = None,
-                        accept_residual: float | None = 1e-3) -> VehicleModel:
+                        accept_residual: float | None = 1e-3, min_pitch_fraction: float = 0.25) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -273,6 +273,9 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     graphics : draw the track pieces in Exudyn's renderer
     post_step : user post-step function ``f(mbs, t) -> bool``, installed before the
         track pieces (the adapter composes it after their commits)
+    min_pitch_fraction : adaptive pitch mesh: partial end elements shorter than this
+        fraction of the pitch are merged at re-mesh (the wheel travel per step must stay
+        below it)
     accept_residual : internal solves of the track pieces that stop short of their
         tolerance are accepted up to this relative residual (:class:`TolerantSegment`);
         None: any non-converged solve stops the run
@@ -468,8 +471,12 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
         return np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), float)
 
     q_seg = np.array([ref_state(n) for n in wheel_nodes])
+    # partial pitch elements at the ends are merged below 1/4 pitch (the segment's default
+    # 1/10 allows 19 mm: a wheel turning more than that within one step, i.e. faster than
+    # 9.5 m/s at 2 ms steps, would give an element of negative length in the frozen mesh)
     seg = TrackSegment([wheel] * len(stations), track, q_seg, soil=soil, terrain=terrain, elements=elements,
-                       adaptive=adaptive, pretension=T0, gravity=g, name="ground segment")
+                       adaptive=adaptive, pretension=T0, gravity=g, name="ground segment",
+                       min_pitch_fraction=min_pitch_fraction)
     if accept_residual is not None:
         seg = TolerantSegment(seg, accept_residual)
     h_seg = add_track_segment(mbs, seg, wheel_nodes, record_interval=record_interval, name="groundSegment",
