@@ -267,7 +267,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
 
 
 SPEED_DRIVE = {"template": "SpeedController", "time": [0.0, 30.0, 600.0], "speed": [0.0, 11.0, 11.0],
-               "kp": 2.0e4, "ki": 2.0e4, "torque_limit": 6.0e4}
+               "kp": 2.0e4, "ki": 1.0e4, "torque_limit": 2.0e4}
 """The ``--drive speed`` controller: the course's planned speed history (a = 0.367 m/s^2)."""
 
 
@@ -349,6 +349,7 @@ def _summarise(out, model, veh, status, error, wall, duration, track, course, st
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
         accepted_inexact_solves=int(sum(getattr(h.segment, "accepted", 0) for h in model.handles())),
+        fallback_solves=int(sum(getattr(h.segment, "fallbacks", 0) for h in model.handles())),
         retried_solves=int(sum(getattr(h.segment, "retries", 0) for h in model.handles())),
         worst_accepted_residual=float(max([getattr(h.segment, "worst_residual", 0.0) for h in model.handles()])),
     )

@@ -189,6 +189,18 @@ class VehicleModel:
         return float(self.info["body_mass"])
 
 
+class _Fallback:
+    """Stand-in solution (the last good one) for a Newton iterate the segment cannot solve."""
+
+    def __init__(self, sol):
+        self.__dict__["_sol"] = sol
+
+    converged = True
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["_sol"], name)
+
+
 class TolerantSegment:
     """Wraps a segment: accept a nearly converged internal solve instead of stopping.
 
@@ -197,19 +209,40 @@ class TolerantSegment:
     reach the segment's tolerance but whose relative residual is below ``accept_residual`` is
     returned as converged (counted in ``accepted``, worst residual in
     ``worst_residual``); above it :class:`~exudyn_twt.segment.TrackSolveError` is
-    raised as before. All other attributes are the segment's.
+    raised as before. If the segment raises during a trial step (dt > 0), the last good
+    solution stands in (counted in ``fallbacks``) so that Exudyn's Newton goes on from
+    that iterate or, with adaptive steps, halves the step; a stand-in that reaches
+    ``commit`` raises. All other attributes are the segment's.
     """
 
     def __init__(self, segment, accept_residual: float = 1e-3, retry_iterations: int = 400):
         self.__dict__["_seg"] = segment
         self.__dict__["retry_iterations"] = int(retry_iterations)
         self.__dict__["retries"] = 0
+        self.__dict__["fallbacks"] = 0
         self.__dict__["accept_residual"] = float(accept_residual)
         self.__dict__["accepted"] = 0
         self.__dict__["worst_residual"] = 0.0
         segment.on_failure = "return"
 
     def solve(self, q, qdot=None, dt=0.0):
+        from .segment import TrackSolveError
+        try:
+            sol = self._solve(q, qdot, dt)
+        except TrackSolveError:
+            good = self.__dict__.get("_last_good")
+            if good is None or not dt > 0.0:
+                raise
+            # a Newton iterate of Exudyn that the segment cannot solve (e.g. a wheel turned
+            # further than the frozen mesh allows): hand back the last good solution so that
+            # Exudyn's Newton goes on (or halves the step); it is never committed
+            self.__dict__["fallbacks"] += 1
+            fake = _Fallback(good)
+            return fake
+        self.__dict__["_last_good"] = sol
+        return sol
+
+    def _solve(self, q, qdot, dt):
         from dataclasses import replace
 
         from .segment import TrackSolveError
@@ -240,6 +273,10 @@ class TolerantSegment:
                               residual=res, iterations=int(sol.iterations))
 
     def commit(self, sol):
+        from .segment import TrackSolveError
+        if isinstance(sol, _Fallback):
+            raise TrackSolveError(f"{self._seg.name}: the accepted state could not be solved (a stand-in "
+                                  "solution reached the commit)", residual=math.nan)
         return self._seg.commit(sol)
 
     def __getattr__(self, name):
