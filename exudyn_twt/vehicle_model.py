@@ -54,7 +54,7 @@ import numpy as np
 import exudyn as exu
 import exudyn.graphics as exu_graphics
 from exudyn.itemInterface import (
-    CoordinateSpringDamper, LoadMassProportional, LoadTorqueVector, MarkerBodyMass, MarkerBodyPosition,
+    CoordinateSpringDamper, LoadForceVector, LoadMassProportional, LoadTorqueVector, MarkerBodyMass, MarkerBodyPosition,
     MarkerBodyRigid, MarkerNodeCoordinate, NodeRigidBody2D, ObjectConnectorCartesianSpringDamper,
     ObjectConnectorSpringDamper, ObjectGround, ObjectJointPrismatic2D, RevoluteJoint2D, RigidBody2D,
     VObjectConnectorCartesianSpringDamper, VRigidBody2D,
@@ -294,7 +294,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         track_variant: str = "adaptive", settle_time: float = 0.8, x_start: float = 0.0,
                         record_interval: float | None = None, settle_damping: float = 1.0,
                         graphics: bool = False, post_step: Callable | None = None,
-                        accept_residual: float | None = 1e-3, min_pitch_fraction: float = 0.25) -> VehicleModel:
+                        accept_residual: float | None = 1e-3, min_pitch_fraction: float = 0.25,
+                        track_inertia: bool = True) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -310,6 +311,9 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     graphics : draw the track pieces in Exudyn's renderer
     post_step : user post-step function ``f(mbs, t) -> bool``, installed before the
         track pieces (the adapter composes it after their commits)
+    track_inertia : add the (quasi-static) track's inertia to hull and sprocket (see the
+        comment in the code); without it a loop that leaves the ground spins up under the
+        drive torque with only the wheels' inertia
     min_pitch_fraction : adaptive pitch mesh: partial end elements shorter than this
         fraction of the pitch are merged at re-mesh (the wheel travel per step must stay
         below it)
@@ -389,7 +393,22 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     hull_pos = P(v.hull.com)
     hull_gfx = [exu_graphics.Quad([[-3.8, -0.55, 0], [3.8, -0.55, 0], [3.8, 0.6, 0], [-3.8, 0.6, 0]],
                                   color=[0.5, 0.55, 0.4, 1.0])] if graphics else []
-    n_hull, b_hull = rigid(hull_pos, v.hull.mass, v.hull.pitch_inertia, hull_gfx)
+    # The track pieces are quasi-static (massless in the dynamics; their weight acts): the
+    # track's inertia is added to the bodies when track_inertia is True. A rigid loop moving
+    # with the hull (velocity v) and circulating at speed u has kinetic energy
+    # m_t v^2 / 2 + m_t u^2 / 2 (the cross term vanishes on a closed loop), so: the loop
+    # mass m_t to the hull (translation; pitch inertia sum m' L d^2 about the CoM), and
+    # m_t r_s^2 to the sprocket (u = omega_s r_s). The added hull mass carries no weight
+    # (an upward force m_t g on the hull cancels it): the track's weight already acts
+    # through the segment and the spans.
+    m_track = v.track.mass if track_inertia else 0.0
+    I_loop = 0.0
+    if track_inertia:
+        for p in pieces:
+            mid = 0.5 * (np.asarray(p.start) + np.asarray(p.end)) - np.asarray(v.hull.com)
+            I_loop += v.track.mass_per_length * p.length * float(mid @ mid)
+        I_loop *= v.track.loop_length / max(sum(p.length for p in pieces), 1e-9)
+    n_hull, b_hull = rigid(hull_pos, v.hull.mass + m_track, v.hull.pitch_inertia + I_loop, hull_gfx)
 
     def hull_local(p_global):
         return (np.asarray(p_global) - hull_pos).tolist()
@@ -437,7 +456,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
 
     # ---------------------------------------------------------------- sprocket and rollers
     spos = P(v.sprocket.position)
-    n_spr, b_spr = rigid(spos, v.sprocket.mass, v.sprocket.inertia,
+    n_spr, b_spr = rigid(spos, v.sprocket.mass, v.sprocket.inertia + m_track * v.sprocket.radius ** 2,
                          circle_gfx(v.sprocket.radius, [0.4, 0.2, 0.2, 1]) if graphics else None)
     revolute(b_hull, hull_local(spos), b_spr, [0.0, 0.0])
     roller_nodes = []
@@ -451,6 +470,10 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     for b in bodies:
         mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=b))
         mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[0.0, -g, 0.0]))
+
+    if m_track > 0.0:
+        m_hw = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
+        mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, m_track * g, 0.0]))
 
     # ---------------------------------------------------------------- settling dashpot
     kz = sum(a.vertical_stiffness for a in stations)
@@ -543,7 +566,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                          info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
                                "settle_rot": settle_rot, "span_length": span_len,
                                "transmitted_weight": transmitted, "elements": elements, "adaptive": adaptive,
-                               "track": track})
+                               "track": track, "track_inertia_mass": m_track, "track_pitch_inertia": I_loop})
     model._torque = torque_state
     model._ctrl = ctrl
     model_ref["m"] = model
