@@ -149,6 +149,8 @@ class _Committed:
     qdot: np.ndarray | None = None
     du_dq: np.ndarray | None = None      # (2 m_free, 3N) sensitivity of the free nodes
     du_dqdot: np.ndarray | None = None
+    labels: np.ndarray | None = None     # material labels of the committed nodes [m]
+    same_topology: bool = True           # the next step's mesh has the committed nodes
 
 
 @dataclass
@@ -587,11 +589,21 @@ class TrackSegment:
         cm = self._committed
         s = ctx.coords.s
         frac = s / ctx.L
-        if cm.du_dq is not None and cm.nodes.shape[0] == s.size:
+        if cm.du_dq is not None:
             # first-order predictor from the committed solution's sensitivities
             Y = cm.nodes.copy()
             du = cm.du_dq @ (ctx.q - cm.q).ravel() + cm.du_dqdot @ (ctx.qdot - cm.qdot).ravel()
             Y[1:-1] += du.reshape(-1, 2)
+            if not cm.same_topology:
+                # a pin entered or left at the last commit: the surviving pins keep their
+                # predicted positions, new nodes are placed by material label along the
+                # predicted polygon (its ends at the new A and B)
+                Y[0], Y[-1] = ctx.A, ctx.B
+                lab = cm.labels.copy()
+                lab[0], lab[-1] = ctx.sigma_A, ctx.sigma_A + ctx.L
+                lab = np.maximum.accumulate(lab)
+                new_lab = ctx.sigma_A + s
+                Y = np.stack([np.interp(new_lab, lab, Y[:, 0]), np.interp(new_lab, lab, Y[:, 1])], axis=1)
         elif cm.nodes is not None:
             fc = cm.s / cm.L
             Y = np.stack([np.interp(frac, fc, cm.nodes[:, 0]), np.interp(frac, fc, cm.nodes[:, 1])], axis=1)
@@ -712,9 +724,9 @@ class TrackSegment:
             if it >= self.max_iterations:
                 break
             it += 1
-            # Newton with Levenberg-Marquardt damping: a step must reduce the residual; if it
-            # does not, mu * I is added to the tangent (mu grows tenfold per retry, from a
-            # fraction of the stiffest diagonal entry) and relaxed again after a success.
+            # Newton with a backtracking line search (the step must reduce ||R||); if even a
+            # 1/1024 step does not, Levenberg-Marquardt: mu * I added to the tangent, mu growing
+            # tenfold per retry from a fraction of the stiffest diagonal entry
             ab = self._stiffness_band(ev, newton=True)
             mu_unit = 1e-9 * float(np.max(np.abs(ab[_KL + _KU])))
             rn = float(np.linalg.norm(R))
@@ -728,16 +740,24 @@ class TrackSegment:
                 except np.linalg.LinAlgError:
                     du = None
                 if du is not None and np.all(np.isfinite(du)):
-                    Yt = Y.copy()
-                    Yt[1:-1] += du.reshape(-1, 2)
-                    step_small = float(np.max(np.abs(du))) < 1e-7 * ctx.L
-                    try:
-                        evt = self._evaluate(Yt, ctx, shear)
-                        rt = float(np.linalg.norm(evt["P"][1:-1]))
-                    except TrackSolveError:
-                        rt = math.inf
-                    if rt < (1.0 - 1e-4) * rn or (step_small and rt <= 10.0 * rn):
-                        accepted = True
+                    step = du.reshape(-1, 2)
+                    alpha = 1.0
+                    while alpha >= 1.0 / 1024.0:
+                        Yt = Y.copy()
+                        Yt[1:-1] += alpha * step
+                        step_small = alpha * float(np.max(np.abs(du))) < 1e-7 * ctx.L
+                        try:
+                            evt = self._evaluate(Yt, ctx, shear)
+                            rt = float(np.linalg.norm(evt["P"][1:-1]))
+                        except TrackSolveError:
+                            rt = math.inf
+                        if rt < (1.0 - 1e-4 * alpha) * rn or (step_small and rt <= 10.0 * rn):
+                            accepted = True
+                            break
+                        if mu:
+                            break                 # damped steps are not searched
+                        alpha *= 0.5
+                    if accepted:
                         break
                 mu = max(10.0 * mu, mu_unit)
             if not accepted:
@@ -872,8 +892,8 @@ class TrackSegment:
         self._serial += 1
         self._committed = _Committed(q=ctx.q.copy(), nodes=sol.nodes.copy(), s=sol.s.copy(), L=ctx.L, A=ctx.A,
                                      B=ctx.B, sigma_A=ctx.sigma_A, mesh=mesh, shear=shear, serial=self._serial,
-                                     qdot=ctx.qdot.copy(), du_dq=st.du_dq if same_topology else None,
-                                     du_dqdot=st.du_dqdot if same_topology else None)
+                                     qdot=ctx.qdot.copy(), du_dq=st.du_dq, du_dqdot=st.du_dqdot,
+                                     labels=ctx.sigma_A + sol.s, same_topology=same_topology)
 
 
 class TrackSpan(TrackSegment):
