@@ -349,6 +349,7 @@ def _summarise(out, model, veh, status, error, wall, duration, track, course, st
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
         accepted_inexact_solves=int(sum(getattr(h.segment, "accepted", 0) for h in model.handles())),
+        repeated_steps=int(model.info.get("step_control", {}).get("repeats", 0)),
         fallback_solves=int(sum(getattr(h.segment, "fallbacks", 0) for h in model.handles())),
         retried_solves=int(sum(getattr(h.segment, "retries", 0) for h in model.handles())),
         worst_accepted_residual=float(max([getattr(h.segment, "worst_residual", 0.0) for h in model.handles()])),

@@ -220,6 +220,7 @@ class TolerantSegment:
         self.__dict__["retry_iterations"] = int(retry_iterations)
         self.__dict__["retries"] = 0
         self.__dict__["fallbacks"] = 0
+        self.__dict__["tainted"] = False
         self.__dict__["accept_residual"] = float(accept_residual)
         self.__dict__["accepted"] = 0
         self.__dict__["worst_residual"] = 0.0
@@ -237,9 +238,10 @@ class TolerantSegment:
             # further than the frozen mesh allows): hand back the last good solution so that
             # Exudyn's Newton goes on (or halves the step); it is never committed
             self.__dict__["fallbacks"] += 1
-            fake = _Fallback(good)
-            return fake
+            self.__dict__["tainted"] = True
+            return _Fallback(good)
         self.__dict__["_last_good"] = sol
+        self.__dict__["tainted"] = False
         return sol
 
     def _solve(self, q, qdot, dt):
@@ -557,6 +559,28 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                               name="span_" + label.replace(" ", "_").replace("->", "_to_"), graphics=graphics)
         spans.append((label, h))
 
+    tolerant = [h.segment for h in [h_seg] + [h for _, h in spans] if isinstance(h.segment, TolerantSegment)]
+    step_control = {"repeats": 0}
+
+    def post_newton(mbs_, t):
+        """Repeat a step (half the size) whose converged state used a stand-in solution."""
+        bad = [s_ for s_ in tolerant if s_.tainted]
+        if not bad:
+            return [0.0, -1.0]
+        for s_ in bad:
+            s_.__dict__["tainted"] = False
+        try:
+            h = float(mbs_.sys["dynamicSolver"].it.currentStepSize)
+        except Exception:  # noqa: BLE001
+            return [0.0, -1.0]
+        if h <= 2e-5:
+            return [0.0, -1.0]           # give up: the commit reports it
+        step_control["repeats"] += 1
+        return [1e3, 0.5 * h]              # error above discontinuous.iterationTolerance: repeat
+
+    if tolerant:
+        mbs.SetPostNewtonUserFunction(post_newton)
+
     mbs.Assemble()
     model = VehicleModel(SC=SC, mbs=mbs, vehicle=v,
                          nodes={"hull": n_hull, "arms": arm_nodes, "wheels": wheel_nodes, "idler": n_idl,
@@ -566,7 +590,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                          info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
                                "settle_rot": settle_rot, "span_length": span_len,
                                "transmitted_weight": transmitted, "elements": elements, "adaptive": adaptive,
-                               "track": track, "track_inertia_mass": m_track, "track_pitch_inertia": I_loop})
+                               "track": track, "track_inertia_mass": m_track, "track_pitch_inertia": I_loop,
+                               "step_control": step_control})
     model._torque = torque_state
     model._ctrl = ctrl
     model_ref["m"] = model

@@ -260,3 +260,38 @@ def test_tolerant_segment_accepts_nearly_converged_solves_only():
     with pytest.raises(TrackSolveError, match="1.000e-02"):
         t.solve(q)
     del SimpleNamespace
+
+
+class _FailOnce(_FailAfter):
+    """Raises at every solve of the first trial step after ``t_fail`` (a step whose states
+    cannot be solved at all), then solves normally."""
+
+    def __init__(self, seg, mbs, t_fail):
+        super().__init__(seg, mbs, t_fail)
+        self.failed = 0
+        self.t_bad = None
+
+    def solve(self, q, qdot=None, dt=0.0):
+        t = self._mbs.systemData.GetTime()
+        if dt > 0 and t > self._t and (self.t_bad is None or t == self.t_bad):
+            self.t_bad = t
+            self.failed += 1
+            from exudyn_twt.segment import TrackSolveError
+            raise TrackSolveError("injected failure", residual=float("nan"))
+        return self._seg.solve(q, qdot, dt)
+
+
+def test_unsolvable_newton_iterate_is_bridged_and_the_step_repeated(tmp_path):
+    holder = {}
+
+    def hook(model):
+        tol = model.segment.segment                      # the TolerantSegment
+        holder["inner"] = _FailOnce(tol._seg, model.mbs, 0.1 + 0.05)
+        tol.__dict__["_seg"] = holder["inner"]
+
+    s = run("m1a1", "flat", duration=0.1, out=tmp_path, settle_time=0.1, sample_interval=0.01, progress=False,
+            gif=False, figures=False, model_hook=hook)
+    assert s["status"] == "ok", s["error"]
+    # the whole step stood in by the last good solution -> repeated with half the step
+    assert holder["inner"].failed >= 1 and s["fallback_solves"] == holder["inner"].failed
+    assert s["repeated_steps"] >= 1 and s["simulated_time"] == pytest.approx(0.1)
