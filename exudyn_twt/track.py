@@ -49,7 +49,7 @@ class Track:
     mass_per_length: float
     width: float
     pitch: float | None = None
-    compression_ratio: float = 1e-2
+    compression_ratio: float = 1e-3
     compression_transition: float = 1e-4
 
     def __post_init__(self) -> None:
