@@ -9,6 +9,7 @@ the five free spans with the wall time spent inside them.
     python benchmarks/bench_vehicle.py                   # 5 s slice
     python benchmarks/bench_vehicle.py --full            # the whole default run
     python benchmarks/bench_vehicle.py --step 1e-3 --track band
+    python benchmarks/bench_vehicle.py --torque-scale 1.25 --fixed-step
 """
 from __future__ import annotations
 
@@ -32,17 +33,20 @@ def main(argv=None) -> int:
     ap.add_argument("--step", type=float, default=DEFAULT_STEP)
     ap.add_argument("--track", choices=TRACK_VARIANTS, default="adaptive")
     ap.add_argument("--drive", choices=["file", "speed"], default="file")
+    ap.add_argument("--torque-scale", type=float, default=1.0, help="scale the file's torque (1.25: breaks away)")
+    ap.add_argument("--fixed-step", action="store_true", help="fixed steps (default: adaptive, as twt run)")
     ap.add_argument("--out", default=None, help="results folder (default: a temporary folder)")
     args = ap.parse_args(argv)
     duration = DEFAULT_DURATION if args.full else args.duration
     out = args.out or tempfile.mkdtemp(prefix="bench_vehicle_")
     s = run("m1a1", "profile4_like", None, args.track, duration=duration, out=out, step=args.step,
-            gif=False, figures=False, progress=True, drive=args.drive)
+            gif=False, figures=False, progress=True, drive=args.drive, torque_scale=args.torque_scale,
+            adaptive_step=not args.fixed_step)
     sim = s["simulated_time"] + s["settle_time"]
     steps = s.get("steps") or max(1, round(sim / args.step))
     print(f"status {s['status']}" + (f": {s['error']}" if s["error"] else ""))
     print(f"simulated {s['simulated_time']:.2f} s (+ {s['settle_time']:.2f} s settling), step {args.step:g} s, "
-          f"{args.track} track, drive {args.drive}")
+          f"{args.track} track, drive {s['drive']}, {'fixed' if args.fixed_step else 'adaptive'} steps")
     print(f"wall {s['wall_time']:.1f} s, real-time factor {s['real_time_factor']:.1f} "
           f"(wall / simulated time after settling; incl. settling: {s['wall_time'] / sim:.1f})")
     print(f"Newton iterations per step {s.get('newton_per_step', float('nan')):.2f}")
