@@ -8,6 +8,8 @@ into the results folder:
 
 - ``timeseries.csv``: one row per sample (appended and flushed each sample);
 - ``pressure.npz``: ground-pressure samples (rewritten every few seconds and at the end);
+- ``wheels.npz``: the roadwheel states (t, q (n, 7, 3) X, Z, phi rear to front, qdot) at
+  every sample, the input of the one-way mode (:func:`exudyn_twt.vehicle_model.one_way`);
 - ``snapshot_tXX.X.png``: ground-pressure snapshots (drawn when the run passes them);
 - at the end (also after a failure): ``speed.png`` (Fig. 10), ``displacement.png``
   (Fig. 11), ``wheel4_force.png`` (Fig. 17), ``wheel4_spectrum.png`` (Fig. 18),
@@ -147,11 +149,16 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     state: dict[str, Any] = {"released": False, "next_sample": 0.0, "next_press": 0.0, "next_gif": 0.0,
                              "next_npz": 5.0, "rows": 0, "t_run": -settle_time, "snap_i": 0,
                              "press": {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []},
-                             "gif": [], "ref": None, "error": None}
+                             "gif": [], "ref": None, "error": None,
+                             "wheels": {"t": [], "q": [], "qdot": []}}
     prog = _Progress(duration, progress)
     holder: dict[str, Any] = {}
 
     def write_npz():
+        w = state["wheels"]
+        if w["t"]:
+            np.savez_compressed(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
+                                qdot=np.asarray(w["qdot"]))
         p = state["press"]
         if not p["t"]:
             return
@@ -195,6 +202,10 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
         writer.writerow([f"{x:.9g}" for x in row])
         fh.flush()
+        ws = state["wheels"]
+        ws["t"].append(tr)
+        ws["q"].append(wq.copy())
+        ws["qdot"].append(np.array([model.node_state(n)[1] for n in model.nodes["wheels"]]))
         state["rows"] += 1
         if tr >= state["next_press"] - 1e-9:
             state["next_press"] += pressure_interval

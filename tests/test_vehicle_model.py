@@ -117,7 +117,7 @@ def test_results_folder(driven):
     assert cols == CSV_COLUMNS
     assert data.shape[0] == 41 and abs(data[0, 0]) < 1e-9
     for name in ("speed.png", "displacement.png", "wheel4_force.png", "wheel4_spectrum.png", "track.gif",
-                 "pressure.npz", "summary.txt", "snapshot_t00.20.png"):
+                 "pressure.npz", "wheels.npz", "summary.txt", "snapshot_t00.20.png"):
         assert (out / name).exists(), name
     js = json.loads((out / "summary.json").read_text())
     for key in ("max_speed", "wheel4_peak_force", "wheel4_rms_force", "max_sinkage", "tension_min",
