@@ -32,12 +32,24 @@ from exudyn_twt.vehicle import load_vehicle
 from exudyn_twt.vehicle_model import TRACK_VARIANTS, TolerantSegment, make_track, one_way
 
 
+def _refine(t, a, k):
+    """Linear interpolation of the table rows ``a`` (n, ...) onto k sub-steps per sample."""
+    if k <= 1:
+        return t, a
+    tf = np.linspace(t[0], t[-1], (t.size - 1) * k + 1)
+    flat = a.reshape(a.shape[0], -1)
+    out = np.column_stack([np.interp(tf, t, flat[:, j]) for j in range(flat.shape[1])])
+    return tf, out.reshape((tf.size,) + a.shape[1:])
+
+
 def compare(results: str | Path, window=(15.0, 20.0), vehicle="m1a1", course="profile4_like",
-            variants=TRACK_VARIANTS) -> dict:
+            variants=TRACK_VARIANTS, substeps: int = 1) -> dict:
     w = np.load(Path(results) / "wheels.npz")
     t, q, qd = w["t"], w["q"], w["qdot"]
     sel = (t >= window[0]) & (t <= window[1])
     t, q, qd = t[sel], q[sel], qd[sel]
+    _, qd = _refine(t, qd, substeps)
+    t, q = _refine(t, q, substeps)
     v = load_vehicle(vehicle)
     terrain = get_course(course)
     wheel = Wheel(v.roadwheel.radius, v.roadwheel.contact_stiffness)
@@ -77,9 +89,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results", help="results folder of twt run (with wheels.npz)")
     ap.add_argument("--window", type=float, nargs=2, default=(15.0, 20.0))
+    ap.add_argument("--substeps", type=int, default=1,
+                    help="linear sub-steps per recorded sample (the wheels may turn at most 1/4 pitch per step)")
     ap.add_argument("--out", default=None, help="figure/JSON folder (default: the results folder)")
     args = ap.parse_args(argv)
-    res = compare(args.results, tuple(args.window))
+    res = compare(args.results, tuple(args.window), substeps=args.substeps)
     series = res.pop("_series")
     out = Path(args.out or args.results)
     print(f"window {res['window']} s, mean speed {res['mean_speed']:.2f} m/s, v/pitch {res['pitch_frequency']:.1f} Hz")
