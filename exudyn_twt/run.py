@@ -21,10 +21,8 @@ naming the time, the element and the residual, after saving what was computed.
 from __future__ import annotations
 
 import argparse
-import copy
 import csv
 import json
-import math
 import sys
 import time as _time
 from pathlib import Path
@@ -127,7 +125,6 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     """
     import exudyn as exu
 
-    from .exudyn import TrackElementError
     from .vehicle import load_vehicle
     from .vehicle_model import build_vehicle_model, release_settling, simulation_settings
 

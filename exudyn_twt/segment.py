@@ -235,7 +235,7 @@ class TrackSegment:
         self.wheels = wheels
         self.track = track
         self.name = str(name)
-        self.n_wheels = N = len(wheels)
+        self.n_wheels = len(wheels)
         self.radii = np.array([w.radius for w in wheels])
         self.k_wheel = np.array([w.contact_stiffness for w in wheels])
         self._r2 = self.radii ** 2
@@ -708,7 +708,6 @@ class TrackSegment:
         Y = self._initial_nodes(ctx)
         m = Y.shape[0]
         shear = cm.shear
-        nfree = 2 * (m - 2)
         ev = self._evaluate(Y, ctx, shear)
         it = 0
         res = math.inf

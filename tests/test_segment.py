@@ -8,7 +8,6 @@ import pytest
 
 import exudyn_twt as twt
 from exudyn_twt import closed_forms as cf
-from exudyn_twt import soils
 from exudyn_twt.terrain import Terrain
 
 from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states

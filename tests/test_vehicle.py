@@ -164,7 +164,6 @@ def test_bounce_and_pitch_frequencies_1_to_1p5_hz(raw, v):
            + sum(r["mass"] for r in raw["support_rollers"]))
     I = raw["hull"]["pitch_inertia"]
     K = np.zeros((2, 2))
-    C = np.zeros((2, 2))
     xc = raw["hull"]["com"][0]
     for i, st in enumerate(raw["suspension"]["stations"]):
         kz = _vertical_stiffness_fd(raw, i)
