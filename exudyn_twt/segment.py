@@ -470,7 +470,11 @@ class TrackSegment:
             coef[:, 1] = cS
             coef[:, 2:4] = wA[:, None] * tt
             coef[:, 4:6] = wB[:, None] * tt
-            basis = np.vstack([ctx.dL_dq, ctx.dsigma_dq, ctx.dvA_dq, ctx.dvB_dq])
+            basis = np.empty((6, nq))
+            basis[0] = ctx.dL_dq
+            basis[1] = ctx.dsigma_dq
+            basis[2:4] = ctx.dvA_dq
+            basis[4:6] = ctx.dvB_dq
             Wfj = pt["W"][:, None] * pt["fj"]
             nodal = np.empty((x.size, 4))
             nodal[:, 0:2] = (1.0 - x)[:, None] * Wfj
@@ -480,7 +484,10 @@ class TrackSegment:
             dPdq_j[:-1] += Ej[:, 0:2]
             dPdq_j[1:] += Ej[:, 2:4]
             if dt:
-                Ejd = C4.reshape(n_el, 4, 6)[:, :, 2:6] @ np.vstack([ctx.dvA_dqdot, ctx.dvB_dqdot])
+                basis_d = np.empty((4, nq))
+                basis_d[0:2] = ctx.dvA_dqdot
+                basis_d[2:4] = ctx.dvB_dqdot
+                Ejd = C4.reshape(n_el, 4, 6)[:, :, 2:6] @ basis_d
                 dPdqd_j[:-1] += Ejd[:, 0:2]
                 dPdqd_j[1:] += Ejd[:, 2:4]
         ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
@@ -789,15 +796,13 @@ class TrackSegment:
         dPdq[:-1] += dPdd[:, 0, :, None] * ctx.dd_dq[:, None, :]
         dPdq[1:] += dPdd[:, 1, :, None] * ctx.dd_dq[:, None, :]
         dPdc = ev["dPdc"]
-        for w in range(N):
-            dPdq[:, :, 3 * w:3 * w + 2] += dPdc[:, :, w, :]
+        dPdq.reshape(m, 2, N, 3)[:, :, :, 0:2] += dPdc          # wheel centre columns of q
         dPdq += ev["dPdq_j"]
         dPdqd = ev["dPdqd_j"]
         C = ev["C"]
         dCdY = ev["dCdY"]
         dCdq = np.zeros((N, 2, nq))
-        for w in range(N):
-            dCdq[:, :, 3 * w:3 * w + 2] += ev["dCdc"][:, :, w, :]
+        dCdq.reshape(N, 2, N, 3)[:, :, :, 0:2] += ev["dCdc"]
         dCdq += dCdY[:, :, 0, :] @ ctx.dA_dq + dCdY[:, :, m - 1, :] @ ctx.dB_dq
         dCdq += np.einsum("wke,eq->wkq", ev["dCdd"], ctx.dd_dq)
 
