@@ -6,7 +6,8 @@ gentle bump, one solve and one commit per 1 ms step, as inside an implicit integ
 microseconds per call for a 24-element pitch track and for band meshes of 20, 150 and
 600 elements, and the cost ratios 150/24 and 600/150.
 
-Run: ``python benchmarks/bench_segment.py [--steps 300]``
+Run: ``python benchmarks/bench_segment.py [--steps 300] [--repeat 3]`` (best of the repeats:
+the machine's speed varies between runs)
 """
 from __future__ import annotations
 
@@ -56,13 +57,14 @@ def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeat", type=int, default=3, help="runs per mesh; the fastest is reported")
     args = ap.parse_args(argv)
     cases = [("pitch 24 (adaptive)", 0.19, 24), ("band 20", None, 20), ("band 150", None, 150),
              ("band 600", None, 600)]
     out = {}
     print(f"{'mesh':<22}{'elements':>9}{'us/call':>10}{'Newton it':>11}{'min T [kN]':>12}")
     for label, pitch, n in cases:
-        us, it, nel, tmin = run(pitch, n, args.steps)
+        us, it, nel, tmin = min(run(pitch, n, args.steps) for _ in range(args.repeat))
         out[label] = us
         print(f"{label:<22}{nel:>9}{us:>10.0f}{it:>11.2f}{tmin / 1e3:>12.1f}")
     print(f"cost ratio band 150 / pitch 24: {out['band 150'] / out['pitch 24 (adaptive)']:.2f}")
