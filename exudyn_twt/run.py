@@ -113,7 +113,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         gif_interval: float = 0.2, pressure_interval: float = 0.05, progress: bool = True,
         spectrum_window: tuple[float, float] | None = None, figures: bool = True,
         drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
-        accept_residual: float | None = 0.05, model_hook=None) -> RunResult:
+        accept_residual: float | None = 0.01, model_hook=None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     drive: ``"file"`` (the vehicle file's drive, torque profile times ``torque_scale``)
@@ -550,9 +550,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--x-start", type=float, default=0.0, help="hull CoM X at t = 0 [m] (default 0)")
     parser.add_argument("--fixed-step", action="store_true",
                         help="fixed steps (default: Exudyn halves a step whose Newton fails, then grows it back)")
-    parser.add_argument("--accept-residual", type=float, default=0.05,
+    parser.add_argument("--accept-residual", type=float, default=0.01,
                         help="accept internal track solves that stop short of their tolerance up to this "
-                             "relative residual; Exudyn's Newton then judges the step (default 0.05; 0: never)")
+                             "relative residual; Exudyn's Newton then judges the step (default 0.01; 0: never)")
     parser.add_argument("--snapshots", type=float, nargs="*", default=None, help="snapshot times [s]")
     parser.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
