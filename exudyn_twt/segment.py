@@ -156,7 +156,6 @@ class _Committed:
 @dataclass
 class _TrialState:
     ctx: _Context
-    mesh: Any
     serial: int
     weight_force: np.ndarray
     du_dq: np.ndarray | None = None
@@ -252,7 +251,7 @@ class TrackSegment:
         if soil is not None and not (hasattr(soil, "pressure") and hasattr(soil, "shear_stress")):
             raise ValueError(f"soil must provide pressure() and shear_stress(), got {type(soil).__name__}")
         if terrain is not None and not all(hasattr(terrain, a) for a in
-                                           ("x", "piece_index", "piece_slope", "piece_intercept")):
+                                           ("x", "height", "piece_index", "piece_slope", "piece_intercept")):
             raise ValueError(f"terrain must be a piecewise-linear Terrain, got {type(terrain).__name__}")
         self.soil = soil
         self.terrain = terrain
@@ -777,9 +776,9 @@ class TrackSegment:
                    f"(X = {Y[worst, 0] if worst >= 0 else math.nan:.4f} m)")
             if self.on_failure == "raise":
                 raise TrackSolveError(msg, residual=res, iterations=it, worst_node=worst)
-        return self._finish(Y, ev, ctx, mesh, converged, it, res)
+        return self._finish(Y, ev, ctx, converged, it, res)
 
-    def _finish(self, Y, ev, ctx: _Context, mesh, converged: bool, it: int, res: float) -> SegmentSolution:
+    def _finish(self, Y, ev, ctx: _Context, converged: bool, it: int, res: float) -> SegmentSolution:
         self._sensitivities(ev, ctx)
         N = self.n_wheels
         nq = 3 * N
@@ -847,7 +846,7 @@ class TrackSegment:
         gforce = g["force"] if g is not None else np.zeros(2)
         samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
         weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
-        state = _TrialState(ctx=ctx, mesh=mesh, serial=self._committed.serial, weight_force=weight,
+        state = _TrialState(ctx=ctx, serial=self._committed.serial, weight_force=weight,
                             du_dq=X[:, :nq] if nf else None, du_dqdot=X[:, nq:] if nf else None)
         return SegmentSolution(forces=F, jacobian=J, damping=Dm, nodes=Y, s=ctx.coords.s.copy(), length=ctx.L,
                                tension=ev["T"], ground_force=gforce, ground=samples, converged=converged,
@@ -877,9 +876,7 @@ class TrackSegment:
             inside = s <= ctx.L
             X = np.interp(s, sol.s, sol.nodes[:, 0])
             Z = np.interp(s, sol.s, sol.nodes[:, 1])
-            h = self.terrain.height(X) if hasattr(self.terrain, "height") else np.interp(X, self.terrain.x,
-                                                                                          self.terrain.z)
-            contact = inside & (np.asarray(h) - Z > 0.0)
+            contact = inside & (np.asarray(self.terrain.height(X)) - Z > 0.0)
             jc = shear.committed_at(k)
             if ctx.dt:
                 piece = np.searchsorted(self._tx[1:-1], X, side="right")
@@ -981,7 +978,7 @@ class TrackSpan(TrackSegment):
             F[i, 2] = r * (n[0] * P[1] - n[1] * P[0])
             J[i, :2] = dP
             J[i, 2] = r * (dn[0] * P[1] + n[0] * dP[1] - dn[1] * P[0] - n[1] * dP[0])
-        state = _TrialState(ctx=None, mesh=self._committed.mesh, serial=self._committed.serial,
+        state = _TrialState(ctx=None, serial=self._committed.serial,
                             weight_force=2.0 * weight)
         return SegmentSolution(forces=F, jacobian=J.reshape(6, 6), damping=np.zeros((6, 6)),
                                nodes=np.stack([tan.A, tan.B]), s=np.array([0.0, L]), length=L,
