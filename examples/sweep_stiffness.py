@@ -149,7 +149,8 @@ def report(res: dict) -> str:
             if "p_max" in s:
                 s["p_max"] /= 1e3
             scaled.append(s)
-        lines.append("forces in kN; F_z, F_x, Tmax, ground, p_max, mid-bay at the fixed states; sink, Tmax set. settled")
+        lines.append("forces in kN; F_z, F_x, Tmax, ground, p_max, mid-bay at the fixed states; "
+                     "sink, Tmax set. settled")
         lines.append(format_table(scaled, cols))
         for r in fam["rows"]:
             if "error" in r:
@@ -180,7 +181,8 @@ def plot(res: dict, path: Path) -> Path:
         bx.plot(f, [r["T_max"] / 1e3 for r in rows], "o-", ms=3, color="C0", label="largest tension, fixed states")
         bx.plot(f, [r["T_max_settled"] / 1e3 for r in rows], "s--", ms=3, color="C0", label="largest tension, settled")
         sx = bx.twinx()
-        sx.plot(f, [r["sink_centre"] * 1e3 for r in rows], "o-", ms=3, color="C3", label="centre-wheel sinkage, settled")
+        sx.plot(f, [r["sink_centre"] * 1e3 for r in rows], "o-", ms=3, color="C3",
+                label="centre-wheel sinkage, settled")
         sx.plot(f, [r["sink_end"] * 1e3 for r in rows], "s--", ms=3, color="C3", label="end-wheel sinkage, settled")
         sx.set_ylabel("sinkage [mm]", color="C3")
         for a in (ax, bx):

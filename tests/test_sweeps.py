@@ -87,7 +87,8 @@ def test_bending_sets_the_asymptotic_range_and_the_error_plateau():
     assert res["bending_length"] == pytest.approx(0.015, abs=0.001)
     assert res["fit_range"] == (400, 400)         # the only mesh with h = 11 mm < 15 mm
     # coarser, the bending is under-resolved: an error of the size of the bending effect
-    # itself (EI vs string at equal wheel states, 0.5 % on the end wheel), falling slowly
+    # itself (EI vs string at equal wheel states: 1 % on the end wheel at 600 elements),
+    # falling slowly (measured 4.0e-3 at 192)
     rows = {r["elements"]: r for r in res["rows"]}
     assert 2e-3 < rows[192]["err_Fz_end"] < 8e-3
     assert rows[400]["err_Fz_end"] < rows[192]["err_Fz_end"]
