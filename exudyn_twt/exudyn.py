@@ -916,3 +916,10 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
     handle = add_track_segment(mbs, loop, union, record_interval=record_interval, name=name, graphics=graphics,
                                cache_size=cache_size)
     return handle, [TrackPieceView(handle, i, nm) for i, (_, _, nm) in enumerate(pieces)]
+
+
+# Exudyn sensors and the SolutionViewer replay of the element (exudyn_twt.sensors); imported
+# last: that module builds on the handle classes above
+from .sensors import AddTrackReplay, AddTrackSensors, TrackReplay  # noqa: E402
+
+__all__ += ["AddTrackSensors", "AddTrackReplay", "TrackReplay"]
