@@ -140,7 +140,10 @@ def headless_replay_check(mbs, replay, handle, solution: dict, out: Path) -> dic
         rec = hist.nodes[i][np.all(np.isfinite(hist.nodes[i]), axis=1)]
         if abs(hist.time[i] - t) > 1e-9 or not lines or lines[0].shape != rec.shape:
             raise RuntimeError(f"replay at t = {t:.6g} s does not match the recorded element state")
-        worst = max(worst, float(np.max(np.abs(lines[0] - rec))))
+        diff = float(np.max(np.abs(lines[0] - rec)))
+        if diff > 1e-12:     # the files carry 16 digits: the replay must be the recorded state
+            raise RuntimeError(f"replay at t = {t:.6g} s is {diff:.3g} m off the recorded element state")
+        worst = max(worst, diff)
         if row in frames:
             shape = replay.shape_at(t)
             for k, nodes in enumerate(shape.nodes):

@@ -357,6 +357,8 @@ def AddTrackSensors(mbs, handle: Any, outputs: Sequence[str] | None = None, *, s
     if dup:
         raise ValueError(f"AddTrackSensors: output name(s) given twice: {dup}")
     source = _Source(handle)
+    if source.timed._mbs is not mbs:
+        raise ValueError(f"AddTrackSensors: the element {source.name!r} belongs to another MainSystem than mbs")
     files = _file_names(fileName, outputs)
     prefix = source.name if name is None else str(name)
     n_pieces = len(source.piece_segments)

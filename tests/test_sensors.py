@@ -212,6 +212,8 @@ def test_bad_inputs_raise_before_anything_is_added(tmp_path):
         AddTrackSensors(mbs, h, ["tension_max"], storeInternal=False)
     with pytest.raises(TypeError, match="handle"):
         AddTrackSensors(mbs, h.segment, ["tension_max"])
+    with pytest.raises(ValueError, match="another MainSystem"):
+        AddTrackSensors(exu.SystemContainer().AddSystem(), h, ["tension_max"])
     existing = tmp_path / "run_tension_max.txt"
     existing.write_text("earlier result\n")
     with pytest.raises(ValueError, match="exist already"):
@@ -262,3 +264,25 @@ def test_exudyn_evaluates_user_sensors_after_the_post_step_function():
     stored = mbs.GetSensorStoredData(s)
     np.testing.assert_allclose(stored[:, 0], [0.0, 0.004, 0.008, 0.01], atol=1e-12)   # and the end time
     assert stored[0, 1] == 3.0          # the value of the call after the post-step, not the sizing call
+
+
+def test_example_runs_headless_and_says_so(tmp_path, monkeypatch, capsys):
+    import exudyn_twt as twt
+
+    assert twt.exudyn.AddTrackSensors is AddTrackSensors       # lazy submodule access
+    for var in ("DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(var, raising=False)
+    spec = importlib.util.spec_from_file_location("exudyn_sensors_viewer", _ROOT / "examples" / "exudyn_sensors_viewer.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    if sys.platform in ("win32", "darwin"):
+        pytest.skip("a desktop platform always has a display: the example would open the viewer")
+    out = tmp_path / "ex"
+    assert mod.main(["--end-time", "0.02", "--out", str(out), "--view"]) == 0
+    text = capsys.readouterr().out
+    assert "SolutionViewer not opened (no display" in text
+    assert "replay: 21 solution rows" in text
+    for png in ("sensor_tension.png", "sensor_wheel_loads.png", "sensor_ground.png", "replay_frames.png"):
+        assert (out / png).stat().st_size > 1000, png
+    with pytest.raises(SystemExit):            # an earlier run's files are kept
+        mod.main(["--end-time", "0.02", "--out", str(out)])
