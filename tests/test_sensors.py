@@ -286,3 +286,30 @@ def test_example_runs_headless_and_says_so(tmp_path, monkeypatch, capsys):
         assert (out / png).stat().st_size > 1000, png
     with pytest.raises(SystemExit):            # an earlier run's files are kept
         mod.main(["--end-time", "0.02", "--out", str(out)])
+
+
+def test_sensors_skip_rejected_steps_of_an_adaptive_run():
+    """Exudyn's adaptive steps with Newton failures (3 iterations allowed, 50 ms first step):
+    the rejected trial steps leave no sensor row; every row is a committed state."""
+    SC, mbs, h, info = rig.build_model(pitch=0.19)
+    S = AddTrackSensors(mbs, h, ["tension_max", "wheel_forces", "track_shape"])
+    mbs.Assemble()
+    ss = rig.simulation_settings(0.1, 5e-2)
+    ss.timeIntegration.adaptiveStep = True
+    ss.timeIntegration.minimumStepSize = 1e-5
+    ss.timeIntegration.newton.maxIterations = 3
+    ss.timeIntegration.newton.relativeTolerance = 1e-10
+    ss.solution.sensors.writePeriod = 1e-4      # smaller than any step: a row at every accepted step
+    mbs.SolveDynamic(ss)
+    assert h.stats.rejected_steps > 0
+    hist = h.history()
+    d = mbs.GetSensorStoredData(S["tension_max"])
+    f = mbs.GetSensorStoredData(S["wheel_forces"])
+    shapes = mbs.GetSensorStoredData(S["track_shape"])
+    assert d.shape[0] == h.stats.commits == len(hist)
+    np.testing.assert_array_equal(d[:, 0], hist.time)
+    np.testing.assert_array_equal(d[:, 1], np.nanmax(hist.tension, axis=1))
+    np.testing.assert_array_equal(f[:, 1:], hist.forces.reshape(len(hist), -1))
+    for r in range(len(hist)):
+        nodes = hist.nodes[r][np.all(np.isfinite(hist.nodes[r]), axis=1)]
+        np.testing.assert_array_equal(decode_track_shape(shapes[r, 1:]).nodes[0], nodes)
