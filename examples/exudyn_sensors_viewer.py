@@ -18,11 +18,13 @@ Run:
     python examples/exudyn_sensors_viewer.py --view             # ... and SolutionViewer
     python examples/exudyn_sensors_viewer.py --vehicle          # M1A1 for 0.3 s
     python examples/exudyn_sensors_viewer.py --out DIR --overwrite
+    python examples/exudyn_sensors_viewer.py --replay [--view]  # a new session: replay the stored run
 """
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import os
 import sys
 import time
@@ -44,6 +46,7 @@ import exudyn.plot as exu_plot  # noqa: E402
 from exudyn.utilities import LoadSolutionFile, SetSolutionState  # noqa: E402
 
 from exudyn_twt.exudyn import AddTrackReplay, AddTrackSensors  # noqa: E402
+from exudyn_twt.sensors import decode_track_shape, load_sensor_file  # noqa: E402
 
 OUTPUTS = ["tension_min", "tension_max", "ground_force", "max_sinkage", "max_pressure", "wheel_loads",
            "track_shape"]
@@ -63,10 +66,11 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def build(vehicle: bool, out: Path, overwrite: bool):
+def build(vehicle: bool, out: Path, overwrite: bool, with_sensors: bool = True):
     """The rig or the vehicle with the element's sensors.
 
-    Returns (SC, mbs, handle, sensors, wheel_load_sensor, wheel_labels, settings(end_time, step), step).
+    Returns (SC, mbs, handle, sensors, wheel_load_sensor, wheel_labels, settings(end_time, step), step);
+    without sensors (``with_sensors=False``, a replay session) the sensor entries are None.
     For the vehicle the sensors are the whole loop's (tension over the ground segment and the
     five spans) and the wheel loads are the ground segment's on the seven roadwheels (its
     piece view ``model.segment``).
@@ -87,6 +91,8 @@ def build(vehicle: bool, out: Path, overwrite: bool):
         def settings(end_time, step):
             return rig.simulation_settings(end_time, step)
         step = 1e-3
+    if not with_sensors:
+        return SC, mbs, handle, None, None, None, settings, step
     sensors = AddTrackSensors(mbs, handle, OUTPUTS, storeInternal=True, fileName=str(out / "track.txt"),
                               overwrite=overwrite)
     if model is not None:
@@ -161,6 +167,38 @@ def headless_replay_check(mbs, replay, handle, solution: dict, out: Path) -> dic
     return {"rows": rows, "worst_node_difference": worst, "png": png}
 
 
+def replay_session(out: Path, view: bool) -> int:
+    """A new session: rebuild the model of an earlier run in ``out`` (no simulation) and
+    replay its stored files: the wheels from the solution file, the track from the
+    ``track_shape`` sensor file."""
+    meta = json.loads((out / "run.json").read_text())
+    SC, mbs, handle, *_ = build(bool(meta["vehicle"]), out, False, with_sensors=False)
+    shape_file = out / "track_track_shape.txt"
+    replay = AddTrackReplay(mbs, handle, str(shape_file))
+    solution = LoadSolutionFile(str(out / "solution.txt"), verbose=False)
+    if view and has_display():
+        SC.visualizationSettings.general.autoFitScene = True
+        SC.visualizationSettings.openGL.lineWidth = 2
+        print("opening SolutionViewer on the stored run (close the window to end)")
+        mbs.SolutionViewer(solution)
+        return 0
+    why = "no --view" if not view else "no display (DISPLAY / WAYLAND_DISPLAY unset)"
+    print(f"SolutionViewer not opened ({why}); checking the replay headless instead")
+    records = load_sensor_file(shape_file)
+    for row in range(int(solution["nRows"])):
+        SetSolutionState(mbs, solution, row, exu.ConfigurationType.Visualization, sendRedrawSignal=False)
+        t = float(mbs.systemData.GetTime(exu.ConfigurationType.Visualization))
+        lines = [np.asarray(g["data"], float).reshape(-1, 3)[:, :2]
+                 for g in replay.graphics_data(mbs, handle.object_number) if g["type"] == "Line"]
+        r = int(np.argmin(np.abs(records[:, 0] - t)))
+        stored = decode_track_shape(records[r, 1:], records[r, 0]).nodes[0]
+        if abs(records[r, 0] - t) > 1e-12 or not lines or not np.array_equal(lines[0], stored):
+            raise RuntimeError(f"replay at t = {t:.6g} s does not draw the record stored at that time")
+    print(f"  replayed {int(solution['nRows'])} solution rows of {out} in a model without a run: each draws "
+          "the track_shape record of its time")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicle", action="store_true", help="the M1A1 vehicle instead of the two-wheel rig")
@@ -168,7 +206,13 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="twt-results/exudyn_sensors_viewer", help="output folder")
     ap.add_argument("--overwrite", action="store_true", help="replace files of an earlier run in --out")
     ap.add_argument("--view", action="store_true", help="open exudyn's SolutionViewer (needs a display)")
+    ap.add_argument("--replay", action="store_true",
+                    help="no simulation: rebuild the model of the earlier run in --out and replay its files")
     args = ap.parse_args(argv)
+    if args.replay:
+        if not (Path(args.out) / "run.json").is_file():
+            ap.error(f"--replay: no earlier run in {args.out} (run.json missing)")
+        return replay_session(Path(args.out), args.view)
     end_time = args.end_time if args.end_time is not None else (0.3 if args.vehicle else 0.2)
     if not (end_time > 0 and np.isfinite(end_time)):
         ap.error(f"--end-time must be > 0, got {end_time}")
@@ -190,6 +234,7 @@ def main(argv=None) -> int:
     ss.solution.file.writePeriod = step
     ss.solution.sensors.writePeriod = step
     ss.solution.precision = 16          # full double precision in the text files
+    (out / "run.json").write_text(json.dumps({"vehicle": bool(args.vehicle), "end_time": end_time, "step": step}))
     t0 = time.perf_counter()
     mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     wall = time.perf_counter() - t0

@@ -33,6 +33,7 @@ This module imports Exudyn; the physics core does not.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -470,11 +471,15 @@ class TrackReplay:
 
     def graphics_at(self, t: float) -> list[dict]:
         """Exudyn graphics data of the stored state at ``t``: per piece its node polyline
-        and pins; the ground line and pressure profile where a piece has ground samples."""
+        and pins (not for a one-element span); the ground line and pressure profile where
+        a piece has ground samples."""
         shape = self.shape_at(t)
         out: list[dict] = []
+        # a one-element piece (a free span) has no pins: its end nodes are tangent points
+        no_pins = dataclasses.replace(self.graphics, show_pins=False)
         for nodes, g in zip(shape.nodes, shape.ground):
-            out += _graphics_from_snapshot(nodes, g["x"], g["sinkage"], g["pressure"], self.graphics, g["z"])
+            opt = self.graphics if nodes.shape[0] > 2 else no_pins
+            out += _graphics_from_snapshot(nodes, g["x"], g["sinkage"], g["pressure"], opt, g["z"])
         return out
 
     def graphics_data(self, mbs, itemNumber) -> list[dict]:

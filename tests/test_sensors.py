@@ -197,6 +197,8 @@ def test_loop_sensors_on_the_vehicle_model():
     g = replay.graphics_at(float(d["track_shape"][-1, 0]))
     validate_graphics_data(None, g)
     assert sum(1 for x in g if x["type"] == "Line") >= 6
+    # pins on the ground segment's nodes only (a span's end nodes are tangent points)
+    assert sum(1 for x in g if x["type"] == "Circle") == len(committed[round(float(d["track_shape"][-1, 0]), 9)][4])
 
 
 def test_bad_inputs_raise_before_anything_is_added(tmp_path):
@@ -286,6 +288,10 @@ def test_example_runs_headless_and_says_so(tmp_path, monkeypatch, capsys):
         assert (out / png).stat().st_size > 1000, png
     with pytest.raises(SystemExit):            # an earlier run's files are kept
         mod.main(["--end-time", "0.02", "--out", str(out)])
+    capsys.readouterr()
+    # a new session: the rebuilt model (no run) replays the stored files row by row
+    assert mod.main(["--replay", "--out", str(out)]) == 0
+    assert "replayed 21 solution rows" in capsys.readouterr().out
 
 
 def test_sensors_skip_rejected_steps_of_an_adaptive_run():
