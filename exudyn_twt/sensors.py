@@ -346,7 +346,8 @@ def AddTrackSensors(mbs, handle: Any, outputs: Sequence[str] | None = None, *, s
     ------
     ValueError
         Unknown output names (all are named), duplicates, an empty list, a bad capacity
-        or file name, existing files without ``overwrite``; before anything is added.
+        or file name, existing files without ``overwrite``, sensor names that exist in
+        ``mbs`` already; before anything is added.
     """
     outputs = list(DEFAULT_OUTPUTS if outputs is None else ([outputs] if isinstance(outputs, str) else outputs))
     if not outputs:
@@ -379,6 +380,11 @@ def AddTrackSensors(mbs, handle: Any, outputs: Sequence[str] | None = None, *, s
     if existing and not overwrite:
         raise ValueError(f"AddTrackSensors: sensor file(s) exist already: {existing}; pass overwrite=True "
                          "to let the run replace them")
+
+    taken = {mbs.GetSensor(i)["name"] for i in range(mbs.systemData.NumberOfSensors())}
+    clash = [f"{prefix}_{o}" for o in outputs if f"{prefix}_{o}" in taken]
+    if clash:
+        raise ValueError(f"AddTrackSensors: sensor name(s) {clash} exist already in mbs; pass another name=")
 
     registry = mbs.sys.setdefault(_REGISTRY_KEY, {})
     result: dict[str, Any] = {}

@@ -222,6 +222,11 @@ def test_bad_inputs_raise_before_anything_is_added(tmp_path):
         AddTrackSensors(mbs, h, ["tension_max"], fileName=str(tmp_path / "run.txt"))
     assert existing.read_text() == "earlier result\n"
     assert mbs.systemData.NumberOfSensors() == n0
+    AddTrackSensors(mbs, h, ["tension_max"])
+    with pytest.raises(ValueError, match=r"name\(s\) \['rigTrack_tension_max'\] exist already"):
+        AddTrackSensors(mbs, h, ["tension_min", "tension_max"])
+    assert mbs.systemData.NumberOfSensors() == n0 + 1
+    assert set(AddTrackSensors(mbs, h, ["tension_max"], name="second")) == {"tension_max"}
     with pytest.raises(ValueError, match="no track_shape sensor"):
         AddTrackReplay(mbs, h)
     with pytest.raises(ValueError, match="not a track_shape record"):
