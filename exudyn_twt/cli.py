@@ -25,6 +25,7 @@ COMMANDS = {
     "demo": ("exudyn_twt.demo", "7-wheel M1A1-like segment settled into LETE sand (figure + report)"),
     "two-wheel": ("exudyn_twt.two_wheel", "two-wheel study of the paper's Sec. 4.1: band vs multi-pitch (Table I, Fig. 7)"),
     "run": ("exudyn_twt.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
+    "dbp": ("exudyn_twt.dbp", "drawbar pull vs slip of the ground segment on flat soil, with Wong's closed form"),
 }
 DEFAULT_COMMAND = "run"
 GLOBAL_FLAGS = ("--debug",)
