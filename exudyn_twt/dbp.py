@@ -49,7 +49,6 @@ CSV_COLUMNS = {
     "thrust_limit_N": ("thrust_limit", "A c + W tan(phi) of the produced pressure [N]"),
     "contact_length_m": ("contact_length", "front to rear edge of the contact [m]"),
     "contact_fraction": ("contact_fraction", "track length in contact / contact length [-]"),
-    "drive_torque_Nm": ("drive_torque", "torque on the wheels driving forward [N m]"),
     "load_error": ("load_error", "largest |vertical force - load| / load in the window [-]"),
     "window_spread": ("window_spread", "(max - min) / mean of the thrust over the window [-]"),
     "travel_m": ("travel", "track travel of the run [m]"),

@@ -129,7 +129,8 @@ class DrawbarPoint:
     drawbar_pull : float
         thrust - resistance [N].
     sinkage_max, sinkage_mean : float
-        Largest and length-weighted mean sinkage of the track in contact [m].
+        Largest sinkage of the track (at its quadrature points and nodes) and the
+        length-weighted mean sinkage of the track in contact [m].
     thrust_wong : float
         Wong's integral for the produced pressure with j = i x (`wong_thrust_at_points`) [N].
     thrust_limit : float
@@ -143,11 +144,6 @@ class DrawbarPoint:
         the thrust falls below Wong's j = i x at small slip.
     ground_force_z : float
         Vertical force of the soil on the segment [N] (load + the segment's weight).
-    drive_torque : float
-        Torque the frame applies to turn the wheels against the track, clockwise positive
-        (drives forward) [N m]: the sum of the track's (counter-clockwise) torques on the
-        wheels. Power balance: drive_torque omega = thrust omega r_eff, with r_eff the
-        radius at which the track runs (r less the wheel-track penetration).
     travel : float
         Track material travel omega r t of the run [m].
     steps, solves : int
@@ -172,7 +168,6 @@ class DrawbarPoint:
     contact_length: float
     contact_fraction: float
     ground_force_z: float
-    drive_torque: float
     travel: float
     steps: int
     solves: int
@@ -379,14 +374,14 @@ class DrawbarRig:
             "thrust": b * float(np.sum(g.shear * g.weight)),
             "resistance": entry + float(face[loading].sum()),
             "resistance_first_loading": entry + float(face[loading & first & (g.sinkage > self._front_sinkage)].sum()),
-            "sinkage_max": float(g.sinkage.max()),
+            "sinkage_max": max(float(g.sinkage.max()),
+                               float(np.max(self._terrain.height(nodes[:, 0]) - nodes[:, 1]))),
             "sinkage_mean": float(np.sum(g.sinkage * g.weight) / np.sum(g.weight)),
             "thrust_wong": wong_thrust_at_points(self.soil, b, g.pressure, g.sinkage, x_front, g.weight, slip),
             "thrust_limit": limit,
             "contact_length": float(front - rear),
             "contact_fraction": float(np.sum(g.weight) / max(front - rear, 1e-300)),
             "ground_force_z": float(sol.ground_force[1]),
-            "drive_torque": float(sol.forces[:, 2].sum()),
         }
 
     def _pressure_work(self, sinkage: float) -> float:
@@ -488,7 +483,7 @@ class DrawbarRig:
                              sinkage_mean=mean["sinkage_mean"], thrust_wong=mean["thrust_wong"],
                              thrust_limit=mean["thrust_limit"], contact_length=mean["contact_length"],
                              contact_fraction=mean["contact_fraction"],
-                             ground_force_z=mean["ground_force_z"], drive_torque=mean["drive_torque"],
+                             ground_force_z=mean["ground_force_z"],
                              travel=steps * self.step, steps=steps, solves=solves,
                              window_spread=float((thrust.max() - thrust.min()) / max(abs(thrust.mean()), 1e-300)))
         return (point, sol) if keep_solution else point
