@@ -50,6 +50,7 @@ __all__ = ["TRACK_CHOICES", "BAND_ELEMENTS", "DrawbarPoint", "DrawbarRig", "wong
 TRACK_CHOICES = ("adaptive", "fixed", "band")
 """Track models of the rig: the vehicle file's pitch track with adaptive or fixed mesh, or a band."""
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_BAND_WINDOW = 0.2   # [m] window length for a vehicle whose track has no pitch
 
 BAND_ELEMENTS = 150
 """Elements of the band variant over the 7-wheel segment (as the main job's band)."""
@@ -248,7 +249,10 @@ class DrawbarRig:
             wheels = n_all
         if isinstance(wheels, bool) or not isinstance(wheels, (int, np.integer)) or not 2 <= wheels <= n_all:
             raise ValueError(f"wheels must be an integer from 2 to {n_all} ({v.name}), got {wheels!r}")
-        self.load = float(v.total_mass * GRAVITY if load is None else load)
+        try:
+            self.load = float(v.total_mass * GRAVITY if load is None else load)
+        except (TypeError, ValueError):
+            raise ValueError(f"load must be a number in N, got {load!r}") from None
         if not (math.isfinite(self.load) and self.load > 0.0):
             raise ValueError(f"load must be a finite number > 0 N, got {load!r}")
         for name, value, lo in (("contact_lengths", contact_lengths, 1.0), ("steady_tolerance", steady_tolerance, 0.0),
@@ -268,7 +272,8 @@ class DrawbarRig:
                            pin_stiffness=tr.pin_stiffness, bending_stiffness=tr.bending_stiffness)
         self.track_model = track
         self.radius = float(v.roadwheel.radius)
-        self.pitch_length = float(tr.pitch if tr.pitch else 0.19)
+        # the averaging window is one pitch passage (a band vehicle: a nominal 0.2 m)
+        self.pitch_length = float(tr.pitch if tr.pitch else _BAND_WINDOW)
         if step is None:
             step = self.pitch_length / 8.0
         if not (isinstance(step, (int, float)) and math.isfinite(step) and 0.0 < step <= 0.25 * self.pitch_length):
@@ -353,7 +358,7 @@ class DrawbarRig:
         e = g.element
         tangent = nodes[e + 1] - nodes[e]
         tangent /= np.hypot(tangent[:, 0], tangent[:, 1])[:, None]
-        front, rear, self._front_sinkage = self._contact_edges(nodes, g)
+        front, rear, front_sinkage = self._contact_edges(nodes, g)
         x_front = np.maximum(front - g.x, 0.0)
         face = b * g.pressure * tangent[:, 1] * g.weight          # horizontal pressure component, + backwards
         loading = tangent[:, 1] > 0.0
@@ -367,13 +372,13 @@ class DrawbarRig:
         tan_phi = math.tan(self.soil.friction_angle)
         d0 = self.soil.onset_sinkage
         s = np.clip(g.sinkage / d0, 0.0, 1.0)
-        entry = b * self._pressure_work(self._front_sinkage)
+        entry = b * self._pressure_work(front_sinkage)
         limit = b * float(np.sum(g.weight * (self.soil.cohesion * s * s * (3.0 - 2.0 * s) + g.pressure * tan_phi)))
         return {
             "vertical_force": float(sol.forces[:, 1].sum()),
             "thrust": b * float(np.sum(g.shear * g.weight)),
             "resistance": entry + float(face[loading].sum()),
-            "resistance_first_loading": entry + float(face[loading & first & (g.sinkage > self._front_sinkage)].sum()),
+            "resistance_first_loading": entry + float(face[loading & first & (g.sinkage > front_sinkage)].sum()),
             "sinkage_max": max(float(g.sinkage.max()),
                                float(np.max(self._terrain.height(nodes[:, 0]) - nodes[:, 1]))),
             "sinkage_mean": float(np.sum(g.sinkage * g.weight) / np.sum(g.weight)),
