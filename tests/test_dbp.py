@@ -56,12 +56,13 @@ def test_thrust_matches_wong_integral_of_the_produced_pressure(band_lete, slip):
     assert np.median(g.shear_displacement[far] / (-slip * x[far])) == pytest.approx(1.0, abs=0.02)
 
 
+@pytest.mark.parametrize("track", ["adaptive", "fixed"])
 @pytest.mark.parametrize("slip", [0.02, 0.1, 0.5])
-def test_pitch_track_thrust_matches_wong_where_the_contact_is_continuous(slip):
-    # the 24-pitch track on clayey soil (33 mm sinkage: no lift-off between the wheels)
-    point = DrawbarRig("clayey soil").run(slip)
+def test_pitch_track_thrust_matches_wong_where_the_contact_is_continuous(slip, track):
+    # the 24-pitch track on clayey soil (35 mm sinkage: no lift-off between the wheels)
+    point = DrawbarRig("clayey soil", track=track).run(slip)
     assert point.contact_fraction > 0.99
-    # measured +0.14 %, +0.20 %, +0.15 %
+    # measured +0.14 %, +0.20 %, +0.15 % (adaptive mesh), +0.20 % at i = 0.1 (fixed mesh)
     assert point.thrust == pytest.approx(point.thrust_wong, rel=0.03)
 
 
