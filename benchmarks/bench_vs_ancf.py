@@ -142,6 +142,16 @@ def dynamic_run(model: str, elements: int, step: float, end_time: float, repeats
                 error=err if not failed else math.nan, failed=failed)
 
 
+def pareto_front(runs: list[dict]) -> list[dict]:
+    """The runs no other run beats in both cost and error (errors within 10 % count as equal)."""
+    front, best = [], math.inf
+    for r in sorted(runs, key=lambda r: r["cpu_per_simulated_s"]):
+        if math.isfinite(r["error"]) and r["error"] < 0.9 * best:
+            best = r["error"]
+            front.append(r)
+    return front
+
+
 def ratio_at_equal_error(runs: list[dict], levels) -> list[dict]:
     """Cheapest run of each model whose error is <= each level; the ANCF / super-element cost ratio."""
     out = []
@@ -161,7 +171,7 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 5.4))
     for m, style in (("super-element", "o-"), ("ANCF", "s-")):
         rs = sorted((r for r in static if r["model"] == m), key=lambda r: r["elements"])
         n = [r["elements"] for r in rs]
@@ -186,13 +196,13 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
         rs = [r for r in runs if r["model"] == m and math.isfinite(r["error"])]
         ax[2].loglog([r["error"] for r in rs], [r["cpu_per_simulated_s"] for r in rs], mk, color=col, alpha=0.35,
                      ms=4, label=f"{m}: all runs (elements x step)")
-        front, best = [], math.inf
-        for r in sorted(rs, key=lambda r: (r["error"], r["cpu_per_simulated_s"])):
-            if r["cpu_per_simulated_s"] < best:
-                best = r["cpu_per_simulated_s"]
-                front.append(r)
+        front = pareto_front(rs)
         ax[2].loglog([r["error"] for r in front], [r["cpu_per_simulated_s"] for r in front], mk + "-", color=col,
-                     lw=2, label=f"{m}: cheapest at each accuracy")
+                     lw=2, label=f"{m}: cheapest run at each accuracy")
+        ms1 = sorted((r for r in rs if abs(r["step"] - 1e-3) < 1e-12), key=lambda r: r["elements"])
+        if ms1:
+            ax[2].loglog([r["error"] for r in ms1], [r["cpu_per_simulated_s"] for r in ms1], mk + "--", color=col,
+                         lw=1, mfc="none", label=f"{m}: 1 ms steps")
         for r in front:
             ax[2].annotate(f"{r['elements']}, {r['step'] * 1e3:g} ms", (r["error"], r["cpu_per_simulated_s"]),
                            fontsize=6, xytext=(3, 3), textcoords="offset points", color=col)
@@ -201,7 +211,7 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
     ax[2].set_title(f"(c) wheels pressed {AMPLITUDE * 100:g} cm more at {FREQUENCY:g} Hz (labels: elements, step)",
                     fontsize=9)
     ax[2].grid(True, which="both", alpha=0.3)
-    ax[2].legend(fontsize=7)
+    ax[2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=2)
     fig.suptitle("Two-wheel rig: track-wheel-terrain super-element vs Exudyn ANCF cable + circle contact + "
                  "node Bekker springs (same geometry, EA, mass, soil)", fontsize=10)
     fig.tight_layout()
@@ -273,9 +283,11 @@ def main(argv=None) -> int:
                       f"error {r['error']:.2e} {r['failed']}", flush=True)
     levels = (0.05, 0.02, 0.01, 0.005, 0.002, 0.001)
     ratios = ratio_at_equal_error(runs, levels)
-    for q in ratios:
-        print(f"  error <= {q['error_level']:.3g}: super-element {q['super_element']:.3f} s/s, ANCF {q['ancf']:.3f} s/s, "
-              f"ratio ANCF / super-element {q['ratio_ancf_over_super_element']:.2f}")
+    ratios_1ms = ratio_at_equal_error([r for r in runs if abs(r["step"] - 1e-3) < 1e-12], levels)
+    for label, rr in (("any step", ratios), ("1 ms steps", ratios_1ms)):
+        for q in rr:
+            print(f"  {label}, error <= {q['error_level']:.3g}: super-element {q['super_element']:.4f} s/s, "
+                  f"ANCF {q['ancf']:.4f} s/s, ratio ANCF / super-element {q['ratio_ancf_over_super_element']:.2f}")
 
     with open(out / "static.csv", "w", newline="") as fh:
         keys = ["model", "elements", "F_x", "F_z", "tension", "ground_z", "max_sinkage", "hanging_sag", "hanging_F_x",
@@ -291,7 +303,7 @@ def main(argv=None) -> int:
     meta = dict(info, quick=args.quick, end_time=end_time, repeats=repeats, amplitude=AMPLITUDE, frequency=FREQUENCY,
                 timer="time.process_time, best of repeats (a shared 2-core machine: other jobs were running)",
                 static=static, dynamic=runs, solver_settings=variants, modified_newton=newton,
-                equal_error=ratios)
+                equal_error=ratios, equal_error_1ms_steps=ratios_1ms)
     (out / "vs_ancf.json").write_text(json.dumps(meta, indent=1, default=float))
     plot(static, info, runs, ratios, out / "vs_ancf.png")
     print(f"wrote {', '.join(str(out / f) for f in OUTPUTS)}")

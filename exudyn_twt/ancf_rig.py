@@ -56,6 +56,7 @@ from exudyn.utilities import CreateSymbolicUserFunction
 
 from . import two_wheel
 from .soils import BekkerSoil
+from .soils import get as soils_get
 from .terrain import Terrain
 
 __all__ = ["AncfRigParameters", "AncfTwoWheelRig", "AncfStaticResult", "AncfSolveError", "SegmentTwoWheelRig",
@@ -586,13 +587,15 @@ class SegmentTwoWheelRig:
     """
 
     def __init__(self, elements: int, *, soil: BekkerSoil | None = None, wheel_motion=None,
-                 params: AncfRigParameters | None = None, slack: float = 0.08, steps: int = 40):
+                 params: AncfRigParameters | None = None, slack: float = 0.08, steps: int = 40,
+                 terrain: Terrain | None = None):
         from .exudyn import add_track_segment
         if wheel_motion is not None and not callable(wheel_motion):
             raise ValueError("SegmentTwoWheelRig: wheel_motion must be callable t -> dZ [m] or None")
         p = params if params is not None else AncfRigParameters()
         self.elements = int(elements)
-        self.segment, q, self.static_solution = solve_segment_pressed(self.elements, soil, slack=slack, steps=steps)
+        self.segment, q, self.static_solution = solve_segment_pressed(self.elements, soil, slack=slack, steps=steps,
+                                                                                 terrain=terrain)
         self.SC = exu.SystemContainer()
         self.mbs = mbs = self.SC.AddSystem()
         n_ground = mbs.AddNode(NodePointGround())
@@ -640,18 +643,21 @@ def normal_only(soil: BekkerSoil) -> BekkerSoil:
 
 
 def solve_segment_pressed(elements: int, soil: BekkerSoil | None = None, *, slack: float = 0.08,
-                          steps: int = 40):
+                          steps: int = 40, terrain: Terrain | None = None):
     """`exudyn_twt.two_wheel.solve_pressed` for a band of ``elements`` with a given soil (None:
-    the rig's LETE sand): (segment, q, solution), continuation in the track length."""
+    the rig's LETE sand) and terrain (None: the rig's bump): (segment, q, solution),
+    continuation in the track length."""
     from .segment import TrackSegment
     from .track import Track, Wheel
-    if soil is None:
+    if soil is None and terrain is None:
         return two_wheel.solve_pressed(None, elements, slack=slack, steps=steps)
+    soil = soil if soil is not None else soils_get(two_wheel.SOIL)
+    terrain = terrain if terrain is not None else two_wheel.terrain()
     q = two_wheel.wheel_states("pressed")
     track = Track(EA=two_wheel.EA, mass_per_length=two_wheel.MASS, width=two_wheel.WIDTH, pitch=None,
                   bending_stiffness=0.0, pin_stiffness=0.0)
     wheels = [Wheel(two_wheel.RADIUS, two_wheel.K_WHEEL), Wheel(two_wheel.RADIUS, two_wheel.K_WHEEL)]
-    seg = TrackSegment(wheels, track, q, soil=soil, terrain=two_wheel.terrain(), elements=elements,
+    seg = TrackSegment(wheels, track, q, soil=soil, terrain=terrain, elements=elements,
                        length=two_wheel.LENGTH, max_iterations=200, name=f"two-wheel pressed (band, {elements})")
     q = q.copy()
     sol = None
