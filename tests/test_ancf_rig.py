@@ -90,15 +90,14 @@ def test_dynamic_runs_start_at_the_static_state_and_follow_the_motion(law):
     assert np.allclose(Fs[0], se.static_solution.forces[:, :2], rtol=1e-6)
     # at t = 0.25 s the wheels are 1 cm deeper and at rest: both carry more, each its own static
     # state there. The super-element is quasi-static: to the wheel's inertia, 1 kg x 0.8 m/s^2
-    # (5e-6); the ANCF track has mass (at 2 Hz, measured within 0.3 %)
+    # (5e-6); the ANCF track has mass: at 2 Hz its inertia moves the forces by 1e-4 (measured)
     seg, q, _ = solve_segment_pressed(10, law)
     q[:, 1] += motion(0.25)
     quasi = seg.solve(q).forces[0, :2]
     assert np.allclose(Fs[-1, 0], quasi, rtol=2e-5)
     assert Fs[-1, 0, 1] > 1.1 * Fs[0, 0, 1] and F[-1, 0, 1] > 1.1 * F[0, 0, 1]
     ancf_static = AncfTwoWheelRig(8, -two_wheel.SINKAGE + motion(0.25), soil=law).solve_static()
-    assert np.allclose(F[-1, 0], ancf_static.forces[0, :2], rtol=1e-2)
-    print("ANCF dynamic vs static at the bottom:", F[-1, 0] / ancf_static.forces[0, :2] - 1.0)
+    assert np.allclose(F[-1, 0], ancf_static.forces[0, :2], rtol=1e-3)
 
 
 def test_bad_inputs_are_refused(law):
