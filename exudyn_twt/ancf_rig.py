@@ -3,8 +3,12 @@
 The native alternative to the super-element (docs/vs-ancf.md): the track between the
 tangent points A and B of two roadwheels is a chain of Exudyn ``ObjectANCFCable2D``
 elements (Bernoulli-Euler ANCF cable, cubic Hermite positions and slopes), the wheels push
-on it through ``ObjectContactCircleCable2D`` (radial penalty per unit length, the same law as
-the super-element's wheel contact, paper Eq. 7), and the soil acts on the cable nodes through
+on it through ``ObjectContactFrictionCircleCable2D`` with friction 0 (a radial penalty on
+straight contact segments, the super-element's wheel law k_w, paper Eq. 7, once Exudyn's
+per-segment stiffness is scaled by the segment length; the older ``ObjectContactCircleCable2D``
+puts the same forces on the cable but, in 1.13.6, a wrong reaction on the circle when adjacent
+segments are in contact: a point shared by two of them is counted twice, 40 % too much wheel
+load in this rig), and the soil acts on the cable nodes through
 one ``ObjectConnectorCartesianSpringDamper`` per node whose spring force is an Exudyn
 *symbolic* user function (evaluated in C++, no Python call per Newton iteration): the same
 Bekker pressure law with the same C1 onset blend as `exudyn_twt.soils.BekkerSoil`, lumped at
@@ -22,7 +26,7 @@ track exerts on the wheels. The vertical constraint may follow a prescribed moti
 Matching the two formulations (exact, not approximate):
 
 - axial law: ANCF's N = EA_c (|r'| - 1 - eps_0) with r' = dr/dx, x the element parameter.
-  The cable is parametrised by the unstretched arc length (``physicsLength`` = L0 / n), so
+  The cable is parametrised by the unstretched arc length (``length`` = L0 / n), so
   |r'| - 1 is the engineering strain and N = EA e as in the super-element, in tension. In
   compression the ANCF cable is as stiff as in tension; the super-element's string is not
   (1e-3 EA): the rig stays in tension everywhere (checked, ``min_tension``);
@@ -196,9 +200,10 @@ class AncfTwoWheelRig:
         Geometry and properties.
     contact_segments : int
         ``numberOfContactSegments`` per element of the circle-cable contacts.
-    contact_reach : float
+    contact_reach : float or None
         Circle-cable contacts are created only for the elements within this distance [m] of
-        a wheel centre in the first guess (the others cannot touch it in this rig).
+        a wheel centre in the first guess (default 1.5 r; the track wraps about 35 degrees
+        of the rim here). Results check that no other element enters a wheel.
     wheel_motion : callable or None
         ``wheel_motion(t) -> dZ`` [m]: prescribed vertical displacement of both wheels from
         ``wheel_bottom`` (Python ``offsetUserFunction`` of the vertical constraints); None: fixed.
@@ -329,12 +334,15 @@ class AncfTwoWheelRig:
 
         # circle-cable contacts near each wheel
         self.contacts = []
+        self._uncovered: list[list[int]] = []     # per wheel: elements without a contact item
         ns = self.contact_segments
         for body, centre in zip(self.wheel_bodies, self.wheel_centres):
             m_circle = mbs.AddMarker(MarkerBodyRigid(bodyNumber=body))
+            self._uncovered.append([])
             for e, c in enumerate(self.cables):
                 mid = 0.5 * (nodes[e] + nodes[e + 1])
                 if np.hypot(*(mid - centre)) > self.contact_reach + 0.5 * h:
+                    self._uncovered[-1].append(e)
                     continue
                 m_shape = mbs.AddMarker(MarkerBodyCable2DShape(bodyNumber=c, numberOfSegments=ns))
                 # data: per segment the gap (0.1: open), the friction state (-2: undefined), the
@@ -350,6 +358,7 @@ class AncfTwoWheelRig:
 
         # soil on the nodes
         self.ground_springs = []
+        self._symbolic_functions: list = []
         if self.soil is not None:
             for k, nd in enumerate(self.cable_nodes):
                 share = (0.5 if k in (0, n) else 1.0) * h * p.width
@@ -359,7 +368,7 @@ class AncfTwoWheelRig:
                 uf = self._ground_function(share)
                 if self.symbolic:
                     uf = CreateSymbolicUserFunction(mbs, uf, "springForceUserFunction", csd)
-                    self._keep = getattr(self, "_keep", []) + [uf]
+                    self._symbolic_functions.append(uf)     # keep the expression trees alive
                 mbs.SetObjectParameter(csd, "springForceUserFunction", uf)
                 self.ground_springs.append(csd)
         # reactions of both wheels [[X0, Z0], [X1, Z1]] every step (added before Assemble: a later
@@ -434,8 +443,22 @@ class AncfTwoWheelRig:
             return np.zeros(len(nodes))
         return np.asarray(self.terrain.height(nodes[:, 0]), float) - nodes[:, 1]
 
+    def check_contact_coverage(self) -> None:
+        """Raise AncfSolveError if a node of an element without a contact item for a wheel lies
+        inside that wheel (the contacts exist only within ``contact_reach``)."""
+        nodes = self.node_positions()
+        for w, elements in enumerate(self._uncovered):
+            centre = np.asarray(self.mbs.GetNodeOutput(self.wheel_nodes[w], exu.OutputVariableType.Position))[:2]
+            for e in elements:
+                d = np.hypot(*(nodes[e:e + 2] - centre).T)
+                if np.any(d < self.params.radius):
+                    raise AncfSolveError(f"ANCF rig ({self.elements} elements): element {e} enters wheel {w} "
+                                         f"but has no contact item; increase contact_reach "
+                                         f"(now {self.contact_reach:g} m)")
+
     def result(self, steps: int = 0, newton_iterations: int = 0) -> AncfStaticResult:
-        """The current state as an :class:`AncfStaticResult`."""
+        """The current state as an :class:`AncfStaticResult` (after checking the contact coverage)."""
+        self.check_contact_coverage()
         nodes = self.node_positions()
         ax = self.axial_forces()
         m = self.elements // 2
@@ -518,7 +541,7 @@ class AncfTwoWheelRig:
         Raises
         ------
         AncfSolveError
-            The solver stopped.
+            The solver stopped, or at the end an element without a contact item enters a wheel.
         """
         ss = self.dynamic_settings(end_time, step, **settings)
         t0 = time.process_time()
@@ -528,6 +551,7 @@ class AncfTwoWheelRig:
             raise AncfSolveError(f"ANCF rig ({self.elements} elements): SolveDynamic failed at step "
                                  f"{step:g} s: {str(exc).splitlines()[0]}") from exc
         cpu = time.process_time() - t0
+        self.check_contact_coverage()
         data = [[self.mbs.GetSensorStoredData(s) for s in pair] for pair in self.force_sensors]
         t = data[0][0][:, 0]
         # the stored sensor value of a CoordinateConstraint's Force is the track's force on the

@@ -9,7 +9,7 @@ import pytest
 
 from exudyn_twt import soils, two_wheel
 from exudyn_twt.ancf_rig import (
-    AncfRigParameters, AncfTwoWheelRig, SegmentTwoWheelRig, normal_only, solve_segment_pressed,
+    AncfRigParameters, AncfSolveError, AncfTwoWheelRig, SegmentTwoWheelRig, normal_only, solve_segment_pressed,
 )
 from exudyn_twt.closed_forms import elastic_catenary
 
@@ -111,3 +111,9 @@ def test_bad_inputs_are_refused(law):
         AncfRigParameters(bending_stiffness=0.0)
     with pytest.raises(ValueError, match="overlap"):
         AncfRigParameters(span=0.5)
+
+
+def test_a_wheel_entering_an_element_without_contact_is_reported(law):
+    # contacts only within 0.30 m of the wheel centres: the track wraps further round the rim
+    with pytest.raises(AncfSolveError, match="contact_reach"):
+        AncfTwoWheelRig(16, -two_wheel.SINKAGE, soil=law, contact_reach=0.30).solve_static(steps=10)
