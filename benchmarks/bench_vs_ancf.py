@@ -45,6 +45,12 @@ from exudyn_twt.ancf_rig import (  # noqa: E402
 from exudyn_twt.closed_forms import elastic_catenary  # noqa: E402
 
 OUTPUTS = ("vs_ancf.json", "static.csv", "dynamic.csv", "vs_ancf.png")
+SE = "super-element"
+ANCF_NODES = "ANCF, soil at nodes"
+ANCF_GAUSS = "ANCF, soil at 3 Gauss points"
+GROUND_POINTS = {ANCF_NODES: 0, ANCF_GAUSS: 3}      # AncfTwoWheelRig(ground_points=...)
+MODELS = (SE, ANCF_NODES, ANCF_GAUSS)
+STYLE = {SE: ("o", "tab:blue"), ANCF_NODES: ("s", "tab:orange"), ANCF_GAUSS: ("^", "tab:green")}
 AMPLITUDE = 0.02     # extra wheel sinkage at the bottom of the stroke [m]
 FREQUENCY = 1.0      # stroke frequency [Hz]
 
@@ -68,24 +74,25 @@ def static_rows(se_elements, ancf_elements) -> tuple[list[dict], dict]:
         seg, q, sol = solve_segment_pressed(n, law)
         cpu = time.process_time() - t0
         _, _, hang = two_wheel.solve_hanging(None, n)
-        rows.append(dict(model="super-element", elements=n, F_x=float(sol.forces[0, 0]), F_z=float(sol.forces[0, 1]),
+        rows.append(dict(model=SE, elements=n, F_x=float(sol.forces[0, 0]), F_z=float(sol.forces[0, 1]),
                          tension=float(sol.tension.max()), ground_z=float(sol.ground_force[1]),
                          max_sinkage=float(sol.ground.sinkage.max()), hanging_sag=two_wheel.mid_span_sag(hang),
                          hanging_F_x=float(hang.forces[0, 0]), cpu_static=cpu))
-    for n in ancf_elements:
-        t0 = time.process_time()
-        try:
-            r = AncfTwoWheelRig(n, -two_wheel.SINKAGE, soil=law).solve_static()
-        except AncfSolveError as exc:
-            print(f"  ANCF {n}: {exc}")
-            continue
-        cpu = time.process_time() - t0
-        h = AncfTwoWheelRig(n, two_wheel.HANG_CLEARANCE).solve_static()
-        rows.append(dict(model="ANCF", elements=n, F_x=float(r.forces[0, 0]), F_z=float(r.forces[0, 1]),
-                         tension=r.tension, ground_z=float(r.ground_force[1]), max_sinkage=r.max_sinkage,
-                         hanging_sag=h.mid_span_sag, hanging_F_x=float(h.forces[0, 0]), cpu_static=cpu,
-                         min_tension=r.min_tension))
-    ref = max((r for r in rows if r["model"] == "super-element"), key=lambda r: r["elements"])
+    for model, g in GROUND_POINTS.items():
+        for n in ancf_elements:
+            t0 = time.process_time()
+            try:
+                r = AncfTwoWheelRig(n, -two_wheel.SINKAGE, soil=law, ground_points=g).solve_static()
+            except AncfSolveError as exc:
+                print(f"  {model} {n}: {exc}")
+                continue
+            cpu = time.process_time() - t0
+            h = AncfTwoWheelRig(n, two_wheel.HANG_CLEARANCE).solve_static()
+            rows.append(dict(model=model, elements=n, F_x=float(r.forces[0, 0]), F_z=float(r.forces[0, 1]),
+                             tension=r.tension, ground_z=float(r.ground_force[1]), max_sinkage=r.max_sinkage,
+                             hanging_sag=h.mid_span_sag, hanging_F_x=float(h.forces[0, 0]), cpu_static=cpu,
+                             min_tension=r.min_tension))
+    ref = max((r for r in rows if r["model"] == SE), key=lambda r: r["elements"])
     scale = max(abs(ref["F_x"]), abs(ref["F_z"]))
     for r in rows:
         r["force_error"] = max(abs(r["F_x"] - ref["F_x"]), abs(r["F_z"] - ref["F_z"])) / scale
@@ -117,12 +124,12 @@ def dynamic_run(model: str, elements: int, step: float, end_time: float, repeats
     """One dynamic run, best process time of ``repeats`` (``modified_newton`` None: True for the
     ANCF rig, False for the super-element, the defaults of its examples)."""
     best, err, failed = math.inf, math.nan, ""
-    mod = (model == "ANCF") if modified_newton is None else bool(modified_newton)
+    mod = (model != SE) if modified_newton is None else bool(modified_newton)
     for _ in range(repeats):
         try:
-            if model == "ANCF":
+            if model != SE:
                 rig = AncfTwoWheelRig(elements, -two_wheel.SINKAGE, soil=soil(), wheel_motion=wheel_motion,
-                                      symbolic=symbolic)
+                                      symbolic=symbolic, ground_points=GROUND_POINTS[model])
                 rig.solve_static()
             else:
                 rig = SegmentTwoWheelRig(elements, soil=soil(), wheel_motion=wheel_motion)
@@ -153,15 +160,19 @@ def pareto_front(runs: list[dict]) -> list[dict]:
 
 
 def ratio_at_equal_error(runs: list[dict], levels) -> list[dict]:
-    """Cheapest run of each model whose error is <= each level; the ANCF / super-element cost ratio."""
+    """Cheapest run of each model whose error is <= each level, and each ANCF variant's cost over
+    the super-element's."""
     out = []
     for lev in levels:
-        cost = {}
-        for m in ("super-element", "ANCF"):
-            ok = [r["cpu_per_simulated_s"] for r in runs if r["model"] == m and r["error"] <= lev]
-            cost[m] = min(ok) if ok else math.nan
-        out.append(dict(error_level=lev, super_element=cost["super-element"], ancf=cost["ANCF"],
-                        ratio_ancf_over_super_element=cost["ANCF"] / cost["super-element"]))
+        row = dict(error_level=lev)
+        for m in MODELS:
+            ok = [r for r in runs if r["model"] == m and r["error"] <= lev]
+            best = min(ok, key=lambda r: r["cpu_per_simulated_s"]) if ok else None
+            row[m] = best["cpu_per_simulated_s"] if best else math.nan
+            row[m + ": run"] = f"{best['elements']} el., {best['step'] * 1e3:g} ms" if best else "not reached"
+        for m in (ANCF_NODES, ANCF_GAUSS):
+            row[m + " / " + SE] = row[m] / row[SE]
+        out.append(row)
     return out
 
 
@@ -171,17 +182,20 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 3, figsize=(15, 5.4))
-    for m, style in (("super-element", "o-"), ("ANCF", "s-")):
+    fig, ax = plt.subplots(1, 3, figsize=(15, 5.8))
+    for m in MODELS:
+        mk, col = STYLE[m]
         rs = sorted((r for r in static if r["model"] == m), key=lambda r: r["elements"])
         n = [r["elements"] for r in rs]
-        if m == "super-element":      # the reference itself has no error to draw
+        if m == SE:      # the reference itself has no error to draw
             rs, n = rs[:-1], n[:-1]
-        ax[0].loglog(n, [max(r["force_error"], 1e-7) for r in rs], style, label=f"{m}: wheel force")
-        ax[0].loglog(n, [max(r["tension_error"], 1e-7) for r in rs], style, mfc="none", alpha=0.6,
+        ax[0].loglog(n, [max(r["force_error"], 1e-7) for r in rs], mk + "-", color=col, label=f"{m}: wheel force")
+        ax[0].loglog(n, [max(r["tension_error"], 1e-7) for r in rs], mk + ":", color=col, mfc="none", alpha=0.7,
                      label=f"{m}: tension")
-        rs = sorted((r for r in static if r["model"] == m), key=lambda r: r["elements"])
-        ax[1].loglog([r["elements"] for r in rs], [max(abs(r["sag_error_m"]), 1e-9) for r in rs], style, label=m)
+        if m != ANCF_GAUSS:            # the hanging track touches no soil: the same as soil at nodes
+            rs = sorted((r for r in static if r["model"] == m), key=lambda r: r["elements"])
+            ax[1].loglog([r["elements"] for r in rs], [max(abs(r["sag_error_m"]), 1e-9) for r in rs], mk + "-",
+                         color=col, label=SE if m == SE else "ANCF")
     ax[0].set_xlabel("elements between A and B")
     ax[0].set_ylabel("relative error")
     ax[0].set_title(f"(a) pressed, 4 cm wheel sinkage: error vs {info['reference']}", fontsize=9)
@@ -192,7 +206,8 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
     ax[1].set_title(f"(b) hanging: sag vs Irvine's elastic catenary ({info['catenary_sag'] * 100:.2f} cm)", fontsize=9)
     ax[1].grid(True, which="both", alpha=0.3)
     ax[1].legend(fontsize=7)
-    for m, mk, col in (("super-element", "o", "tab:blue"), ("ANCF", "s", "tab:orange")):
+    for m in MODELS:
+        mk, col = STYLE[m]
         rs = [r for r in runs if r["model"] == m and math.isfinite(r["error"])]
         ax[2].loglog([r["error"] for r in rs], [r["cpu_per_simulated_s"] for r in rs], mk, color=col, alpha=0.35,
                      ms=4, label=f"{m}: all runs (elements x step)")
@@ -211,7 +226,7 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
     ax[2].set_title(f"(c) wheels pressed {AMPLITUDE * 100:g} cm more at {FREQUENCY:g} Hz (labels: elements, step)",
                     fontsize=9)
     ax[2].grid(True, which="both", alpha=0.3)
-    ax[2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=2)
+    ax[2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(-0.35, -0.13), ncol=3)
     fig.suptitle("Two-wheel rig: track-wheel-terrain super-element vs Exudyn ANCF cable + circle contact + "
                  "node Bekker springs (same geometry, EA, mass, soil)", fontsize=10)
     fig.tight_layout()
@@ -246,14 +261,16 @@ def main(argv=None) -> int:
     if args.quick:
         se_static, ancf_static = (6, 20, 100), (8, 16, 32)
         se_dyn, ancf_dyn, steps = (10, 20), (8, 16), (4e-2, 1e-2)
+        gauss_dyn = (4, 8)
     else:
         se_static, ancf_static = (6, 10, 20, 50, 100, 200, 400), (4, 8, 16, 32, 64, 128)
         se_dyn, ancf_dyn, steps = (6, 10, 20, 50, 100), (8, 16, 32, 64, 128), (4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3)
+        gauss_dyn = (4, 8, 16, 32, 64)
 
     print("static ...", flush=True)
     static, info = static_rows(se_static, ancf_static)
     for r in static:
-        print(f"  {r['model']:14s} {r['elements']:4d}: F_x {r['F_x'] / 1e3:8.2f} kN  F_z {r['F_z'] / 1e3:8.2f} kN  "
+        print(f"  {r['model']:28s} {r['elements']:4d}: F_x {r['F_x'] / 1e3:8.2f} kN  F_z {r['F_z'] / 1e3:8.2f} kN  "
               f"T {r['tension'] / 1e3:8.2f} kN  sinkage {r['max_sinkage'] * 1e3:6.2f} mm  force err "
               f"{r['force_error']:.2e}  sag err {r['sag_error_m']:+.2e} m", flush=True)
 
@@ -262,32 +279,34 @@ def main(argv=None) -> int:
     t_ref = np.arange(0.0, end_time + 1e-9, sample)
     f_ref = quasi_static_reference(max(se_static), t_ref)
     print("solver settings ...", flush=True)
-    variants = [dynamic_run("ANCF", 32, 1e-2, end_time, repeats, t_ref, f_ref, modified_newton=m, symbolic=sy)
+    variants = [dynamic_run(ANCF_NODES, 32, 1e-2, end_time, repeats, t_ref, f_ref, modified_newton=m, symbolic=sy)
                 for m, sy in ((True, True), (False, True), (True, False))]
-    variants += [dynamic_run("super-element", 20, 1e-2, end_time, repeats, t_ref, f_ref, modified_newton=m)
+    variants += [dynamic_run(SE, 20, 1e-2, end_time, repeats, t_ref, f_ref, modified_newton=m)
                  for m in (False, True)]
     for r in variants:
-        print(f"  {r['model']:14s} {r['elements']:4d} dt 10 ms, modified Newton {r['modified_newton']!s:5s} "
+        print(f"  {r['model']:28s} {r['elements']:4d} dt 10 ms, modified Newton {r['modified_newton']!s:5s} "
               f"symbolic {r['symbolic']!s:5s}: {r['cpu_per_simulated_s']:8.3f} s/s  error {r['error']:.2e}")
     # each model's sweep uses the faster Newton variant measured here (symbolic ground law)
     newton = {m: min((r for r in variants if r["model"] == m and r["symbolic"]),
-                     key=lambda r: r["cpu_per_simulated_s"])["modified_newton"] for m in ("ANCF", "super-element")}
+                     key=lambda r: r["cpu_per_simulated_s"])["modified_newton"] for m in (ANCF_NODES, SE)}
+    newton[ANCF_GAUSS] = newton[ANCF_NODES]
     print(f"  sweeps with modified Newton: {newton}", flush=True)
     runs = []
-    for model, ns in (("super-element", se_dyn), ("ANCF", ancf_dyn)):
+    for model, ns in ((SE, se_dyn), (ANCF_NODES, ancf_dyn), (ANCF_GAUSS, gauss_dyn)):
         for st in steps:
             for n in ns:
                 r = dynamic_run(model, n, st, end_time, repeats, t_ref, f_ref, modified_newton=newton[model])
                 runs.append(r)
-                print(f"  {model:14s} {n:4d} dt {st * 1e3:5g} ms: {r['cpu_per_simulated_s']:8.3f} s/s  "
+                print(f"  {model:28s} {n:4d} dt {st * 1e3:5g} ms: {r['cpu_per_simulated_s']:8.3f} s/s  "
                       f"error {r['error']:.2e} {r['failed']}", flush=True)
     levels = (0.05, 0.02, 0.01, 0.005, 0.002, 0.001)
     ratios = ratio_at_equal_error(runs, levels)
     ratios_1ms = ratio_at_equal_error([r for r in runs if abs(r["step"] - 1e-3) < 1e-12], levels)
     for label, rr in (("any step", ratios), ("1 ms steps", ratios_1ms)):
         for q in rr:
-            print(f"  {label}, error <= {q['error_level']:.3g}: super-element {q['super_element']:.4f} s/s, "
-                  f"ANCF {q['ancf']:.4f} s/s, ratio ANCF / super-element {q['ratio_ancf_over_super_element']:.2f}")
+            print(f"  {label}, error <= {q['error_level']:.3g}: " + "; ".join(
+                f"{m} {q[m]:.4f} s/s ({q[m + ': run']})" for m in MODELS) + "; ratios " + ", ".join(
+                f"{q[m + ' / ' + SE]:.2f}" for m in (ANCF_NODES, ANCF_GAUSS)))
 
     with open(out / "static.csv", "w", newline="") as fh:
         keys = ["model", "elements", "F_x", "F_z", "tension", "ground_z", "max_sinkage", "hanging_sag", "hanging_F_x",

@@ -210,12 +210,16 @@ class AncfTwoWheelRig:
     symbolic : bool
         Ground law as an Exudyn symbolic user function (C++); False: a Python user function
         (the same law; slow, kept as a cross-check).
+    ground_points : int
+        0 (default): the soil law acts on the nodes, each with its share of the unstretched
+        length. g > 0: on g Gauss-Legendre points of every element (``MarkerBodyPosition``
+        on the cable), weighted by the Gauss weights: the pressure is integrated, not sampled.
     """
 
     def __init__(self, elements: int, wheel_bottom: float, *, soil: BekkerSoil | None = None,
                  terrain: Terrain | None = None, params: AncfRigParameters | None = None,
                  contact_segments: int = 8, contact_reach: float | None = None, wheel_motion=None,
-                 symbolic: bool = True):
+                 symbolic: bool = True, ground_points: int = 0):
         if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or elements < 2:
             raise ValueError(f"AncfTwoWheelRig: elements must be an integer >= 2, got {elements!r}")
         if isinstance(contact_segments, bool) or not isinstance(contact_segments, (int, np.integer)) \
@@ -223,6 +227,8 @@ class AncfTwoWheelRig:
             raise ValueError(f"AncfTwoWheelRig: contact_segments must be an integer >= 1, got {contact_segments!r}")
         if not (isinstance(wheel_bottom, (int, float)) and math.isfinite(wheel_bottom)):
             raise ValueError(f"AncfTwoWheelRig: wheel_bottom must be a finite height in m, got {wheel_bottom!r}")
+        if isinstance(ground_points, bool) or not isinstance(ground_points, (int, np.integer)) or ground_points < 0:
+            raise ValueError(f"AncfTwoWheelRig: ground_points must be an integer >= 0, got {ground_points!r}")
         if soil is not None and not isinstance(soil, BekkerSoil):
             raise ValueError(f"AncfTwoWheelRig: soil must be a BekkerSoil or None, got {type(soil).__name__}")
         if wheel_motion is not None and not callable(wheel_motion):
@@ -236,6 +242,7 @@ class AncfTwoWheelRig:
         self.terrain = terrain if terrain is not None else (two_wheel.terrain() if soil is not None else None)
         self.wheel_motion = wheel_motion
         self.symbolic = bool(symbolic)
+        self.ground_points = int(ground_points)
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
         self._build()
@@ -356,27 +363,40 @@ class AncfTwoWheelRig:
                     contactStiffness=p.wheel_contact_stiffness * h / ns, circleRadius=p.radius,
                     frictionCoefficient=0.0, useSegmentNormals=True)))
 
-        # soil on the nodes
+        # soil on the nodes (lumped) or on Gauss points of every element
         self.ground_springs = []
+        self._ground_points: list[tuple[int, float]] = []     # (cable, local x) or (-1 - node, 0)
         self._symbolic_functions: list = []
         if self.soil is not None:
-            for k, nd in enumerate(self.cable_nodes):
-                share = (0.5 if k in (0, n) else 1.0) * h * p.width
-                m_node = mbs.AddMarker(MarkerNodePosition(nodeNumber=nd))
-                csd = mbs.AddObject(CartesianSpringDamper(markerNumbers=[m_ground, m_node], stiffness=[0.0, 0.0, 0.0],
-                                                          damping=[0.0, 0.0, 0.0]))
-                uf = self._ground_function(share)
-                if self.symbolic:
-                    uf = CreateSymbolicUserFunction(mbs, uf, "springForceUserFunction", csd)
-                    self._symbolic_functions.append(uf)     # keep the expression trees alive
-                mbs.SetObjectParameter(csd, "springForceUserFunction", uf)
-                self.ground_springs.append(csd)
+            if self.ground_points == 0:
+                for k, nd in enumerate(self.cable_nodes):
+                    share = (0.5 if k in (0, n) else 1.0) * h * p.width
+                    self._add_ground_spring(m_ground, mbs.AddMarker(MarkerNodePosition(nodeNumber=nd)), share)
+                    self._ground_points.append((-1 - k, 0.0))
+            else:
+                xi, wi = np.polynomial.legendre.leggauss(self.ground_points)
+                for c in self.cables:
+                    for x, w in zip(0.5 * h * (xi + 1.0), 0.5 * h * wi):
+                        m = mbs.AddMarker(MarkerBodyPosition(bodyNumber=c, localPosition=[float(x), 0.0, 0.0]))
+                        self._add_ground_spring(m_ground, m, float(w) * p.width)
+                        self._ground_points.append((int(c), float(x)))
         # reactions of both wheels [[X0, Z0], [X1, Z1]] every step (added before Assemble: a later
         # Assemble would reset the state to the first guess)
         self.force_sensors = [[mbs.AddSensor(SensorObject(objectNumber=c, storeInternal=True,
                                                           outputVariableType=exu.OutputVariableType.Force))
                                for c in cons[:2]] for cons in self.wheel_constraints]
         mbs.Assemble()
+
+    def _add_ground_spring(self, m_ground, m_point, share: float) -> None:
+        mbs = self.mbs
+        csd = mbs.AddObject(CartesianSpringDamper(markerNumbers=[m_ground, m_point], stiffness=[0.0, 0.0, 0.0],
+                                                  damping=[0.0, 0.0, 0.0]))
+        uf = self._ground_function(share)
+        if self.symbolic:
+            uf = CreateSymbolicUserFunction(mbs, uf, "springForceUserFunction", csd)
+            self._symbolic_functions.append(uf)     # keep the expression trees alive
+        mbs.SetObjectParameter(csd, "springForceUserFunction", uf)
+        self.ground_springs.append(csd)
 
     def _ground_function(self, share: float):
         """Spring-force user function of one node: the connector force is minus the soil's
@@ -436,12 +456,24 @@ class AncfTwoWheelRig:
             f -= np.ravel(self.mbs.GetObjectOutput(c, exu.OutputVariableType.Force))[:2]
         return f
 
-    def sinkages(self) -> np.ndarray:
-        """Node sinkages delta = z_t(X) - Z [m] (0 without ground)."""
+    def ground_point_positions(self) -> np.ndarray:
+        """(k, 2) positions [m] of the points that carry the soil law (nodes or Gauss points)."""
         nodes = self.node_positions()
-        if self.terrain is None:
-            return np.zeros(len(nodes))
-        return np.asarray(self.terrain.height(nodes[:, 0]), float) - nodes[:, 1]
+        out = np.zeros((len(self._ground_points), 2))
+        for i, (c, x) in enumerate(self._ground_points):
+            if c < 0:
+                out[i] = nodes[-1 - c]
+            else:
+                out[i] = np.asarray(self.mbs.GetObjectOutputBody(c, exu.OutputVariableType.Position,
+                                                                 localPosition=[x, 0.0, 0.0]))[:2]
+        return out
+
+    def sinkages(self) -> np.ndarray:
+        """Sinkages delta = z_t(X) - Z [m] at the soil points (nodes or Gauss points; empty without soil)."""
+        pts = self.ground_point_positions()
+        if self.terrain is None or not len(pts):
+            return np.zeros(0)
+        return np.asarray(self.terrain.height(pts[:, 0]), float) - pts[:, 1]
 
     def check_contact_coverage(self) -> None:
         """Raise AncfSolveError if a node of an element without a contact item for a wheel lies
@@ -470,7 +502,8 @@ class AncfTwoWheelRig:
         zc = A[1] + (B[1] - A[1]) * (pm[0] - A[0]) / (B[0] - A[0])
         return AncfStaticResult(elements=self.elements, forces=self.wheel_forces(), tension=float(ax.max()),
                                 min_tension=float(ax.min()), nodes=nodes, mid_span_sag=float(zc - pm[1]),
-                                max_sinkage=float(max(self.sinkages().max(), 0.0)), ground_force=self.ground_force(),
+                                max_sinkage=float(max(self.sinkages().max(initial=0.0), 0.0)),
+                                ground_force=self.ground_force(),
                                 steps=steps, newton_iterations=newton_iterations)
 
     # ------------------------------------------------------------------ solves
