@@ -182,7 +182,7 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 3, figsize=(15, 5.8))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 6.0))
     for m in MODELS:
         mk, col = STYLE[m]
         rs = sorted((r for r in static if r["model"] == m), key=lambda r: r["elements"])
@@ -198,12 +198,12 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
                          color=col, label=SE if m == SE else "ANCF")
     ax[0].set_xlabel("elements between A and B")
     ax[0].set_ylabel("relative error")
-    ax[0].set_title(f"(a) pressed, 4 cm wheel sinkage: error vs {info['reference']}", fontsize=9)
+    ax[0].set_title(f"(a) pressed 4 cm: error vs {info['reference']}", fontsize=9)
     ax[0].grid(True, which="both", alpha=0.3)
-    ax[0].legend(fontsize=7)
+    ax[0].legend(fontsize=6, loc="lower left")
     ax[1].set_xlabel("elements between A and B")
     ax[1].set_ylabel("|mid-span sag - catenary| [m]")
-    ax[1].set_title(f"(b) hanging: sag vs Irvine's elastic catenary ({info['catenary_sag'] * 100:.2f} cm)", fontsize=9)
+    ax[1].set_title(f"(b) hanging: sag vs Irvine's catenary ({info['catenary_sag'] * 100:.2f} cm)", fontsize=9)
     ax[1].grid(True, which="both", alpha=0.3)
     ax[1].legend(fontsize=7)
     for m in MODELS:
@@ -223,13 +223,14 @@ def plot(static: list[dict], info: dict, runs: list[dict], ratios: list[dict], p
                            fontsize=6, xytext=(3, 3), textcoords="offset points", color=col)
     ax[2].set_xlabel("largest wheel-force error vs the quasi-static reference")
     ax[2].set_ylabel("process time per simulated second [s]")
-    ax[2].set_title(f"(c) wheels pressed {AMPLITUDE * 100:g} cm more at {FREQUENCY:g} Hz (labels: elements, step)",
+    ax[2].set_title(f"(c) wheels pressed {AMPLITUDE * 100:g} cm deeper at {FREQUENCY:g} Hz (elements, step)",
                     fontsize=9)
     ax[2].grid(True, which="both", alpha=0.3)
-    ax[2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(-0.35, -0.13), ncol=3)
+    handles, labels = ax[2].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7)
     fig.suptitle("Two-wheel rig: track-wheel-terrain super-element vs Exudyn ANCF cable + circle contact + "
                  "node Bekker springs (same geometry, EA, mass, soil)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.13, 1.0, 0.96))
     fig.savefig(path, dpi=100)
     plt.close(fig)
 

@@ -117,3 +117,16 @@ def test_a_wheel_entering_an_element_without_contact_is_reported(law):
     # contacts only within 0.30 m of the wheel centres: the track wraps further round the rim
     with pytest.raises(AncfSolveError, match="contact_reach"):
         AncfTwoWheelRig(16, -two_wheel.SINKAGE, soil=law, contact_reach=0.30).solve_static(steps=10)
+
+
+def test_soil_on_gauss_points_removes_most_of_the_coarse_mesh_error(pressed, super_element_reference, law):
+    ref = super_element_reference
+    scale = np.abs(ref.forces[0, :2]).max()
+    gauss = AncfTwoWheelRig(8, -two_wheel.SINKAGE, soil=law, ground_points=3).solve_static()
+    error_gauss = np.abs(gauss.forces[0, :2] - ref.forces[0, :2]).max() / scale
+    error_nodes = np.abs(pressed[8].forces[0, :2] - ref.forces[0, :2]).max() / scale
+    # measured: 0.29 % (soil integrated on 3 Gauss points per element) against 18 % (at the nodes)
+    assert error_gauss < 0.01 < 0.1 < error_nodes
+    total = gauss.forces[:, :2].sum(axis=0)
+    assert abs(total[1] - (gauss.ground_force[1] - WEIGHT)) < 1e-6 * np.abs(gauss.forces[:, :2]).max()
+    assert 0.04 < gauss.max_sinkage < 0.06        # at the Gauss points (super-element: 50 mm)
