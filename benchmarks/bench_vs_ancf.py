@@ -2,7 +2,8 @@
 
 Both rigs: `exudyn_twt.two_wheel`'s geometry (r = 0.3175 m wheels 1.10 m apart, L0 = 1.14 m,
 EA = 2e7 N, 110 kg/m, b = 1.27 m, k_w = 2e8 N/m^2, trapezoid bump, LETE sand's Bekker pressure
-law without shear). The ANCF rig is `exudyn_twt.ancf_rig.AncfTwoWheelRig`; the super-element
+law without shear). The ANCF rig is `exudyn_twt.ancf_rig.AncfTwoWheelRig`, with the soil law on
+the cable nodes and on 3 Gauss points per element (two variants); the super-element
 rig is `exudyn_twt.ancf_rig.SegmentTwoWheelRig` (add_track_segment) for the dynamic runs and
 the standalone segment for the static ones.
 
@@ -14,10 +15,12 @@ the standalone segment for the static ones.
    element counts and step sizes. Error: the largest deviation of the first wheel's (F_x, F_z)
    from the quasi-static reference (the finest super-element solved statically at the same
    wheel positions) over the largest reference force; cost: process time per simulated
-   second, best of ``--repeats``. Ratio of costs at equal error from the two Pareto fronts.
+   second, best of ``--repeats``. Ratio of costs at equal error (the cheapest run of each
+   model within each error level), with any step and at 1 ms steps. Each model's Newton
+   variant (modified or full) is the faster one measured on one mesh first.
 
-    python benchmarks/bench_vs_ancf.py --out bench-results/vs-ancf          # about 3 min
-    python benchmarks/bench_vs_ancf.py --quick --out /tmp/vs-ancf-quick      # about 20 s
+    python benchmarks/bench_vs_ancf.py --out bench-results/vs-ancf          # about 4 min
+    python benchmarks/bench_vs_ancf.py --quick --out /tmp/vs-ancf-quick      # about 15 s
 
 Writes ``vs_ancf.json``, ``static.csv``, ``dynamic.csv`` and ``vs_ancf.png`` into ``--out``
 (refused if the folder holds results, unless ``--overwrite``).
