@@ -14,8 +14,11 @@ one ``ObjectConnectorCartesianSpringDamper`` per node whose spring force is an E
 Bekker pressure law with the same C1 onset blend as `exudyn_twt.soils.BekkerSoil`, lumped at
 the nodes, ``F_i = b w_i p(delta_i) n_t`` with w_i the node's share of the unstretched length,
 delta_i = z_t(X_i) - Z_i measured vertically and n_t the terrain normal (as the super-element
-does at its quadrature points). Exudyn has no native pressure-sinkage law; a per-node Python
-user function would cost a Python call per node and Newton iteration.
+does at its quadrature points). With ``ground_points=g`` the same springs sit on g Gauss points
+of every element instead (``MarkerBodyPosition`` on the cable, Gauss weights): the pressure is
+then integrated rather than sampled, which removes most of the coarse-mesh error. Exudyn has
+no native pressure-sinkage law; a Python user function would cost a Python call per soil point
+and Newton iteration (about 5 times slower here).
 
 Same rig as `exudyn_twt.two_wheel` (Ma & Perkins Sec. 4.1): the cable ends are pinned
 (``ObjectJointRevolute2D``) to the wheel rims at A and B, so that, as in the super-element,
