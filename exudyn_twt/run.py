@@ -513,7 +513,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         spectrum_window: tuple[float, float] | None = None, figures: bool = True,
         drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
         model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
-        course_features: list | None = None) -> RunResult:
+        course_features: list | None = None, track_elements: int | None = None,
+        track_adaptive: bool | None = None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     Every input is checked (:func:`check_inputs`) before the results folder is created
@@ -531,6 +532,9 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     drive: ``"file"`` (the vehicle file's drive, torque profile times ``torque_scale``)
     or ``"speed"`` (:data:`SPEED_DRIVE`: PI speed controller on the planned speed
     history of the course, 0.367 m/s^2 up to 11 m/s).
+
+    track_elements, track_adaptive: overrides of the track variant's band element count
+    and mesh mode (:func:`exudyn_twt.vehicle_model.make_track`; None: the variant's own).
 
     Returns the summary (also in ``summary.json``); ``summary["status"]`` is ``"ok"``,
     ``"interrupted"`` or ``"failed"`` (with ``summary["error"]``).
@@ -673,7 +677,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     try:
         model = build_vehicle_model(veh, inp.terrain, inp.soil, track_variant=track, settle_time=settle_time,
                                     record_interval=max(sample_interval, 0.05), post_step=post_step,
-                                    x_start=inp.x_start)
+                                    x_start=inp.x_start, track_elements=track_elements,
+                                    track_adaptive=track_adaptive)
     except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained
         prog.close()
         raise RunFailure(f"building the {veh.name} model ({track} track on {soil_name}) failed: "

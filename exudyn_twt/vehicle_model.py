@@ -77,25 +77,37 @@ TRACK_VARIANTS = ("adaptive", "band", "fixed", "stiff")
 BAND_ELEMENTS = 150
 
 
-def make_track(vehicle: Vehicle, variant: str = "adaptive") -> tuple[Track, int, bool]:
+def make_track(vehicle: Vehicle, variant: str = "adaptive", *, elements: int | None = None,
+               adaptive: bool | None = None) -> tuple[Track, int, bool]:
     """(Track, elements, adaptive) of a track variant for ``vehicle``.
 
     adaptive: the vehicle file's pitch track, adaptive mesh; band: 150-element
     continuous band; fixed: pitch track, fixed (non-adaptive) mesh; stiff: 10 x EA,
     adaptive mesh.
+
+    ``elements`` (band track only: a pitch track meshes by its pitch) and ``adaptive``
+    (pitch tracks only) override the variant's element count and mesh mode (None: the
+    variant's own).
     """
     tr = vehicle.track
     if variant not in TRACK_VARIANTS:
         raise ValueError(f"track variant must be one of {TRACK_VARIANTS}, got {variant!r}")
+    if elements is not None and (isinstance(elements, bool) or int(elements) != elements or elements < 1):
+        raise ValueError(f"elements must be an integer >= 1, got {elements!r}")
     EA = tr.EA * (10.0 if variant == "stiff" else 1.0)
     pitch = None if variant == "band" else tr.pitch
     if tr.variant == "band" and variant == "adaptive":
         pitch = None
     track = Track(EA=EA, mass_per_length=tr.mass_per_length, width=tr.width, pitch=pitch,
                   pin_stiffness=tr.pin_stiffness, bending_stiffness=tr.bending_stiffness)
-    elements = BAND_ELEMENTS if pitch is None else tr.elements
-    adaptive = variant in ("adaptive", "stiff")
-    return track, elements, adaptive
+    if elements is not None and pitch is not None:
+        raise ValueError(f"elements = {elements!r}: the element count applies to the band track only "
+                         f"(the {variant} pitch track meshes by its pitch; override track.pitch instead)")
+    if adaptive is not None and pitch is None and adaptive:
+        raise ValueError(f"adaptive = True: the band track's mesh is fixed (variant {variant!r})")
+    n_el = (BAND_ELEMENTS if elements is None else int(elements)) if pitch is None else tr.elements
+    is_adaptive = (variant in ("adaptive", "stiff")) if adaptive is None else (bool(adaptive) and pitch is not None)
+    return track, n_el, is_adaptive
 
 
 @dataclass
@@ -196,7 +208,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         record_interval: float | None = None, settle_damping: float = 1.0,
                         graphics: bool = False, post_step: Callable | None = None,
                         min_pitch_fraction: float = 0.25,
-                        track_inertia: bool = True) -> VehicleModel:
+                        track_inertia: bool = True, track_elements: int | None = None,
+                        track_adaptive: bool | None = None) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -218,6 +231,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     min_pitch_fraction : adaptive pitch mesh: partial end elements shorter than this
         fraction of the pitch are merged at re-mesh (the wheel travel per step must stay
         below it)
+    track_elements, track_adaptive : overrides of the variant's band element count and
+        mesh mode (see :func:`make_track`; None: the variant's own)
     """
     from .courses import get_course
 
@@ -233,7 +248,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
 
     v = vehicle
     g = GRAVITY
-    track, elements, adaptive = make_track(v, track_variant)
+    track, elements, adaptive = make_track(v, track_variant, elements=track_elements, adaptive=track_adaptive)
     T0 = float(v.static_track_tension())
     stations = v.stations_rear_to_front          # segment order
     rw = v.roadwheel
