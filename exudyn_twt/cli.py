@@ -25,6 +25,7 @@ COMMANDS = {
     "demo": ("exudyn_twt.demo", "7-wheel M1A1-like segment settled into LETE sand (figure + report)"),
     "two-wheel": ("exudyn_twt.two_wheel", "two-wheel study of the paper's Sec. 4.1: band vs multi-pitch (Table I, Fig. 7)"),
     "run": ("exudyn_twt.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
+    "compare": ("exudyn_twt.compare", "track models of the paper's Figs. 19-21, one-way and coupled, in parallel (study)"),
 }
 DEFAULT_COMMAND = "run"
 GLOBAL_FLAGS = ("--debug",)

@@ -53,6 +53,7 @@ import math
 import os
 import re
 import socket
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -412,7 +413,7 @@ def run_variant(parameters: Mapping[str, Any]) -> dict:
     v = Variant(**spec)
     t0 = time.perf_counter()
     out: dict[str, Any] = {"name": v.name, "mode": v.mode, "track": v.track, "status": "ok", "error": None,
-                           "pid": os.getpid(), "host": socket.gethostname(), "info": {},
+                           "pid": os.getpid(), "host": socket.gethostname(), "info": {}, "mpi_rank": _mpi_rank(),
                            "t": np.zeros(0), "force": np.zeros(0), "speed": np.zeros(0)}
     try:
         if v.mode == "coupled":
@@ -424,6 +425,15 @@ def run_variant(parameters: Mapping[str, Any]) -> dict:
         out["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:600]}"
     out["wall_time"] = time.perf_counter() - t0
     return out
+
+
+def _mpi_rank() -> int | None:
+    """This process's rank in MPI_COMM_WORLD if MPI is initialised here (an MPI worker), else None."""
+    mpi = sys.modules.get("mpi4py.MPI")
+    try:
+        return int(mpi.COMM_WORLD.Get_rank()) if mpi is not None and mpi.Is_initialized() else None
+    except Exception:  # noqa: BLE001 - informational only
+        return None
 
 
 def _track_info(model_info: Mapping[str, Any], soil: Any) -> dict:
@@ -543,6 +553,7 @@ class VariantResult:
     pid: int
     host: str
     folder: str | None = None
+    mpi_rank: int | None = None
 
     @property
     def name(self) -> str:
@@ -671,6 +682,7 @@ class StudyResults:
         return {"pitch": self.pitch, "wall_time": self.wall_time, "processes": self.processes,
                 "variants": {n: {"spec": r.variant.to_dict(), "status": r.status, "error": r.error,
                                  "wall_time": r.wall_time, "samples": int(r.t.size), "pid": r.pid, "host": r.host,
+                                 "mpi_rank": r.mpi_rank,
                                  "folder": r.folder, "info": r.info} for n, r in self.results.items()}}
 
 
@@ -845,6 +857,7 @@ class Study:
                                                 force=np.asarray(raw["force"], float),
                                                 speed=np.asarray(raw["speed"], float), info=raw["info"],
                                                 pid=int(raw["pid"]), host=str(raw["host"]),
+                                                mpi_rank=raw.get("mpi_rank"),
                                                 folder=str(out / v.name) if v.mode == "coupled" else None)
                 if progress:
                     r = results[v.name]
