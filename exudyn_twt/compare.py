@@ -192,7 +192,8 @@ def _figures(out: Path, res, modes, tracks, win, duration, transient) -> list[Pa
     from .run import spectrum
     files = []
     ranges = {"window": (win[0] + transient, win[1]), "course": (transient, duration)}
-    titles = {"window": f"small bumps {win[0]:g}-{win[1]:g} s", "course": f"whole course 0-{duration:g} s"}
+    titles = {"window": f"small-bump window, {ranges['window'][0]:g}-{win[1]:g} s",
+              "course": f"whole course, {transient:g}-{duration:g} s"}
     for tr in tracks:
         if tr == REFERENCE:
             continue
