@@ -1,3 +1,4 @@
 from .cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":      # not when imported (mpi4py.futures workers import the main module)
+    raise SystemExit(main())

@@ -321,3 +321,11 @@ def test_compare_one_way_outputs_and_refusal(tiny_study, tmp_path, capsys):
     line = _err_line(capsys)
     assert "--overwrite" in line and "earlier study" in line
     assert (dest / "table.csv").read_text() == before
+
+
+def test_package_main_can_be_imported_without_running():
+    """MPI workers of ``mpiexec ... python -m mpi4py.futures -m exudyn_twt compare --mpi``
+    import the main module: it must not run the command line when imported."""
+    import importlib
+    mod = importlib.import_module("exudyn_twt.__main__")
+    assert callable(mod.main)
