@@ -102,7 +102,7 @@ def test_pitch_band_follows_the_speed():
     assert math.isnan(pitch_band_mean_square(t, y, np.full(t.size, 0.01), PITCH))
 
 
-def test_series_metrics_and_reference_ratios():
+def test_series_metrics_and_reference_ratios(tmp_path):
     t = np.arange(0.0, 4.0, 0.004)
     v = np.full(t.size, 5.7)                       # v / pitch = 30 Hz
     f_ref = 1e5 + 2e4 * np.sin(2 * np.pi * 30.0 * t)
@@ -124,6 +124,12 @@ def test_series_metrics_and_reference_ratios():
     assert rows["ref"]["peak_ratio"] == 1.0
     assert rows["half"]["peak_ratio"] == pytest.approx(1.1e5 / 1.2e5, rel=1e-3)
     assert rows["half"]["energy_ratio"] == pytest.approx(0.25, rel=1e-3)
+    # drawn together
+    png = tmp_path / "forces.png"
+    assert res.plot_forces(png, reference="ref", window=(1.0, 3.0)) == png and png.stat().st_size > 5000
+    assert res.plot_spectra(tmp_path / "spectra.png").stat().st_size > 5000
+    z = np.load(res.save_series(tmp_path / "series.npz"))
+    np.testing.assert_array_equal(z["half__force"], f_var)
 
 
 # ---------------------------------------------------------------------------
