@@ -8,10 +8,10 @@ processes (``exudyn.processing.ParameterVariation`` with multiprocessing), ``--r
 times. Prints the best (smallest) wall time of each, the speed-up, and what one variant
 costs (its wall time inside the worker, best of the repeats, per simulated second).
 
-Wall time (``time.perf_counter``), not CPU time: the point of running in parallel is the
-wall time, and the CPU time of the worker processes is not the parent's. The numbers
-depend on what else runs on the machine: the load average before and after each
-measurement is printed with it.
+The study's wall time (``time.perf_counter``) is what running in parallel is for; it
+depends on what else runs on the machine (the load average before and after each
+measurement is printed with it). The cost of one variant is also given as the CPU time of
+its worker process (``time.process_time`` inside the worker), less sensitive to that.
 
     python benchmarks/bench_study.py                           # 10 s, 2 repeats, 2 processes
     python benchmarks/bench_study.py --duration 30 --repeats 1
@@ -42,6 +42,7 @@ def _measure(study: Study, processes: int, tmp: Path, label: str) -> dict:
     load1 = os.getloadavg()[0]
     bad = [r.name for r in res if not r.ok]
     return {"wall": wall, "load": (load0, load1), "variants": {r.name: r.wall_time for r in res},
+            "cpu": {r.name: r.cpu_time for r in res},
             "failed": bad, "folder": str(res.out)}
 
 
@@ -77,13 +78,15 @@ def main(argv=None) -> int:
         serial = min(r["wall"] for r in report[label][1])
         par = min(r["wall"] for r in report[label][args.processes])
         print(f"{label:8s} speed-up {serial / par:.2f} on {args.processes} processes")
-        per = {}
+        per, cpu = {}, {}
         for name in report[label][1][0]["variants"]:
-            per[name] = min(r["variants"][name] for procs in report[label] for r in report[label][procs])
+            per[name] = min(r["variants"][name] for procs in (1, args.processes) for r in report[label][procs])
+            cpu[name] = min(r["cpu"][name] for procs in (1, args.processes) for r in report[label][procs])
         sim = args.duration + (coupled.settle_time if label == "coupled" else 0.0)
         for name, w in per.items():
-            print(f"{'':8s} one variant {name:18s} best {w:6.1f} s ({w / sim:.2f} s per simulated s"
-                  f"{' incl. settling' if label == 'coupled' else ''})")
+            print(f"{'':8s} one variant {name:18s} best wall {w:6.1f} s, best CPU {cpu[name]:6.1f} s "
+                  f"({cpu[name] / sim:.2f} CPU s per simulated s{' incl. settling' if label == 'coupled' else ''})")
+        report[label]["per_variant_cpu"] = cpu
         report[label]["best_serial"], report[label]["best_parallel"], report[label]["per_variant"] = serial, par, per
     print(f"machine: {os.cpu_count()} cores, shared with other jobs (see the load averages); files in {tmp}")
     if args.json:

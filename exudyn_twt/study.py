@@ -403,7 +403,8 @@ def run_variant(parameters: Mapping[str, Any]) -> dict:
     Returns
     -------
     dict
-        ``name``, ``status`` (``"ok"``/``"failed"``), ``error``, ``wall_time`` [s],
+        ``name``, ``status`` (``"ok"``/``"failed"``), ``error``, ``wall_time`` and
+        ``cpu_time`` (this process's CPU time for the job) [s],
         ``t``, ``force`` (4th-wheel F_Z [N]), ``speed`` [m/s] (arrays), ``info`` (what
         the model was built with), ``pid``, ``host``. Never raises for a failed run.
     """
@@ -411,7 +412,7 @@ def run_variant(parameters: Mapping[str, Any]) -> dict:
     spec = dict(job["spec"])
     spec["window"] = None if spec.get("window") is None else tuple(spec["window"])
     v = Variant(**spec)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"name": v.name, "mode": v.mode, "track": v.track, "status": "ok", "error": None,
                            "pid": os.getpid(), "host": socket.gethostname(), "info": {}, "mpi_rank": _mpi_rank(),
                            "t": np.zeros(0), "force": np.zeros(0), "speed": np.zeros(0)}
@@ -424,6 +425,7 @@ def run_variant(parameters: Mapping[str, Any]) -> dict:
         out["status"] = "failed"
         out["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:600]}"
     out["wall_time"] = time.perf_counter() - t0
+    out["cpu_time"] = time.process_time() - c0
     return out
 
 
@@ -554,6 +556,7 @@ class VariantResult:
     host: str
     folder: str | None = None
     mpi_rank: int | None = None
+    cpu_time: float = float("nan")
 
     @property
     def name(self) -> str:
@@ -681,7 +684,7 @@ class StudyResults:
         """Specs, status, error, wall time, process and model info of every variant (JSON-ready)."""
         return {"pitch": self.pitch, "wall_time": self.wall_time, "processes": self.processes,
                 "variants": {n: {"spec": r.variant.to_dict(), "status": r.status, "error": r.error,
-                                 "wall_time": r.wall_time, "samples": int(r.t.size), "pid": r.pid, "host": r.host,
+                                 "wall_time": r.wall_time, "cpu_time": r.cpu_time, "samples": int(r.t.size), "pid": r.pid, "host": r.host,
                                  "mpi_rank": r.mpi_rank,
                                  "folder": r.folder, "info": r.info} for n, r in self.results.items()}}
 
@@ -858,6 +861,7 @@ class Study:
                                                 speed=np.asarray(raw["speed"], float), info=raw["info"],
                                                 pid=int(raw["pid"]), host=str(raw["host"]),
                                                 mpi_rank=raw.get("mpi_rank"),
+                                                cpu_time=float(raw.get("cpu_time", float("nan"))),
                                                 folder=str(out / v.name) if v.mode == "coupled" else None)
                 if progress:
                     r = results[v.name]

@@ -154,6 +154,7 @@ def test_parallel_study_runs_in_worker_processes(tiny_study):
     # stage 1 (two coupled runs) ran in the Pool's processes, not in this one
     assert res["ref"].pid != os.getpid() and res["soft_band"].pid != os.getpid()
     assert res["ref"].pid != res["soft_band"].pid
+    assert all(0.0 < r.cpu_time < 10 * r.wall_time + 1.0 for r in res)     # measured in the worker
     assert (out / "study.json").is_file() and (out / "series.npz").is_file()
     assert (out / "ref" / "timeseries.csv").is_file() and (out / "ref" / "wheels.npz").is_file()
     summary = json.loads((out / "study.json").read_text())
