@@ -37,6 +37,7 @@ TINY = dict(duration=0.3, settle_time=0.2)       # coupled runs of 0.3 s after 0
     (dict(ea_factor=-1.0), ["ea_factor", "-1.0"]),
     (dict(ea_factor=0.0), ["ea_factor"]),
     (dict(soil="moon dust"), ["moon dust"]),
+    (dict(soil="snow"), ["snow", "cannot carry"]),            # the run's own check, before any run
     (dict(mode="two-way"), ["two-way"]),
     (dict(track="fixed", elements=40), ["elements", "band"]),
     (dict(track="band", adaptive=True), ["adaptive"]),
