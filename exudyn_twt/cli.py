@@ -26,6 +26,7 @@ COMMANDS = {
     "two-wheel": ("exudyn_twt.two_wheel", "two-wheel study of the paper's Sec. 4.1: band vs multi-pitch (Table I, Fig. 7)"),
     "run": ("exudyn_twt.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
     "dbp": ("exudyn_twt.dbp", "drawbar pull vs slip of the ground segment on flat soil, with Wong's closed form"),
+    "compare": ("exudyn_twt.compare", "track models of the paper's Figs. 19-21, one-way and coupled, in parallel (study)"),
 }
 DEFAULT_COMMAND = "run"
 GLOBAL_FLAGS = ("--debug",)
