@@ -572,7 +572,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                              "next_npz": 5.0, "rows": 0, "t_run": -settle_time,
                              "press": {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []},
                              "gif": [], "snapshot_frames": [], "ref": None, "error": None, "stop_said": False,
-                             "wheels": {"t": [], "q": [], "qdot": []}}
+                             "wheels": {"t": [], "q": [], "qdot": [], "length": [], "tension": []}}
     holder: dict[str, Any] = {}
     interrupt = _Interrupt()
     files: dict[str, Any] = {}
@@ -580,8 +580,14 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     def write_npz():
         w = state["wheels"]
         if w["t"]:
+            # segment_length [m] (unstretched A-B length L of the ground segment) and
+            # segment_tension [N] (its mean element tension) let a one-way replay start a
+            # fresh segment with this run's amount of track and tension
+            # (exudyn_twt.study.one_way_start_length)
             np.savez_compressed(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
-                                qdot=np.asarray(w["qdot"]))
+                                qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
+                                segment_tension=np.asarray(w["tension"]),
+                                segment_EA=float(holder["model"].segment.segment.track.EA))
         p = state["press"]
         if not p["t"]:
             return
@@ -647,6 +653,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         ws["t"].append(tr)
         ws["q"].append(wq.copy())
         ws["qdot"].append(np.array([model.node_state(n)[1] for n in model.nodes["wheels"]]))
+        ws["length"].append(float(sol.length))
+        ws["tension"].append(float(np.mean(sol.tension)))
         state["rows"] += 1
         if tr >= state["next_press"] - 1e-9:
             state["next_press"] += inp.pressure_interval

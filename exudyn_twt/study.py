@@ -63,7 +63,7 @@ import numpy as np
 
 __all__ = ["Variant", "Study", "StudyResults", "VariantResult", "MODES", "validate_variant", "run_variant",
            "band_mean_square", "pitch_band_mean_square", "series_metrics", "earlier_study_results",
-           "STUDY_FILES", "STUDY_PATTERNS", "mpi_available"]
+           "STUDY_FILES", "STUDY_PATTERNS", "mpi_available", "one_way_start_length"]
 
 MODES = ("coupled", "one-way")
 """How a variant is run: a full coupled vehicle run, or one-way (recorded wheel motion fed to a segment)."""
@@ -492,6 +492,24 @@ def _refine(t: np.ndarray, a: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarra
     return tf, res.reshape((tf.size,) + a.shape[1:])
 
 
+def one_way_start_length(length: float, tension: float, EA_recorded: float, EA: float) -> float:
+    """Unstretched length [m] of a fresh one-way segment that starts with a recorded run's track.
+
+    The recorded ground segment had the unstretched A-B length ``length`` [m] under the
+    mean tension ``tension`` [N] with axial stiffness ``EA_recorded`` [N]; a segment of
+    stiffness ``EA`` [N] over the same wheels gets the same stretched length and hence,
+    to first order, the same tension: L = length (1 + T / EA_recorded) / (1 + T / EA).
+    (A fresh segment given the adjuster preload on the straight chord instead starts
+    2.5 x too tight: the recorded track sags into the soil round the wheels.)
+    """
+    for nm, x in (("length", length), ("EA_recorded", EA_recorded), ("EA", EA)):
+        if not (math.isfinite(x) and x > 0.0):
+            raise ValueError(f"one_way_start_length: {nm} must be a positive number, got {x!r}")
+    if not math.isfinite(tension):
+        raise ValueError(f"one_way_start_length: tension must be finite, got {tension!r}")
+    return length * (1.0 + tension / EA_recorded) / (1.0 + tension / EA)
+
+
 def _run_one_way(v: Variant, job: Mapping[str, Any], out: dict) -> None:
     from . import soils as _soils
     from .courses import get_course
@@ -505,9 +523,13 @@ def _run_one_way(v: Variant, job: Mapping[str, Any], out: dict) -> None:
         raise FileNotFoundError(f"the wheel motion {path} does not exist (did its reference run fail?)")
     w = np.load(path)
     t, q, qd = np.asarray(w["t"], float), np.asarray(w["q"], float), np.asarray(w["qdot"], float)
+    first = 0
     if v.window is not None:
         sel = (t >= v.window[0] - 1e-9) & (t <= v.window[1] + 1e-9)
+        first = int(np.argmax(sel)) if np.any(sel) else 0
         t, q, qd = t[sel], q[sel], qd[sel]
+    recorded = ("segment_length" in w.files and "segment_tension" in w.files
+                and np.asarray(w["segment_length"]).size > first)
     if t.size < 2:
         raise ValueError(f"the wheel motion {path} has {t.size} sample(s) in the window {v.window} "
                          f"(recorded: {float(w['t'][0]) if w['t'].size else 0:g} .. "
@@ -520,10 +542,18 @@ def _run_one_way(v: Variant, job: Mapping[str, Any], out: dict) -> None:
     terrain = get_course(v.course)
     wheel = Wheel(veh.roadwheel.radius, veh.roadwheel.contact_stiffness)
     track, elements, adaptive = make_track(veh, v.track, elements=v.elements, adaptive=v.adaptive)
+    if recorded:
+        # the reference run's amount of track and tension at the first row (a recording
+        # without them, from an older run: the adjuster preload on the chord, as before)
+        L0 = one_way_start_length(float(w["segment_length"][first]), float(w["segment_tension"][first]),
+                                  float(w["segment_EA"]) if "segment_EA" in w.files else veh.track.EA, track.EA)
+        start = {"length": L0}
+    else:
+        start = {"pretension": float(veh.static_track_tension())}
     seg = TrackSegment([wheel] * q.shape[1], track, q[0], soil=soil, terrain=terrain, elements=elements,
-                       adaptive=adaptive, pretension=float(veh.static_track_tension()), min_pitch_fraction=0.25,
-                       name=f"{v.name} segment")
+                       adaptive=adaptive, min_pitch_fraction=0.25, name=f"{v.name} segment", **start)
     out["info"] = _track_info({"track": track, "elements": elements, "adaptive": adaptive}, soil)
+    out["info"]["start"] = {k: float(x) for k, x in start.items()}
     out["info"]["wheel_motion"] = str(path)
     ts, fs = [], []
 

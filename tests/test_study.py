@@ -145,13 +145,14 @@ def tiny_study(tmp_path_factory):
         Variant("soft_band", track="band", elements=40, ea_factor=2.0, bending_stiffness=100.0, soil="dry sand"),
         Variant("ow_fixed", track="fixed", mode="one-way", wheel_motion="ref", window=(0.0, 0.3),
                 pin_stiffness=1234.0),
+        Variant("ow_ref", mode="one-way", wheel_motion="ref", window=(0.0, 0.3)),
     ], **TINY)
     return study, study.run(out, processes=2), out
 
 
 def test_parallel_study_runs_in_worker_processes(tiny_study):
     study, res, out = tiny_study
-    assert [r.status for r in res] == ["ok", "ok", "ok"], [r.error for r in res]
+    assert [r.status for r in res] == ["ok"] * 4, [r.error for r in res]
     # stage 1 (two coupled runs) ran in the Pool's processes, not in this one
     assert res["ref"].pid != os.getpid() and res["soft_band"].pid != os.getpid()
     assert res["ref"].pid != res["soft_band"].pid
@@ -199,15 +200,45 @@ def test_one_way_variant_equals_a_direct_one_way_solve(tiny_study):
     t, q, qd = w["t"][sel], w["q"][sel], w["qdot"][sel]
     veh = load_vehicle("m1a1").with_track(pin_stiffness=1234.0)
     tr, el, ad = make_track(veh, "fixed")
+    # the fresh segment starts with the recorded run's track: its length and tension at t[0]
+    L0 = float(w["segment_length"][0]) * (1 + float(w["segment_tension"][0]) / float(w["segment_EA"])) / (
+        1 + float(w["segment_tension"][0]) / tr.EA)
     seg = TrackSegment([Wheel(veh.roadwheel.radius, veh.roadwheel.contact_stiffness)] * 7, tr, q[0],
                        soil=veh.soil.law, terrain=get_course("profile4_like"), elements=el, adaptive=ad,
-                       pretension=veh.static_track_tension(), min_pitch_fraction=0.25)
+                       length=L0, min_pitch_fraction=0.25)
     direct = one_way(seg, t, q, qdot_table=qd)
     keep = t >= t[0] + 0.2                                   # the study's start-up transient
     r = res["ow_fixed"]
     np.testing.assert_allclose(r.t, t[keep])
     np.testing.assert_allclose(r.force, direct.forces[keep, 3, 1], rtol=1e-12)
     np.testing.assert_allclose(r.speed, qd[keep, 3, 0])
+    assert r.info["start"] == {"length": pytest.approx(L0, rel=1e-15)}
+
+
+def test_one_way_replay_reproduces_the_recorded_run(tiny_study):
+    """A one-way replay of the recorded wheel motion with the recorded run's track starts
+    with that run's track length and tension, so it gives the run's wheel loads: the mean
+    4th-wheel force within 3 % of the coupled run's at every sample (measured 1.4-1.5 %
+    low: the two solve the same quasi-static segment on the same wheel states but not
+    with the same pins: a fresh adaptive mesh places its pins at t[0] from the rear wheel,
+    the run's mesh carries its history, and the centre-wheel load swings by 24 % over one
+    pitch (docs/sweeps.md); the shear history starts at zero too). A segment given the
+    adjuster preload on the chord instead was 21 % high at rest."""
+    _, res, _ = tiny_study
+    ref, ow = res["ref"], res["ow_ref"]
+    sel = (ref.t >= ow.t[0] - 1e-9) & (ref.t <= ow.t[-1] + 1e-9)
+    np.testing.assert_allclose(ow.t, ref.t[sel])
+    np.testing.assert_allclose(ow.force, ref.force[sel], rtol=0.03)
+
+
+def test_one_way_start_length():
+    from exudyn_twt.study import one_way_start_length
+    assert one_way_start_length(4.5, 8e4, 8e7, 8e7) == 4.5
+    # 10 x EA: the same stretched length 4.5 (1 + 1e-3) under the same tension
+    L = one_way_start_length(4.5, 8e4, 8e7, 8e8)
+    assert L * (1 + 8e4 / 8e8) == pytest.approx(4.5 * (1 + 1e-3), rel=1e-15)
+    with pytest.raises(ValueError, match="EA"):
+        one_way_start_length(4.5, 8e4, 8e7, -1.0)
 
 
 def test_study_refuses_a_folder_with_earlier_results(tiny_study):
