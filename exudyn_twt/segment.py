@@ -311,6 +311,15 @@ class TrackSegment:
         solution since the commit is closer in q (within a time step an implicit
         integrator calls the element repeatedly at nearly the same state). False: always
         from the committed state.
+    soil_memory : SoilMemory, bool or None
+        Repeated loading (docs/theory.md, "Soil memory"): a terrain-fixed record of the
+        largest sinkage and the shear displacement at each point, read frozen during a
+        solve and written at `commit`. Pass a `exudyn_twt.soil_memory.SoilMemory` to share
+        it with other segments (the next track, a second pass); True makes a new one
+        (1 cm grid). Default None/False: virgin soil everywhere (the results are bitwise
+        those without the option). Needs ground contact and the unloading parameters
+        (``unload_k0``, ``unload_Au``) from the soil or the memory. With memory the
+        segment solves on the Python reference path (the compiled path has no memory).
     """
 
     def __init__(self, wheels: Sequence[Wheel], track: Track, q_ref: Any, soil: Any = None,
@@ -319,7 +328,7 @@ class TrackSegment:
                  *, min_pitch_fraction: float = 0.1, shear_grid: float | None = None,
                  tolerance: float = 1e-10, max_iterations: int = 60, continuation_steps: int = 2000,
                  inertia: bool = False, on_failure: str = "raise", fast: bool | None = None,
-                 warm_start: bool = True,
+                 warm_start: bool = True, soil_memory: Any = None,
                  name: str = "track segment", _ordered_along_x: bool = True):
         wheels = list(wheels)
         if len(wheels) < 2:
@@ -430,6 +439,36 @@ class TrackSegment:
         self._trial_serial = -1
         self.stats = FastPathStats()
         self._setup_fast()
+        self._memory = self._setup_memory(soil_memory)
+        if self._memory is not None:
+            self._fast_ok = False        # the compiled path has no soil memory: reference path
+
+    def _setup_memory(self, soil_memory: Any):
+        """Validate the ``soil_memory`` option; prime the committed shear field from the record."""
+        if soil_memory is None or soil_memory is False:
+            return None
+        from .soil_memory import SoilMemory
+        if soil_memory is True:
+            soil_memory = SoilMemory()
+        if not isinstance(soil_memory, SoilMemory):
+            raise ValueError(f"soil_memory must be a SoilMemory, True, False or None, got "
+                             f"{type(soil_memory).__name__}")
+        if not self.has_ground:
+            raise ValueError("soil_memory needs ground contact (a soil and a terrain)")
+        self._unload = soil_memory.stiffness(self.soil)
+        cm = self._committed
+        # material of the first step starts with the soil's recorded shear under it (track
+        # laid along the chord at q_ref; the first commit places it exactly)
+        k = cm.shear.labels_covering(cm.sigma_A, cm.sigma_A + cm.L)
+        s = k * cm.shear.spacing - cm.sigma_A
+        X = cm.A[0] + (s / cm.L) * (cm.B[0] - cm.A[0])
+        cm.shear = ShearField(cm.shear.spacing, int(k[0]), soil_memory.shear_at(X))
+        return soil_memory
+
+    @property
+    def soil_memory(self):
+        """The `SoilMemory` this segment reads and writes, or None."""
+        return self._memory
 
     def _setup_fast(self) -> None:
         """Constants of the compiled path (`_fast.solve_kernel`), packed once."""
@@ -738,21 +777,36 @@ class TrackSegment:
             _kernels.ground_parts(Y, ctx.d, self._tx, self._tslope, self._tinter, self._levels, *_GAUSS_GROUND)
         if ep.size == 0:
             return {"force": np.zeros(2), "samples": None, "points": None}
-        f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink)
+        Delta = Y[ep + 1] - Y[ep]
+        f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink,
+                                             None if self._memory is None else Y[ep, 0] + xi * Delta[:, 0])
         djdxi = ctx.d[ep] * (pts["jslope"] + ctx.dt * pts["dvt"] / ctx.L)
         fxi = fd * dsink[:, None] + fj * djdxi[:, None]
+        gX = pts.pop("gX", None)
+        if gX is not None:
+            fxi += gX * Delta[:, 0:1]            # z_max(X) moves with the point along the element
         force, E = _kernels.ground_assemble(P, D, U, Lo, ep, xi, W, slope, f, fd, fxi, tpos, pid, part_e,
                                             part_span, part_slo, part_shi)
+        if gX is not None:
+            # df/dX at fixed sinkage (through z_max(X)) on the X columns of the element's nodes
+            wa, wb = W * (1.0 - xi), W * xi
+            np.add.at(D, (ep, slice(None), 0), (wa * (1.0 - xi))[:, None] * gX)
+            np.add.at(D, (ep + 1, slice(None), 0), (wb * xi)[:, None] * gX)
+            np.add.at(U, (ep, slice(None), 0), (wa * xi)[:, None] * gX)
+            np.add.at(Lo, (ep, slice(None), 0), (wb * (1.0 - xi))[:, None] * gX)
         pts.update(W=W, E=E)
-        Delta = Y[ep + 1] - Y[ep]
         samples = GroundSamples(x=Y[ep, 0] + xi * Delta[:, 0], z=Y[ep, 1] + xi * Delta[:, 1], sinkage=sink,
                                 pressure=pts.pop("p"), shear=pts.pop("tau"), shear_displacement=pts.pop("j"),
                                 weight=W, element=ep)
         return {"force": force, "samples": samples, "points": pts}
 
-    def _ground_points(self, ctx: _Context, shear: ShearField, ep, xi, slope, sink):
+    def _ground_points(self, ctx: _Context, shear: ShearField, ep, xi, slope, sink, X=None):
         """Soil load per unit length at points (element ep, local xi) and its derivatives
-        df/dsinkage and df/dj, plus the point data the sensitivities and samples need."""
+        df/dsinkage and df/dj, plus the point data the sensitivities and samples need.
+
+        With soil memory, ``X`` [m] are the points' positions: the pressure follows the
+        repeated-loading law for the frozen z_max(X), and ``pts["gX"]`` is df/dX at fixed
+        sinkage and j."""
         b = self.track.width
         inv = 1.0 / np.sqrt(1.0 + slope * slope)
         sinv = slope * inv
@@ -763,7 +817,12 @@ class TrackSegment:
         vAt = vA[0] * inv + vA[1] * sinv            # rim velocities along the terrain tangent
         dvt = (vB[0] - vA[0]) * inv + (vB[1] - vA[1]) * sinv
         j = jc + (vAt + ratio * dvt) * ctx.dt
-        p, dp = self.soil.pressure(sink, b)
+        if X is None:
+            p, dp = self.soil.pressure(sink, b)
+        else:
+            from .soil_memory import repeated_loading_pressure
+            zmax, dzmax_dX = self._memory.max_sinkage_at(X)
+            p, dp, dp_dzmax = repeated_loading_pressure(self.soil, sink, b, zmax, *self._unload)
         tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
         n = ep.size
         f = np.empty((n, 2))
@@ -779,6 +838,12 @@ class TrackSegment:
         fj = (b * tau_j)[:, None] * tt
         pts = {"ep": ep, "xi": xi, "s": s_g, "jslope": jslope, "dvt": dvt, "ratio": ratio, "tt": tt, "fj": fj,
                "p": p, "tau": tau, "j": j}
+        if X is not None:
+            px = dp_dzmax * dzmax_dX                 # dp/dX at fixed sinkage
+            gX = np.empty((n, 2))
+            gX[:, 0] = b * (-sinv + tau_p * inv) * px
+            gX[:, 1] = b * (inv + tau_p * sinv) * px
+            pts["gX"] = gX
         return f, fd, fj, pts
 
     # ------------------------------------------------------------------ linear algebra
@@ -1464,6 +1529,40 @@ class TrackSegment:
                                iterations=it, residual=res, wheel_contact_forces=C, _state=state)
 
     # ------------------------------------------------------------------ history
+    def _commit_memory(self, sol: SegmentSolution, ctx, shear: ShearField) -> ShearField:
+        """The shear field of the next step with soil memory; writes the memory.
+
+        As the reference commit for material in ground contact (j grows by the slip of
+        the step); the memory then records the largest sinkage at every terrain grid
+        point under the track and the contact material's j there. Material off the ground
+        (and the cells ahead of B and behind A, where the track is laid and lifted) takes
+        the j recorded for the ground beneath it, so shear continues where the previous
+        wheel or pass left it.
+        """
+        margin = 4                       # cells beyond the ends: room for the track laid in the next step
+        k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
+        k = np.arange(k[0] - margin, k[-1] + margin + 1)
+        sig = k * shear.spacing
+        s = sig - ctx.sigma_A
+        inside = s <= ctx.L
+        X = np.interp(s, sol.s, sol.nodes[:, 0])
+        Z = np.interp(s, sol.s, sol.nodes[:, 1])
+        contact = inside & (np.asarray(self.terrain.height(X)) - Z > 0.0)
+        jc = shear.committed_at(k)
+        if ctx.dt:
+            piece = np.searchsorted(self._tx[1:-1], X, side="right")
+            sl = self._tslope[piece]
+            inv = 1.0 / np.sqrt(1.0 + sl * sl)
+            ratio = np.clip(s / ctx.L, 0.0, 1.0)
+            vs = (1.0 - ratio)[:, None] * ctx.vA[None, :] + ratio[:, None] * ctx.vB[None, :]
+            vt = (vs[:, 0] + sl * vs[:, 1]) * inv
+            jc = jc + vt * ctx.dt
+        self._memory.record(sol.nodes, self.terrain, X[contact], jc[contact])
+        # where the material is (or will be laid / was lifted): unrolled beyond A and B
+        X_off = np.where(s < 0.0, ctx.A[0] + s, np.where(s > ctx.L, ctx.B[0] + (s - ctx.L), X))
+        jnew = np.where(contact, jc, self._memory.shear_at(X_off))
+        return ShearField(shear.spacing, int(k[0]), jnew)
+
     def commit(self, sol: SegmentSolution) -> None:
         """Accept ``sol`` as the end of a time step.
 
@@ -1471,6 +1570,7 @@ class TrackSegment:
         their slip over the step (reset to zero for points off the ground), stores the
         node positions for the next warm start and, for an adaptive pitch mesh,
         re-meshes: the set of pins inside the segment is updated for the next step.
+        With soil memory, also writes the memory (`_commit_memory`).
         """
         st = sol._state
         cm = self._committed
@@ -1478,7 +1578,9 @@ class TrackSegment:
             raise ValueError("commit() needs a solution of this segment computed since its last commit")
         ctx = st.ctx
         shear = cm.shear
-        if self.has_ground and self._fast_ok:
+        if self._memory is not None:
+            shear = self._commit_memory(sol, ctx, shear)
+        elif self.has_ground and self._fast_ok:
             first, jnew = _fast.commit_shear(float(ctx.sigma_A), float(ctx.L), float(ctx.dt), ctx.vA, ctx.vB, sol.s,
                                              sol.nodes, shear.spacing, shear.first, shear.values,
                                              *self._commit_terrain)

@@ -118,6 +118,26 @@ _PARAMETERS = (
 )
 
 
+_UNLOAD_PARAMETERS = ("unload_k0", "unload_Au")
+
+
+def _check_unloading(k0: Any, Au: Any) -> None:
+    """Validate Wong's repeated-loading pair (k_0 [N/m^3], A_u [N/m^4]): both or neither,
+    finite and >= 0; the error names the bad parameter."""
+    if (k0 is None) != (Au is None):
+        missing = "unload_Au" if Au is None else "unload_k0"
+        raise _ParameterError(missing, f"unload_k0 and unload_Au are given together (k_u = k_0 + A_u z_max); "
+                                       f"{missing} is missing")
+    for key, value, unit in (("unload_k0", k0, "N/m^3"), ("unload_Au", Au, "N/m^4")):
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+            raise _ParameterError(key, f"{key} must be a real number [{unit}], got {value!r}")
+        if not (math.isfinite(float(value)) and float(value) >= 0.0):
+            raise _ParameterError(key, f"{key} (unloading stiffness) must be finite and >= 0 [{unit}], "
+                                       f"got {value!r}")
+
+
 class _ParameterError(ValueError):
     """Invalid soil parameter; ``key`` names the parameter."""
 
@@ -162,7 +182,15 @@ class BekkerSoil:
         Where the numbers come from.
     uncertain : tuple of str, optional (keyword only)
         Names of the parameters whose values are uncertain (estimates), a subset of
-        ``n, kc, kphi, cohesion, friction_angle, shear_modulus, onset_sinkage``.
+        ``n, kc, kphi, cohesion, friction_angle, shear_modulus, onset_sinkage,
+        unload_k0, unload_Au``.
+    unload_k0 : float or None, optional (keyword only)
+        Repeated loading (Wong): unloading/reloading stiffness at zero previous sinkage
+        k_0 [N/m^3], >= 0; None (default) if the soil has no repeated-loading data.
+    unload_Au : float or None, optional (keyword only)
+        Repeated loading (Wong): growth of the unloading/reloading stiffness with the
+        largest previous sinkage A_u [N/m^4], >= 0; ``k_u = k_0 + A_u z_max``. Give both
+        or neither. Used only by :meth:`repeated_loading_pressure` (soil memory).
 
     Notes
     -----
@@ -202,6 +230,8 @@ class BekkerSoil:
     onset_sinkage: float = 2e-3
     source: str = ""
     uncertain: tuple[str, ...] = ()
+    unload_k0: float | None = None
+    unload_Au: float | None = None
 
     def __post_init__(self) -> None:
         for key in _PARAMETERS:
@@ -233,6 +263,11 @@ class BekkerSoil:
                 f"kc and kphi must not both be zero (kc/b + kphi > 0 is required), "
                 f"got kc={self.kc!r}, kphi={self.kphi!r}"
             )
+        _check_unloading(self.unload_k0, self.unload_Au)
+        for key in _UNLOAD_PARAMETERS:
+            value = getattr(self, key)
+            if value is not None:
+                object.__setattr__(self, key, float(value))
         if not isinstance(self.name, str):
             raise ValueError(f"name must be a string, got {self.name!r}")
         if not isinstance(self.source, str):
@@ -244,10 +279,10 @@ class BekkerSoil:
             )
         uncertain = tuple(self.uncertain)
         for key in uncertain:
-            if key not in _PARAMETERS:
+            if key not in _PARAMETERS + _UNLOAD_PARAMETERS:
                 raise ValueError(
                     f"uncertain lists unknown parameter {key!r}; "
-                    f"known parameters: {', '.join(_PARAMETERS)}"
+                    f"known parameters: {', '.join(_PARAMETERS + _UNLOAD_PARAMETERS)}"
                 )
         object.__setattr__(self, "uncertain", uncertain)
 
@@ -326,6 +361,70 @@ class BekkerSoil:
                                self.shear_modulus, self.onset_sinkage)
         return tuple(v.reshape(p.shape) for v in out)
 
+    @property
+    def has_repeated_loading(self) -> bool:
+        """True if the soil carries Wong's repeated-loading parameters (k_0, A_u)."""
+        return self.unload_k0 is not None
+
+    def repeated_loading_pressure(
+        self, sinkage: np.ndarray, width: float, max_sinkage: np.ndarray,
+        unload_k0: float | None = None, unload_Au: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pressure of soil loaded before to ``max_sinkage`` (Wong's repeated loading).
+
+        Parameters
+        ----------
+        sinkage : array_like
+            Sinkage delta [m], positive into the soil, from the original surface.
+        width : float
+            Track width b [m], > 0.
+        max_sinkage : array_like
+            Largest sinkage z_max [m] reached before at the same terrain points (0 for
+            virgin soil); broadcast against ``sinkage``.
+        unload_k0, unload_Au : float, optional
+            Override the soil's k_0 [N/m^3] and A_u [N/m^4]; required if the soil has none.
+
+        Returns
+        -------
+        p : numpy.ndarray
+            Pressure [Pa].
+        dp_dsinkage : numpy.ndarray
+            dp/d(delta) [Pa/m] at fixed z_max.
+        dp_dmax : numpy.ndarray
+            dp/d(z_max) [Pa/m] at fixed delta.
+
+        Notes
+        -----
+        With the virgin law p_v (:meth:`pressure`), ``p_max = p_v(z_max)`` and the
+        unloading/reloading stiffness ``k_u = max(k_0 + A_u z_max, p_max / z_max)``:
+
+        - ``delta >= z_max``: virgin, ``p = p_v(delta)``;
+        - ``z_e < delta < z_max``: reload line, ``p = p_max - k_u (z_max - delta)``;
+        - ``delta <= z_e = z_max - p_max / k_u``: ``p = 0`` (the rut left by the rebound).
+
+        The lower bound ``p_max / z_max`` (the secant through the origin) keeps the
+        rebound inside the original surface (z_e >= 0) where Wong's linear fit of k_u,
+        made for plate sinkages of several cm, would be softer than that; the law is
+        then continuous with p = 0 at delta = 0. Every branch is differentiated exactly.
+        """
+        k0 = self.unload_k0 if unload_k0 is None else unload_k0
+        Au = self.unload_Au if unload_Au is None else unload_Au
+        if k0 is None or Au is None:
+            raise ValueError(f"soil {self.name!r} has no repeated-loading parameters: give unload_k0 [N/m^3] "
+                             f"and unload_Au [N/m^4] (models/soils/README.md)")
+        try:
+            _check_unloading(k0, Au)
+        except _ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        d, zm = np.broadcast_arrays(np.asarray(sinkage, dtype=float), np.asarray(max_sinkage, dtype=float))
+        shape = d.shape
+        d = np.ascontiguousarray(d).ravel()
+        zm = np.ascontiguousarray(zm).ravel()
+        pv, dpv = self.pressure(d, width)
+        pm, dpm = self.pressure(zm, width)
+        p, dp, dz = _reload_law(d, zm, pv, dpv, pm, dpm, float(k0), float(Au))
+        return p.reshape(shape), dp.reshape(shape), dz.reshape(shape)
+
 
 @njit(cache=True)
 def _bekker_pressure(d, k, n, d0):
@@ -348,6 +447,29 @@ def _bekker_pressure(d, k, n, d0):
             p[i] = k * x ** n
             dp[i] = n * k * x ** (n - 1.0)
     return p, dp
+
+
+def _reload_law(d, zm, pv, dpv, pm, dpm, k0, Au):
+    """Wong's unloading/reloading line below z_max, virgin above; p, dp/ddelta, dp/dz_max."""
+    p = pv.copy()
+    dp = dpv.copy()
+    dz = np.zeros_like(d)
+    below = (zm > 0.0) & (d < zm)
+    if not np.any(below):
+        return p, dp, dz
+    zb, db, pmb, dpmb = zm[below], d[below], pm[below], dpm[below]
+    wong = k0 + Au * zb
+    secant = pmb / zb
+    use_wong = wong >= secant
+    ku = np.where(use_wong, wong, secant)
+    dku = np.where(use_wong, Au, (dpmb * zb - pmb) / (zb * zb))
+    gap = zb - db
+    line = pmb - ku * gap
+    on = line > 0.0
+    p[below] = np.where(on, line, 0.0)
+    dp[below] = np.where(on, ku, 0.0)
+    dz[below] = np.where(on, dpmb - ku - dku * gap, 0.0)
+    return p, dp, dz
 
 
 @njit(cache=True)
@@ -378,7 +500,8 @@ def _janosi_hanamoto(p, j, d, cohesion, tan_phi, K, d0):
 # ---------------------------------------------------------------------------
 
 _FILE_REQUIRED = ("name", "n", "kc", "kphi", "cohesion", "shear_modulus")
-_FILE_OPTIONAL = ("friction_angle_deg", "friction_angle", "onset_sinkage", "source", "uncertain")
+_FILE_OPTIONAL = ("friction_angle_deg", "friction_angle", "onset_sinkage", "source", "uncertain",
+                  "unload_k0", "unload_Au")
 
 
 def soils_dir() -> Path:
@@ -401,7 +524,9 @@ def load(path: str | Path) -> BekkerSoil:
         [N/m^(n+1)], ``kphi`` [N/m^(n+2)], ``cohesion`` [Pa], ``shear_modulus`` [m]
         and exactly one of ``friction_angle_deg`` [deg] or ``friction_angle`` [rad].
         Optional: ``onset_sinkage`` [m], ``source`` (str), ``uncertain`` (list of
-        parameter names; ``friction_angle_deg`` is accepted for ``friction_angle``).
+        parameter names; ``friction_angle_deg`` is accepted for ``friction_angle``),
+        ``unload_k0`` [N/m^3] and ``unload_Au`` [N/m^4] (Wong's repeated loading, both
+        or neither).
 
     Returns
     -------
@@ -442,7 +567,7 @@ def load(path: str | Path) -> BekkerSoil:
     for key in ("name", "source"):
         if key in data and not isinstance(data[key], str):
             raise ValueError(f"{path}: key {key!r} must be a string, got {data[key]!r}")
-    numeric = [k for k in _PARAMETERS + ("friction_angle_deg",) if k in data]
+    numeric = [k for k in _PARAMETERS + _UNLOAD_PARAMETERS + ("friction_angle_deg",) if k in data]
     for key in numeric:
         value = data[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -469,16 +594,17 @@ def load(path: str | Path) -> BekkerSoil:
     uncertain = []
     for u in uncertain_raw:
         u2 = "friction_angle" if u == "friction_angle_deg" else u
-        if u2 not in _PARAMETERS:
+        if u2 not in _PARAMETERS + _UNLOAD_PARAMETERS:
             raise ValueError(
                 f"{path}: key 'uncertain' lists unknown parameter {u!r}; "
-                f"known parameters: {', '.join(_PARAMETERS)}"
+                f"known parameters: {', '.join(_PARAMETERS + _UNLOAD_PARAMETERS)}"
             )
         uncertain.append(u2)
 
     kwargs: dict[str, Any] = {}
-    if "onset_sinkage" in data:
-        kwargs["onset_sinkage"] = data["onset_sinkage"]
+    for key in ("onset_sinkage",) + _UNLOAD_PARAMETERS:
+        if key in data:
+            kwargs[key] = data[key]
     try:
         return BekkerSoil(
             data["n"],

@@ -1,0 +1,243 @@
+"""Soil memory (repeated loading, Wong): the law against its closed form, the segment with a
+memory (exact Jacobian, shear continuation, multi-pass behaviour) and memory off unchanged."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import exudyn_twt as twt
+from exudyn_twt import soils
+from exudyn_twt.soil_memory import SoilMemory, compaction_work, repeated_loading_pressure, roll
+from exudyn_twt.terrain import Terrain
+
+from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states
+
+B = 1.27          # lumped M1A1 track width [m]
+
+
+def closed_form(soil, d, zm, b=B):
+    """Wong's repeated-loading pressure written out for delta_0 < z_max (plain Bekker there)."""
+    k = soil.kc / b + soil.kphi
+    pm = k * zm ** soil.n
+    ku = max(soil.unload_k0 + soil.unload_Au * zm, pm / zm)
+    if d >= zm:
+        return k * d ** soil.n
+    return max(pm - ku * (zm - d), 0.0)
+
+
+# ------------------------------------------------------------------ the law
+@pytest.mark.parametrize("name", ["LETE sand", "clayey soil", "heavy clay"])
+def test_reload_below_the_previous_maximum_follows_the_unloading_line(name):
+    soil = soils.get(name)
+    zm = 0.06
+    d = np.linspace(0.0, zm, 61)[1:-1]
+    p, dp, dz = soil.repeated_loading_pressure(d, B, np.full(d.size, zm))
+    expected = np.array([closed_form(soil, x, zm) for x in d])
+    assert np.allclose(p, expected, rtol=1e-12, atol=1e-9)
+    k = soil.pressure_coefficient(B)
+    pm = k * zm ** soil.n
+    ku = soil.unload_k0 + soil.unload_Au * zm
+    assert ku > pm / zm                          # Wong's line, not the secant bound, at 6 cm
+    on = p > 0.0
+    assert np.allclose(dp[on], ku, rtol=1e-12)   # a straight line of slope k_u
+    assert np.all(p[~on] == 0.0) and np.any(~on)  # ... ending at the rebound z_e > 0
+    assert np.all(p <= k * d ** soil.n + 1e-9) or name == "LETE sand"
+    # derivatives: central differences (h = 1e-8 m; the law is smooth away from its kinks)
+    h = 1e-8
+    fd_d = (soil.repeated_loading_pressure(d + h, B, zm)[0] - soil.repeated_loading_pressure(d - h, B, zm)[0]) / (2 * h)
+    fd_z = (soil.repeated_loading_pressure(d, B, zm + h)[0] - soil.repeated_loading_pressure(d, B, zm - h)[0]) / (2 * h)
+    near_kink = np.abs(d - (zm - pm / ku)) < 1e-6
+    assert np.allclose(dp[~near_kink], fd_d[~near_kink], rtol=1e-6, atol=1e-6 * ku)
+    assert np.allclose(dz[~near_kink], fd_z[~near_kink], rtol=1e-6, atol=1e-6 * ku)
+
+
+def test_reload_above_the_previous_maximum_rejoins_the_virgin_curve(lete):
+    d = np.linspace(0.031, 0.1, 50)
+    p, dp, dz = lete.repeated_loading_pressure(d, B, 0.03)
+    pv, dpv = lete.pressure(d, B)
+    assert np.array_equal(p, pv) and np.array_equal(dp, dpv) and np.all(dz == 0.0)
+    k = lete.pressure_coefficient(B)
+    assert np.allclose(p, k * d ** lete.n, rtol=1e-12)
+    # continuous at z_max: the line meets the virgin curve there
+    below = lete.repeated_loading_pressure(0.03 - 1e-12, B, 0.03)[0]
+    assert below == pytest.approx(k * 0.03 ** lete.n, rel=1e-9)
+
+
+def test_small_maximum_uses_the_secant_so_the_soil_never_rises(lete):
+    # at 1 cm Wong's k_u = A_u z_max is softer than the secant p_max/z_max: the reload line
+    # then runs through the origin (no rebound above the original surface, p(0) = 0)
+    zm = 0.01
+    k = lete.pressure_coefficient(B)
+    pm = k * zm ** lete.n
+    assert lete.unload_Au * zm < pm / zm
+    d = np.array([0.0, 0.0025, 0.005, 0.0075])
+    p = lete.repeated_loading_pressure(d, B, zm)[0]
+    assert np.allclose(p, pm * d / zm, rtol=1e-12, atol=1e-9)
+
+
+def test_bad_unloading_parameters_are_refused_by_name(lete):
+    with pytest.raises(ValueError, match="unload_k0"):
+        dataclasses.replace(lete, unload_k0=-1.0)
+    with pytest.raises(ValueError, match="unload_Au"):
+        dataclasses.replace(lete, unload_Au=-5e8)
+    with pytest.raises(ValueError, match="unload_Au"):
+        dataclasses.replace(lete, unload_Au=None)             # k_0 without A_u
+    with pytest.raises(ValueError, match="unload_Au"):
+        SoilMemory(unload_k0=0.0, unload_Au=-1.0)
+    with pytest.raises(ValueError, match="unload_k0"):
+        SoilMemory(unload_k0=float("nan"), unload_Au=1.0)
+    with pytest.raises(ValueError, match="spacing"):
+        SoilMemory(spacing=0.0)
+    with pytest.raises(ValueError, match="unload_k0"):
+        lete.repeated_loading_pressure(0.01, B, 0.02, unload_k0=-3.0)
+    bare = dataclasses.replace(lete, unload_k0=None, unload_Au=None)
+    with pytest.raises(ValueError, match="unload_k0"):
+        make_segment(soil=bare, soil_memory=True)
+    with pytest.raises(ValueError, match="ground contact"):
+        twt.TrackSegment([twt.Wheel(RADIUS, 2e8)] * 2, twt.Track(EA=2e7, mass_per_length=100.0, width=1.0),
+                         [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], soil_memory=True)
+    with pytest.raises(ValueError, match="soil_memory"):
+        make_segment(soil_memory="yes")
+
+
+def test_soil_file_unloading_keys(tmp_path, lete):
+    text = (soils.soils_dir() / "lete_sand.toml").read_text()
+    assert soils.load(soils.soils_dir() / "lete_sand.toml").unload_Au == 5.03e8
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("unload_Au = 5.03e8", "unload_Au = -5.03e8"))
+    with pytest.raises(ValueError, match="unload_Au"):
+        soils.load(bad)
+    for name in soils.names():                 # every shipped soil has the pair
+        s = soils.get(name)
+        assert s.unload_k0 is not None and s.unload_Au > 0.0
+
+
+# ------------------------------------------------------------------ in the segment
+def seeded_memory(x_lo=-0.5, x_hi=2.6):
+    """A record with z_max varying along x (so dz_max/dX enters the Jacobian)."""
+    mem = SoilMemory(0.01)
+    mem._ensure(int(x_lo / 0.01) - 10, int(x_hi / 0.01) + 10)
+    x = mem.x
+    mem.max_sinkage[:] = np.clip(0.03 + 0.015 * np.sin(7.0 * x), 0.0, None) * ((x > x_lo) & (x < x_hi))
+    return mem
+
+
+def three_wheels(memory, soil="LETE sand", x0=0.113, depth=(0.03, 0.035, 0.03)):
+    track = twt.Track(EA=2e7, mass_per_length=100.0, width=0.635, pitch=0.19)
+    q = np.array([[x0 + 0.76 * i, RADIUS - depth[i], 0.0] for i in range(3)])
+    seg = twt.TrackSegment([twt.Wheel(RADIUS, 2e8)] * 3, track, q, soil=soil, terrain=Terrain.flat(),
+                           pretension=2e4, soil_memory=memory)
+    return seg, q
+
+
+def test_segment_pressure_is_the_repeated_loading_law_at_every_point(lete):
+    mem = seeded_memory()
+    seg, q = three_wheels(mem)
+    sol = seg.solve(q)
+    g = sol.ground
+    zm = mem.max_sinkage_at(g.x)[0]
+    expected = np.array([closed_form(lete, d, z, 0.635) for d, z in zip(g.sinkage, zm)])
+    assert np.allclose(g.pressure, expected, rtol=1e-9, atol=1e-6)
+    # all three branches are present: virgin, reload line, rut
+    assert np.sum(g.sinkage >= zm) >= 3 and np.sum((g.sinkage < zm) & (g.pressure > 0)) >= 3
+    assert np.sum(g.pressure == 0.0) >= 3
+    assert seg.stats.fast == 0 and seg.stats.reference == 1      # memory: the reference path
+
+
+def test_jacobian_with_memory_matches_finite_differences():
+    seg, q = three_wheels(seeded_memory())
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
+    sol = seg.solve(q, qd, 1e-3)
+    J, Dm = fd_jacobians(seg, q, qd, 1e-3)
+    # central differences with h = 1e-7 m: truncation and round-off ~1e-6 of the largest
+    # entry (measured 2.0e-6; 6e-9 with h = 1e-6 m). The law's kinks (z_max, the rebound
+    # z_e, the 1 cm grid of z_max) are crossed by no Gauss point within +-h here; a missing
+    # dz_max/dX term shows as 2.5e-4.
+    assert np.abs(sol.jacobian - J).max() < 5e-6 * np.abs(sol.jacobian).max()
+    assert np.abs(sol.damping - Dm).max() < 5e-6 * np.abs(sol.damping).max()
+
+
+# ------------------------------------------------------------------ memory off
+# Forces after 10 committed steps of the reference path, recorded with the code before soil
+# memory existed (commit c3070a3); reproduced bitwise on this machine.
+_GOLDEN_FORCES = [314015.76031274867, 101850.5375835816, 102468.35750265943, -9551.677429649175,
+                  205430.74735397365, 0.0, -35112.12450726962, 326255.30030797806, 0.0, -7217.366113482429,
+                  511699.5815477788, 0.0, 2417.7950927790043, 225578.30216404112, 0.0, -10911.734981328413,
+                  179777.15834140687, 0.0, -109048.22898946893, 79651.41449255665, -37515.59312188457]
+_GOLDEN_SUMS = [80308452.58199327, -0.1952124837193151]     # sum |J|, sum of the samples' j
+
+
+@pytest.mark.parametrize("option", [{}, {"soil_memory": None}, {"soil_memory": False}])
+def test_memory_off_gives_the_old_results(option):
+    seg = make_segment(fast=False, **option)
+    q = seven_wheel_states()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
+    for _ in range(10):
+        q = q + qd * 2e-3
+        sol = seg.solve(q, qd, 2e-3)
+        seg.commit(sol)
+    assert sol.forces.ravel().tolist() == _GOLDEN_FORCES
+    assert [float(np.abs(sol.jacobian).sum()), float(sol.ground.shear_displacement.sum())] == _GOLDEN_SUMS
+
+
+def test_an_empty_memory_is_virgin_soil_bitwise():
+    q = seven_wheel_states()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
+    a = make_segment(fast=False).solve(q, qd, 2e-3)
+    b = make_segment(soil_memory=SoilMemory()).solve(q, qd, 2e-3)
+    assert np.array_equal(a.forces, b.forces) and np.array_equal(a.jacobian, b.jacobian)
+
+
+# ------------------------------------------------------------------ passes
+def rig(memory, soil="LETE sand", n=3):
+    track = twt.Track(EA=8e7, mass_per_length=380.0, width=B)
+    q = np.column_stack([np.arange(n) * 0.76 + 0.05, np.full(n, RADIUS - 0.01), np.zeros(n)])
+    return twt.TrackSegment([twt.Wheel(RADIUS, 3e8)] * n, track, q, soil=soil, terrain=Terrain.flat(),
+                            elements=12, pretension=4e4, soil_memory=memory)
+
+
+def test_multi_pass_sinkage_grows_less_than_the_first_pass_and_resistance_falls(lete):
+    mem = SoilMemory()
+    window = np.linspace(1.0, 1.6, 31)        # ground the whole track has passed at steady state
+    zmax, R, Rc = [np.zeros(window.size)], [], []
+    for _ in range(3):
+        before = mem.copy()
+        out = roll(rig(mem), [8e4] * 3, 2.0, 2.0, 0.01)
+        zmax.append(mem.max_sinkage_at(window)[0])
+        steady = (out["x"] > 1.0) & (out["x"] < 1.6)
+        R.append(out["resistance"][steady].mean())
+        w = compaction_work(lete, B, zmax[-1], lete.unload_k0, lete.unload_Au) - \
+            compaction_work(lete, B, before.max_sinkage_at(window)[0], lete.unload_k0, lete.unload_Au)
+        Rc.append(B * w.mean())
+    growth = [float(np.mean(zmax[i + 1] - zmax[i])) for i in range(3)]
+    assert growth[0] > 0.03                            # first pass: a rut of some cm
+    assert 0.0 < growth[2] < growth[1] < 0.5 * growth[0]
+    assert R[0] > 1e3 and R[0] > R[1] > R[2] > 0.0     # the wheels' work per metre falls
+    assert Rc[0] > Rc[1] > Rc[2] > 0.0                 # ... and so does the soil's compaction work
+    # without memory every pass meets virgin soil: elastic, no resistance, the same sinkage
+    plain = [roll(rig(None), [8e4] * 3, 2.0, 1.0, 0.01) for _ in range(2)]
+    assert np.array_equal(plain[0]["z"], plain[1]["z"])
+    assert abs(plain[0]["resistance"][-20:]).max() < 1e-3
+
+
+def test_shear_continues_across_passes():
+    mem = SoilMemory()
+    window = np.linspace(1.0, 1.5, 26)
+    recorded = []
+    for _ in range(2):
+        roll(rig(mem), [8e4] * 3, 2.0, 2.0, 0.01, slip=0.1)
+        recorded.append(mem.shear_at(window))
+    j1, j2 = -recorded[0], -recorded[1]       # driven: the track slips backwards, j < 0
+    assert j1.min() > 0.08                    # slip 0.1 over a ~1.6 m contact
+    # the second pass continues from the first pass's j: the record roughly doubles
+    assert np.all(j2 > 1.8 * j1) and np.all(j2 < 2.2 * j1)
+    # without memory the second pass starts again from zero
+    seg = rig(None)
+    roll(seg, [8e4] * 3, 2.0, 2.0, 0.01, slip=0.1)
+    assert np.abs(seg._committed.shear.values).max() < 1.2 * j1.max()
