@@ -463,6 +463,7 @@ class TrackSegment:
         s = k * cm.shear.spacing - cm.sigma_A
         X = cm.A[0] + (s / cm.L) * (cm.B[0] - cm.A[0])
         cm.shear = ShearField(cm.shear.spacing, int(k[0]), soil_memory.shear_at(X))
+        self._lead = (float(cm.B[0]), 1.0)    # leading tangent point X [m], direction of travel
         return soil_memory
 
     @property
@@ -821,7 +822,7 @@ class TrackSegment:
             p, dp = self.soil.pressure(sink, b)
         else:
             from .soil_memory import repeated_loading_pressure
-            zmax, dzmax_dX = self._memory.max_sinkage_at(X)
+            zmax, dzmax_dX = self._memory.effective_max_sinkage(X, *self._lead, self.radii[-1 if self._lead[1] > 0 else 0])
             p, dp, dp_dzmax = repeated_loading_pressure(self.soil, sink, b, zmax, *self._unload)
         tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
         n = ep.size
@@ -1558,6 +1559,11 @@ class TrackSegment:
             vt = (vs[:, 0] + sl * vs[:, 1]) * inv
             jc = jc + vt * ctx.dt
         self._memory.record(sol.nodes, self.terrain, X[contact], jc[contact])
+        # the leading wheel: the last one moving towards +X, else the first (SoilMemory, Notes)
+        advance = 0.5 * (ctx.A[0] + ctx.B[0]) - 0.5 * (self._committed.A[0] + self._committed.B[0])
+        sign = self._lead[1] if advance == 0.0 else math.copysign(1.0, advance)
+        self._lead = (float(ctx.B[0] if sign > 0 else ctx.A[0]), sign)
+        self._memory.activate(*self._lead, self.radii[-1 if sign > 0 else 0])
         # where the material is (or will be laid / was lifted): unrolled beyond A and B
         X_off = np.where(s < 0.0, ctx.A[0] + s, np.where(s > ctx.L, ctx.B[0] + (s - ctx.L), X))
         jnew = np.where(contact, jc, self._memory.shear_at(X_off))

@@ -67,8 +67,24 @@ class SoilMemory:
         z_max [m] at the stored grid points.
     shear_displacement : numpy.ndarray
         j [m] at the stored grid points (the last value while loaded).
+    settled_sinkage : numpy.ndarray
+        z_max [m] the pressure law uses ahead of the activation zone of the leading wheel
+        (see Notes): the value before the current leading wheel loaded the point.
     commits : int
         Number of segment commits written into the record.
+
+    Notes
+    -----
+    The leading wheel. A segment ends at the bottom of its leading roadwheel, so the front
+    half of that wheel's footprint, where the soil is loaded, lies outside it; behind the
+    bottom the soil unloads. With the unloading line acting there at once, the leading
+    wheel would stand on the narrow elastic rebound zone only and dig in without bound
+    (measured: the clayey soil rut deepened by 6 cm per metre of travel). The soil under
+    the leading wheel's rear half therefore keeps the z_max it had before that wheel
+    arrived (``settled_sinkage``), as the mirror image of the missing front half, and the
+    new z_max switches on over one wheel radius, from half a radius to 1.5 radii behind
+    the leading tangent point (a smoothstep ramp in X, so the law stays C1 in the track
+    position and its Jacobian exact). Every following wheel meets the full record.
     """
 
     def __init__(self, spacing: float = 0.01, *, unload_k0: float | None = None,
@@ -86,6 +102,7 @@ class SoilMemory:
         self.first = 0
         self.max_sinkage = np.zeros(0)
         self.shear_displacement = np.zeros(0)
+        self.settled_sinkage = np.zeros(0)
         self.commits = 0
 
     # ------------------------------------------------------------------ queries
@@ -129,6 +146,36 @@ class SoilMemory:
         """z_max [m] at positions X [m] and its slope dz_max/dX [-] (0 outside the record)."""
         return self._interp(self.max_sinkage, X)
 
+    def effective_max_sinkage(self, X: Any, lead_x: float, lead_sign: float, ramp: float
+                              ) -> tuple[np.ndarray, np.ndarray]:
+        """z_max [m] the pressure law uses at X [m] and its slope d/dX [-] (see Notes).
+
+        Parameters
+        ----------
+        X : array_like
+            Positions [m].
+        lead_x : float
+            X of the leading tangent point of the segment (committed) [m].
+        lead_sign : float
+            +1 if the segment moves towards +X (its last wheel leads), -1 otherwise.
+        ramp : float
+            Length of the switch-on ramp [m] (the leading wheel's radius), > 0.
+        """
+        X = np.asarray(X, dtype=float)
+        full, dfull = self._interp(self.max_sinkage, X)
+        old, dold = self._interp(self.settled_sinkage, X)
+        u = lead_sign * (lead_x - X) / ramp - 0.5
+        c = np.clip(u, 0.0, 1.0)
+        h = c * c * (3.0 - 2.0 * c)
+        dh = -(lead_sign / ramp) * 6.0 * c * (1.0 - c)
+        return old + h * (full - old), dold + h * (dfull - dold) + dh * (full - old)
+
+    def activate(self, lead_x: float, lead_sign: float, ramp: float) -> None:
+        """Settle the record where the switch-on ramp of the leading wheel is complete."""
+        if self.max_sinkage.size:
+            done = lead_sign * (lead_x - self.x) >= 1.5 * ramp
+            self.settled_sinkage[done] = self.max_sinkage[done]
+
     def shear_at(self, X: Any) -> np.ndarray:
         """Recorded shear displacement j [m] at positions X [m] (0 outside the record)."""
         return self._interp(self.shear_displacement, X)[0]
@@ -139,6 +186,7 @@ class SoilMemory:
         new.first = self.first
         new.max_sinkage = self.max_sinkage.copy()
         new.shear_displacement = self.shear_displacement.copy()
+        new.settled_sinkage = self.settled_sinkage.copy()
         new.commits = self.commits
         return new
 
@@ -153,6 +201,7 @@ class SoilMemory:
             size = k_hi - k_lo + 1 + _GROW
             self.max_sinkage = np.zeros(size)
             self.shear_displacement = np.zeros(size)
+            self.settled_sinkage = np.zeros(size)
             return
         lo = self.first
         hi = self.first + n - 1
@@ -162,6 +211,7 @@ class SoilMemory:
         add_hi = max(k_hi - hi, _GROW) if k_hi > hi else 0
         self.max_sinkage = np.concatenate([np.zeros(add_lo), self.max_sinkage, np.zeros(add_hi)])
         self.shear_displacement = np.concatenate([np.zeros(add_lo), self.shear_displacement, np.zeros(add_hi)])
+        self.settled_sinkage = np.concatenate([np.zeros(add_lo), self.settled_sinkage, np.zeros(add_hi)])
         self.first -= add_lo
 
     def record(self, nodes: np.ndarray, terrain: Any, material_x: np.ndarray | None = None,
