@@ -21,6 +21,13 @@ the same sinkage, and the torque balance is zero (the Bekker law is elastic).
 
 Writes multi_pass.png and multi_pass.json into the output folder (refuses to overwrite
 them without --overwrite).
+
+The main job with and without memory (pressure under each roadwheel, from two runs'
+pressure.npz and wheels.npz):
+
+    python -m exudyn_twt run --out run-plain
+    python -m exudyn_twt run --out run-memory --soil-memory
+    python examples/multi_pass.py --compare-runs run-plain run-memory --out twt-results
 """
 from __future__ import annotations
 
@@ -97,6 +104,57 @@ def passes(soil, n_passes: int, memory: bool = True) -> dict:
     return {"soil": soil.name, "memory": memory, "passes": rows, "profile_x": profile_x, "profiles": profiles}
 
 
+def wheel_pressures(run: Path, window: tuple[float, float]) -> dict:
+    """Peak ground pressure within one wheel radius of each roadwheel [Pa], averaged over
+    the pressure samples of a ``twt run`` folder in the time window [s]."""
+    p = np.load(run / "pressure.npz")
+    w = np.load(run / "wheels.npz")
+    sel = (p["t"] >= window[0]) & (p["t"] <= window[1])
+    if not np.any(sel):
+        raise ValueError(f"{run}: no pressure samples within {window} s")
+    peaks, sinks = [], []
+    for t, x, pr, sk in zip(p["t"][sel], p["x"][sel], p["pressure"][sel], p["sinkage"][sel]):
+        X = np.array([np.interp(t, w["t"], w["q"][:, k, 0]) for k in range(w["q"].shape[1])])
+        near = np.abs(x[None, :] - X[:, None]) < RADIUS          # NaN padding compares False
+        peaks.append(np.where(near, pr[None, :], 0.0).max(axis=1))
+        sinks.append(np.where(near, sk[None, :], 0.0).max(axis=1))
+    summary = json.loads((run / "summary.json").read_text())
+    return {"run": str(run), "window": list(window), "samples": int(sel.sum()),
+            "peak_pressure_Pa": np.mean(peaks, axis=0).tolist(), "peak_sinkage_m": np.mean(sinks, axis=0).tolist(),
+            "wall_s": summary.get("wall_time"), "rtf": summary.get("real_time_factor"),
+            "max_sinkage_m": summary.get("max_sinkage"), "soil_memory": bool(summary.get("soil_memory", False))}
+
+
+def compare_runs(plain: Path, memory: Path, out: Path, window: tuple[float, float]) -> int:
+    """Print and plot the pressure under each roadwheel in two runs (without / with memory)."""
+    rows = [wheel_pressures(plain, window), wheel_pressures(memory, window)]
+    print(f"peak ground pressure within {RADIUS} m of each roadwheel, mean over t = {window[0]:g} .. {window[1]:g} s "
+          f"({rows[0]['samples']} samples)")
+    print(f"{'station (rear -> front)':>24} " + " ".join(f"{k + 1:>7}" for k in range(len(rows[0]["peak_pressure_Pa"]))))
+    for r, label in zip(rows, ("no memory kPa", "memory kPa")):
+        print(f"{label:>24} " + " ".join(f"{v / 1e3:7.0f}" for v in r["peak_pressure_Pa"]))
+    for r, label in zip(rows, ("no memory sinkage mm", "memory sinkage mm")):
+        print(f"{label:>24} " + " ".join(f"{v * 1e3:7.1f}" for v in r["peak_sinkage_m"]))
+    for r, label in zip(rows, ("no memory", "memory")):
+        print(f"{label:>10}: wall {r['wall_s']} s, real-time factor {r['rtf']}")
+    (out / "memory_main_job.json").write_text(json.dumps(rows, indent=2))
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    st = np.arange(1, len(rows[0]["peak_pressure_Pa"]) + 1)
+    for r, label, off in zip(rows, ("without memory", "with memory"), (-0.18, 0.18)):
+        ax.bar(st + off, np.asarray(r["peak_pressure_Pa"]) / 1e3, width=0.36, label=label)
+    ax.set_xlabel("roadwheel station (1 = rear)")
+    ax.set_ylabel("peak pressure under the wheel [kPa]")
+    ax.set_title(f"main job, t = {window[0]:g} .. {window[1]:g} s")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "memory_main_job.png", dpi=110)
+    print(f"figure {out / 'memory_main_job.png'}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="twt-results", help="output folder (default: twt-results)")
@@ -104,7 +162,16 @@ def main(argv=None) -> int:
     ap.add_argument("--soils", nargs="+", default=["LETE sand", "heavy clay", "clayey soil"],
                     help="shipped soil names")
     ap.add_argument("--overwrite", action="store_true", help="replace existing multi_pass.png/json")
+    ap.add_argument("--compare-runs", nargs=2, metavar=("PLAIN", "MEMORY"), default=None,
+                    help="instead: compare the pressure under the roadwheels of two twt run folders")
+    ap.add_argument("--window", type=float, nargs=2, default=(5.0, 30.0), help="time window of --compare-runs [s]")
     args = ap.parse_args(argv)
+    if args.compare_runs:
+        out = Path(args.out)
+        if not args.overwrite and (out / "memory_main_job.png").exists():
+            ap.error(f"{out / 'memory_main_job.png'} exists; use --overwrite")
+        out.mkdir(parents=True, exist_ok=True)
+        return compare_runs(Path(args.compare_runs[0]), Path(args.compare_runs[1]), out, tuple(args.window))
     if args.passes < 1:
         ap.error(f"--passes must be >= 1, got {args.passes}")
     try:

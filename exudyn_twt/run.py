@@ -513,7 +513,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         spectrum_window: tuple[float, float] | None = None, figures: bool = True,
         drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
         model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
-        course_features: list | None = None) -> RunResult:
+        course_features: list | None = None, soil_memory: bool = False) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     Every input is checked (:func:`check_inputs`) before the results folder is created
@@ -527,6 +527,10 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     or ``course_features``, a list of :class:`~exudyn_twt.courses.Feature`); unless
     ``paper_snapshots`` is False; ``snapshot_times`` [s] add snapshots at those times.
     A snapshot the run does not reach is listed in the summary (``snapshots_not_taken``).
+
+    soil_memory: the ground segment keeps a soil memory (Wong's repeated loading, docs/theory.md
+    "Soil memory"; the segment then solves on the slower Python reference path); the soil
+    needs ``unload_k0``/``unload_Au``.
 
     drive: ``"file"`` (the vehicle file's drive, torque profile times ``torque_scale``)
     or ``"speed"`` (:data:`SPEED_DRIVE`: PI speed controller on the planned speed
@@ -563,6 +567,9 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     prog = _Progress(duration, settle_time, step, progress)
     soil_law = inp.soil if inp.soil is not None else getattr(getattr(veh, "soil", None), "law", None)
     soil_name = getattr(soil_law, "name", None) or "the vehicle file's soil"
+    if soil_memory and getattr(soil_law, "unload_k0", None) is None:
+        raise InputError(f"--soil-memory: soil {soil_name!r} has no repeated-loading parameters "
+                         f"unload_k0, unload_Au (models/soils/README.md)")
 
     state: dict[str, Any] = {"released": False, "next_sample": 0.0, "next_press": 0.0, "next_gif": 0.0,
                              "next_npz": 5.0, "rows": 0, "t_run": -settle_time,
@@ -673,7 +680,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     try:
         model = build_vehicle_model(veh, inp.terrain, inp.soil, track_variant=track, settle_time=settle_time,
                                     record_interval=max(sample_interval, 0.05), post_step=post_step,
-                                    x_start=inp.x_start)
+                                    x_start=inp.x_start, **({"soil_memory": True} if soil_memory else {}))
     except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained
         prog.close()
         raise RunFailure(f"building the {veh.name} model ({track} track on {soil_name}) failed: "
@@ -731,6 +738,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         write_npz()
         summary = _summarise(out, model, veh, status, error, wall, duration, track, course, step, settle_time)
         summary["drive"] = drive if inp.torque_scale == 1.0 else f"{drive} x {inp.torque_scale:g}"
+        if soil_memory:
+            summary["soil_memory"] = True
         if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
             summary["warning"] = (
                 f"the vehicle did not break away from rest (moved {summary['distance']:.3f} m in "
@@ -1453,6 +1462,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-paper-snapshots", action="store_true",
                         help="skip the position-triggered Figs. 13-16 (with --snapshots T ...: only those times)")
     parser.add_argument("--no-gif", action="store_true", help="skip the animated GIF (track.gif)")
+    parser.add_argument("--soil-memory", action="store_true",
+                        help="soil memory under the ground segment (Wong's repeated loading: the rear wheels meet "
+                             "soil compacted by the front ones; reference path, slower)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -1471,7 +1483,7 @@ def main(args: argparse.Namespace) -> int:
             snapshot_times=args.snapshots, paper_snapshots=not args.no_paper_snapshots, gif=not args.no_gif,
             progress=not args.quiet, drive=args.drive,
             torque_scale=args.torque_scale, x_start=args.x_start, adaptive_step=not args.fixed_step,
-            overwrite=args.overwrite)
+            overwrite=args.overwrite, soil_memory=getattr(args, "soil_memory", False))
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     if s.get("warning"):

@@ -196,7 +196,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         record_interval: float | None = None, settle_damping: float = 1.0,
                         graphics: bool = False, post_step: Callable | None = None,
                         min_pitch_fraction: float = 0.25,
-                        track_inertia: bool = True) -> VehicleModel:
+                        track_inertia: bool = True, soil_memory: Any = None) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -218,6 +218,9 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     min_pitch_fraction : adaptive pitch mesh: partial end elements shorter than this
         fraction of the pitch are merged at re-mesh (the wheel travel per step must stay
         below it)
+    soil_memory : passed to the ground segment (`TrackSegment`'s ``soil_memory``: a
+        `~exudyn_twt.soil_memory.SoilMemory`, True for a new one, None/False for none);
+        with memory the ground segment solves on the Python reference path
     """
     from .courses import get_course
 
@@ -429,7 +432,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     # 9.5 m/s at 2 ms steps, would give an element of negative length in the frozen mesh)
     seg = TrackSegment([wheel] * len(stations), track, q_seg, soil=soil, terrain=terrain, elements=elements,
                        adaptive=adaptive, pretension=T0, gravity=g, name="ground segment",
-                       min_pitch_fraction=min_pitch_fraction)
+                       min_pitch_fraction=min_pitch_fraction, soil_memory=soil_memory)
     pieces = [(seg, wheel_nodes, "groundSegment")]
     chain = [("roadwheel front", wheel_nodes[-1], wheel), ("idler", n_idl, Wheel(v.idler.radius, rw.contact_stiffness))]
     for i, (r, nr) in enumerate(zip(v.support_rollers, roller_nodes)):

@@ -101,6 +101,11 @@ def test_bad_unloading_parameters_are_refused_by_name(lete):
                          [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], soil_memory=True)
     with pytest.raises(ValueError, match="soil_memory"):
         make_segment(soil_memory="yes")
+    seg = make_segment(soil_memory=True)
+    with pytest.raises(ValueError, match="loads"):
+        roll(seg, [8e4] * 3, 2.0, 1.0, 0.01)              # 7 wheels
+    with pytest.raises(ValueError, match="slip"):
+        roll(seg, [8e4] * 7, 2.0, 1.0, 0.01, slip=1.0)
 
 
 def test_soil_file_unloading_keys(tmp_path, lete):
