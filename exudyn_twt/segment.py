@@ -801,6 +801,53 @@ class TrackSegment:
                                 weight=W, element=ep)
         return {"force": force, "samples": samples, "points": pts}
 
+    _ENTRY_SPEED = 0.1   # m/s: the entry/exit forces fade in as tanh(v / _ENTRY_SPEED)
+
+    def _entry_exit(self, ctx: _Context, F: np.ndarray, J, Dm) -> np.ndarray:
+        """Soil memory: the work done on the soil outside the segment, as forces on the end wheels.
+
+        The segment ends at the bottoms of its end wheels, so soil enters it at the leading
+        wheel's depth and leaves it at the trailing wheel's with no work path. The leading
+        end gets the horizontal force -s w_entry b (the work per metre of pressing the soil
+        from its rut to the end's sinkage, Bekker's compaction resistance with memory), the
+        trailing end +s w_exit b (the elastic energy the soil returns as it rebounds),
+        s = tanh(v / 0.1 m/s), v the mean X velocity of the end wheels; applied at the wheel
+        centres (a drag on the vehicle: at A or B, the rim points that do not move on a
+        rolling wheel, it would do no work). Adds to F, J and Dm in place (exact
+        derivatives) and returns the added force (2,) [N].
+        """
+        from .soil_memory import end_work
+        N = self.n_wheels
+        nq = 3 * N
+        v = 0.5 * (float(ctx.qdot[0, 0]) + float(ctx.qdot[-1, 0]))
+        s = math.tanh(v / self._ENTRY_SPEED)
+        total = np.zeros(2)
+        if s == 0.0:
+            return total
+        ds = 0.5 * (1.0 - s * s) / self._ENTRY_SPEED     # ds / d(qdot_X) of each end wheel
+        b = self.track.width
+        for w, P, dP in ((0, ctx.A, ctx.dA_dq), (N - 1, ctx.B, ctx.dB_dq)):
+            leads = (w == N - 1) == (s > 0.0)
+            piece = int(np.searchsorted(self._tx[1:-1], P[0], side="right"))
+            slope = float(self._tslope[piece])
+            delta = float(self._tinter[piece] + slope * P[0] - P[1])
+            zm, dzm = self._memory.effective_max_sinkage(np.array([P[0]]), *self._lead,
+                                                         self.radii[-1 if self._lead[1] > 0 else 0])
+            e, de_dd, de_dz = end_work(self.soil, b, delta, float(zm[0]), *self._unload, entry=leads)
+            if e == 0.0 and de_dd == 0.0:
+                continue
+            sign = -1.0 if leads else 1.0
+            fx = sign * s * b * e
+            F[w, 0] += fx
+            total[0] += fx
+            if J is not None:
+                dfx = sign * s * b * (de_dd * (slope * dP[0] - dP[1]) + de_dz * float(dzm[0]) * dP[0])
+                J[3 * w] += dfx
+                dfv = np.zeros(nq)
+                dfv[0] = dfv[nq - 3] = sign * ds * b * e
+                Dm[3 * w] += dfv
+        return total
+
     def _ground_points(self, ctx: _Context, shear: ShearField, ep, xi, slope, sink, X=None):
         """Soil load per unit length at points (element ep, local xi) and its derivatives
         df/dsinkage and df/dj, plus the point data the sensitivities and samples need.
@@ -1515,6 +1562,8 @@ class TrackSegment:
             X = None
         g = ev["ground"]
         gforce = g["force"] if g is not None else np.zeros(2)
+        if self._memory is not None:
+            gforce = gforce + self._entry_exit(ctx, F, J, Dm)
         samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
         weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
         if X is not None and nf:

@@ -280,6 +280,73 @@ def repeated_loading_pressure(soil: Any, sinkage: np.ndarray, width: float, max_
 _GL20 = np.polynomial.legendre.leggauss(20)
 
 
+def _virgin_work(soil: Any, width: float, d: float) -> float:
+    """integral_0^d p_v(z) dz [J/m^2]: closed form for `BekkerSoil`, else 20-point Gauss."""
+    if d <= 0.0:
+        return 0.0
+    if isinstance(soil, _soils.BekkerSoil):
+        k, n, d0 = soil.pressure_coefficient(width), soil.n, soil.onset_sinkage
+        if n >= 1.0:
+            return k * d ** (n + 1.0) / (n + 1.0)
+        p0 = k * d0 ** n
+        a, c2 = (2.0 - n) * p0 / d0, (n - 1.0) * p0 / (d0 * d0)
+        if d <= d0:
+            return 0.5 * a * d * d + c2 * d ** 3 / 3.0
+        return 0.5 * a * d0 * d0 + c2 * d0 ** 3 / 3.0 + k * (d ** (n + 1.0) - d0 ** (n + 1.0)) / (n + 1.0)
+    x, wq = _GL20
+    cuts = [0.0] + ([soil.onset_sinkage] if 0.0 < getattr(soil, "onset_sinkage", 0.0) < d else []) + [d]
+    return float(sum(0.5 * (hi - lo) * np.dot(wq, soil.pressure(lo + 0.5 * (hi - lo) * (x + 1.0), width)[0])
+                     for lo, hi in zip(cuts[:-1], cuts[1:])))
+
+
+def _unloading(soil: Any, width: float, z: float, k0: float, Au: float) -> tuple[float, float, float, float]:
+    """p_v(z), p_v'(z), k_u(z) and dk_u/dz of the repeated-loading law (z > 0)."""
+    pv, dpv = soil.pressure(np.array([z]), width)
+    pm, dpm = float(pv[0]), float(dpv[0])
+    wong, secant = k0 + Au * z, pm / z
+    if wong >= secant:
+        return pm, dpm, wong, Au
+    return pm, dpm, secant, (dpm * z - pm) / (z * z)
+
+
+def end_work(soil: Any, width: float, sinkage: float, max_sinkage: float, unload_k0: float, unload_Au: float,
+             entry: bool) -> tuple[float, float, float]:
+    """Work per unit area at a segment end [J/m^2] and its derivatives by delta and z_max.
+
+    ``entry`` (the leading end): the work of pressing the soil from its rut (z_max before,
+    the rebound level z_e) to ``sinkage`` along the repeated-loading law, which the track
+    does ahead of the segment; exit (the trailing end): the elastic energy the soil still
+    holds where the track leaves it, ``p^2 / (2 k_u)``, which it returns as it rebounds.
+    Returns (w, dw/d(delta), dw/d(z_max)).
+    """
+    d, zm = float(sinkage), float(max_sinkage)
+    k0, Au = float(unload_k0), float(unload_Au)
+    if d <= 0.0:
+        return 0.0, 0.0, 0.0
+    if entry:
+        if zm <= 0.0:
+            return _virgin_work(soil, width, d), float(soil.pressure(np.array([d]), width)[0][0]), 0.0
+        pm, dpm, ku, dku = _unloading(soil, width, zm, k0, Au)
+        if d > zm:
+            pv = float(soil.pressure(np.array([d]), width)[0][0])
+            w = pm * pm / (2.0 * ku) + _virgin_work(soil, width, d) - _virgin_work(soil, width, zm)
+            return w, pv, pm * dpm / ku - pm * pm * dku / (2.0 * ku * ku) - pm
+        p = pm - ku * (zm - d)
+        if p <= 0.0:
+            return 0.0, 0.0, 0.0
+        dp_dz = dpm - ku - dku * (zm - d)
+        return p * p / (2.0 * ku), p, p * dp_dz / ku - p * p * dku / (2.0 * ku * ku)
+    if d >= zm:
+        pv, dpv, ku, dku = _unloading(soil, width, d, k0, Au)
+        return pv * pv / (2.0 * ku), pv * dpv / ku - pv * pv * dku / (2.0 * ku * ku), 0.0
+    pm, dpm, ku, dku = _unloading(soil, width, zm, k0, Au)
+    p = pm - ku * (zm - d)
+    if p <= 0.0:
+        return 0.0, 0.0, 0.0
+    dp_dz = dpm - ku - dku * (zm - d)
+    return p * p / (2.0 * ku), p, p * dp_dz / ku - p * p * dku / (2.0 * ku * ku)
+
+
 def compaction_work(soil: Any, width: float, max_sinkage: Any, unload_k0: float, unload_Au: float) -> np.ndarray:
     """Energy the soil absorbs per unit area when loaded to z_max and unloaded [J/m^2].
 

@@ -167,6 +167,13 @@ def test_jacobian_with_memory_matches_finite_differences():
     # dz_max/dX term shows as 2.5e-4.
     assert np.abs(sol.jacobian - J).max() < 5e-6 * np.abs(sol.jacobian).max()
     assert np.abs(sol.damping - Dm).max() < 5e-6 * np.abs(sol.damping).max()
+    # slowly (v = 0.05 m/s, within the fade-in of the entry/exit forces, whose speed
+    # dependence then enters the damping matrix)
+    qd[:, 0], qd[:, 2] = 0.05, -0.05 / RADIUS
+    sol = seg.solve(q, qd, 1e-3)
+    J, Dm = fd_jacobians(seg, q, qd, 1e-3)
+    assert np.abs(sol.jacobian - J).max() < 5e-6 * np.abs(sol.jacobian).max()
+    assert np.abs(sol.damping - Dm).max() < 5e-6 * np.abs(sol.damping).max()
 
 
 # ------------------------------------------------------------------ memory off
@@ -199,7 +206,15 @@ def test_an_empty_memory_is_virgin_soil_bitwise():
     qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
     a = make_segment(fast=False).solve(q, qd, 2e-3)
     b = make_segment(soil_memory=SoilMemory()).solve(q, qd, 2e-3)
-    assert np.array_equal(a.forces, b.forces) and np.array_equal(a.jacobian, b.jacobian)
+    # the track's equilibrium is bitwise the same (the law reduces exactly to Bekker's)...
+    for key in ("nodes", "tension"):
+        assert np.array_equal(getattr(a, key), getattr(b, key))
+    assert np.array_equal(a.ground.pressure, b.ground.pressure)
+    assert np.array_equal(a.forces[1:-1], b.forces[1:-1]) and np.array_equal(a.forces[:, 1], b.forces[:, 1])
+    assert np.array_equal(a.jacobian[3:-3], b.jacobian[3:-3])
+    # ... and only the end wheels get the entry / exit work of the soil (moving forward:
+    # resistance at the leading wheel B, the rebound's push at A)
+    assert b.forces[-1, 0] < a.forces[-1, 0] and b.forces[0, 0] > a.forces[0, 0]
 
 
 # ------------------------------------------------------------------ passes
