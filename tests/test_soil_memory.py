@@ -167,11 +167,13 @@ def test_jacobian_with_memory_matches_finite_differences():
     # dz_max/dX term shows as 2.5e-4.
     assert np.abs(sol.jacobian - J).max() < 5e-6 * np.abs(sol.jacobian).max()
     assert np.abs(sol.damping - Dm).max() < 5e-6 * np.abs(sol.damping).max()
-    # slowly (v = 0.05 m/s, within the fade-in of the entry/exit forces, whose speed
-    # dependence then enters the damping matrix)
-    qd[:, 0], qd[:, 2] = 0.05, -0.05 / RADIUS
+    # slowly (v = 0.05 m/s, slip 0.1: within the fade-in of the entry/exit forces, whose
+    # speed dependence then enters the damping matrix; velocity step 1e-4 m/s, as the
+    # solver noise of 1e-10 relative is 3e-4 of the damping entries at 1e-6 m/s;
+    # measured 5e-7)
+    qd[:, 0], qd[:, 2] = 0.05, -0.055 / RADIUS
     sol = seg.solve(q, qd, 1e-3)
-    J, Dm = fd_jacobians(seg, q, qd, 1e-3)
+    J, Dm = fd_jacobians(seg, q, qd, 1e-3, hv=1e-4)
     assert np.abs(sol.jacobian - J).max() < 5e-6 * np.abs(sol.jacobian).max()
     assert np.abs(sol.damping - Dm).max() < 5e-6 * np.abs(sol.damping).max()
 
