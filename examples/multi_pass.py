@@ -10,11 +10,11 @@ motion: the largest sinkage z_max (mean), its growth, the permanent rut (the reb
 level z_e) and the motion resistance R of the pass: the soil's compaction work per metre,
 ``b mean(w(z_max after) - w(z_max before))`` (closed form from the recorded z_max,
 ``compaction_work``: Bekker's compaction resistance with Wong's elastic rebound). Also
-printed: the element's own torque balance, the wheels' work per metre (diagnostic: the
-soil pressure acts along the terrain normal, so the compaction work has no horizontal
-force path in the element, and the leading wheel's footprint ahead of the segment is
-missing; see docs/theory.md, "Soil memory"). Without memory every pass meets virgin soil:
-the same sinkage, and the torque balance is zero (the Bekker law is elastic).
+printed: the element's own motion resistance, the wheels' work per metre from its forces
+and torques (smaller than the compaction work: the front half of the leading wheel's
+footprint lies outside the segment; docs/theory.md section 16). Without memory every pass
+meets virgin soil: the same sinkage, and the element's resistance is zero (the Bekker law
+is elastic).
 
     python examples/multi_pass.py --out twt-results         # about 1.5 min of CPU
     python examples/multi_pass.py --passes 3 --soils "LETE sand"
@@ -192,7 +192,7 @@ def main(argv=None) -> int:
         print(f"\n{soil.name}: M1A1 ground segment, 7 x {LOAD / 1e3:.0f} kN, towed at {SPEED} m/s "
               f"(k_0 = {soil.unload_k0:g} N/m^3, A_u = {soil.unload_Au:.3g} N/m^4)")
         print(f"{'pass':>4} {'z_max mm':>9} {'growth mm':>9} {'rut mm':>7} {'wheel z mm':>10} "
-              f"{'torque bal kN':>13} {'R kN':>7} {'cpu s':>6}")
+              f"{'element R kN':>13} {'R kN':>7} {'cpu s':>6}")
         for r in virgin["passes"]:
             print(f"{r['pass']:>4} {'(no memory)':>27} {r['wheel_sinkage_m'] * 1e3:10.1f} "
                   f"{r['R_wheels_N'] / 1e3:13.3f} {'-':>7} {r['cpu_s']:6.1f}")
@@ -217,7 +217,7 @@ def main(argv=None) -> int:
         n = [r["pass"] for r in mem["passes"]]
         ax1.plot(n, [r["R_soil_N"] / 1e3 for r in mem["passes"]], "s-", label="R: compaction work per metre")
         ax1.plot(n, [r["R_wheels_N"] / 1e3 for r in mem["passes"]], "o:", lw=0.8,
-                 label="element torque balance (diagnostic)")
+                 label="element: wheels' work per metre")
         ax1.set_xlabel("pass")
         ax1.set_ylabel("motion resistance [kN]")
         ax2 = ax1.twinx()

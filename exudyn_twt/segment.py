@@ -318,8 +318,10 @@ class TrackSegment:
         it with other segments (the next track, a second pass); True makes a new one
         (1 cm grid). Default None/False: virgin soil everywhere (the results are bitwise
         those without the option). Needs ground contact and the unloading parameters
-        (``unload_k0``, ``unload_Au``) from the soil or the memory. With memory the
-        segment solves on the Python reference path (the compiled path has no memory).
+        (``unload_k0``, ``unload_Au``) from the soil or the memory. With memory the end
+        wheels also get the work done on the soil outside the segment (`_entry_exit`),
+        and the segment solves on the Python reference path (the compiled path has no
+        memory).
     """
 
     def __init__(self, wheels: Sequence[Wheel], track: Track, q_ref: Any, soil: Any = None,

@@ -426,9 +426,10 @@ def roll(segment: Any, loads: Any, speed: float, distance: float, dt: float, *, 
     dict of numpy.ndarray
         ``x`` (steps,) X of the first wheel [m]; ``z`` (steps, N) wheel heights [m];
         ``forces`` (steps, N, 3); ``resistance`` (steps,) the power the wheels deliver to
-        the track per metre of travel [N], ``-(sum F.v + M omega) / U`` (the motion
-        resistance at zero slip); ``ground_force`` (steps, 2) [N]; ``solution``, the last
-        `SegmentSolution`.
+        the segment per metre of travel [N], ``-(sum F.v + M omega) / U`` (the element's
+        motion resistance; with soil memory smaller than the compaction work, see
+        docs/theory.md section 16); ``ground_force`` (steps, 2) [N]; ``solution``, the
+        last `SegmentSolution`.
 
     Raises
     ------

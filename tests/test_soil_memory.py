@@ -230,11 +230,12 @@ def rig(memory, soil="LETE sand", n=3):
 def test_multi_pass_sinkage_grows_less_than_the_first_pass_and_resistance_falls(lete):
     mem = SoilMemory()
     window = np.linspace(2.0, 2.6, 31)        # ground the whole track crossed in steady motion
-    zmax, Rc = [np.zeros(window.size)], []
+    zmax, Rc, R = [np.zeros(window.size)], [], []
     for _ in range(3):
         before = mem.copy()
         out = roll(rig(mem), [8e4] * 3, 2.0, 2.8, 0.01)
-        assert np.all(np.isfinite(out["resistance"]))
+        steady = (out["x"] > 2.0) & (out["x"] < 2.6)
+        R.append(out["resistance"][steady].mean())
         zmax.append(mem.max_sinkage_at(window)[0])
         # motion resistance of the pass: the soil's compaction work per metre (closed form)
         w = compaction_work(lete, B, zmax[-1], lete.unload_k0, lete.unload_Au) - \
@@ -246,6 +247,9 @@ def test_multi_pass_sinkage_grows_less_than_the_first_pass_and_resistance_falls(
     assert 0.0 < growth[2] < growth[1] < 0.5 * growth[0]
     assert Rc[0] > Rc[1] > Rc[2] > 0.0
     assert Rc[0] > 1e3
+    # the element's own resistance (the wheels' work per metre, with the entry/exit work of
+    # the soil outside the segment): positive, falling, below the compaction work
+    assert 0.0 < R[2] < R[0] < Rc[0]
     # without memory every pass meets virgin soil: elastic, no resistance, the same sinkage
     plain = [roll(rig(None), [8e4] * 3, 2.0, 1.0, 0.01) for _ in range(2)]
     assert np.array_equal(plain[0]["z"], plain[1]["z"])
