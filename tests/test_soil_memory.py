@@ -271,3 +271,20 @@ def test_shear_continues_across_passes():
     seg = rig(None)
     roll(seg, [8e4] * 3, 2.0, 2.0, 0.01, slip=0.1)
     assert np.abs(seg._committed.shear.values).max() < 1.2 * j1.max()
+
+
+# ------------------------------------------------------------------ main job option
+def test_main_job_option_is_checked_before_anything_is_written(tmp_path, lete):
+    import argparse
+
+    from exudyn_twt import run as run_mod
+    from exudyn_twt.cli import InputError
+    parser = argparse.ArgumentParser()
+    run_mod.add_arguments(parser)
+    assert parser.parse_args(["--soil-memory"]).soil_memory is True
+    assert parser.parse_args([]).soil_memory is False
+    bare = dataclasses.replace(lete, unload_k0=None, unload_Au=None)
+    out = tmp_path / "run"
+    with pytest.raises(InputError, match="unload_k0"):
+        run_mod.run(soil=bare, out=out, duration=0.1, soil_memory=True, progress=False)
+    assert not out.exists()
