@@ -209,7 +209,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         graphics: bool = False, post_step: Callable | None = None,
                         min_pitch_fraction: float = 0.25,
                         track_inertia: bool = True, track_elements: int | None = None,
-                        track_adaptive: bool | None = None) -> VehicleModel:
+                        track_adaptive: bool | None = None, soil_memory: Any = None) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -233,6 +233,9 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
         below it)
     track_elements, track_adaptive : overrides of the variant's band element count and
         mesh mode (see :func:`make_track`; None: the variant's own)
+    soil_memory : passed to the ground segment (`TrackSegment`'s ``soil_memory``: a
+        `~exudyn_twt.soil_memory.SoilMemory`, True for a new one, None/False for none);
+        with memory the ground segment solves on the Python reference path
     """
     from .courses import get_course
 
@@ -444,7 +447,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     # 9.5 m/s at 2 ms steps, would give an element of negative length in the frozen mesh)
     seg = TrackSegment([wheel] * len(stations), track, q_seg, soil=soil, terrain=terrain, elements=elements,
                        adaptive=adaptive, pretension=T0, gravity=g, name="ground segment",
-                       min_pitch_fraction=min_pitch_fraction)
+                       min_pitch_fraction=min_pitch_fraction, soil_memory=soil_memory)
     pieces = [(seg, wheel_nodes, "groundSegment")]
     chain = [("roadwheel front", wheel_nodes[-1], wheel), ("idler", n_idl, Wheel(v.idler.radius, rw.contact_stiffness))]
     for i, (r, nr) in enumerate(zip(v.support_rollers, roller_nodes)):
