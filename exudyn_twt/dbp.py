@@ -200,6 +200,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--wheels", type=int, default=None, metavar="N",
                         help="roadwheels on the rig, 2 to all (the rear-most N; default: all)")
     parser.add_argument("--vehicle", default="m1a1", help="vehicle file or name (default: m1a1)")
+    parser.add_argument("--soil-memory", action="store_true",
+                        help="soil memory under the track (Wong's repeated loading; shear continues across lift-off "
+                             "gaps; slower)")
     parser.add_argument("--out", default="twt-dbp", help="output folder (default: twt-dbp)")
     parser.add_argument("--overwrite", action="store_true", help="replace the results of an earlier 'twt dbp' in --out")
 
@@ -242,7 +245,8 @@ def main(args: argparse.Namespace) -> int:
     rigs = []
     for soil in chosen:
         try:
-            rigs.append(DrawbarRig(soil, args.load, vehicle=args.vehicle, track=args.track, wheels=args.wheels))
+            rigs.append(DrawbarRig(soil, args.load, vehicle=args.vehicle, track=args.track, wheels=args.wheels,
+                                   soil_memory=getattr(args, "soil_memory", False)))
         except ValueError as exc:            # e.g. a soil that cannot carry the load
             raise InputError(f"--soil {soil.name}: {exc}") from None
     out = check_out_folder(args.out, args.overwrite)

@@ -222,6 +222,12 @@ class DrawbarRig:
         Relative tolerance of the vertical force on the load.
     track_speed : float
         omega r [m/s] (sets only the time scale).
+    soil_memory : bool
+        Give the segment a soil memory (`exudyn_twt.soil_memory`, Wong's repeated
+        loading; the soil needs ``unload_k0``/``unload_Au``): the shear displacement then
+        continues across the gaps where a pitch track lifts off between wheels (the thrust
+        follows Wong's j = i x there too) and a wheel meets soil compacted by the one in
+        front. The segment then solves on the Python reference path (about 5 x slower).
 
     Raises
     ------
@@ -233,8 +239,13 @@ class DrawbarRig:
     def __init__(self, soil: Any, load: float | None = None, *, vehicle: Any = "m1a1", track: str = "adaptive",
                  wheels: int | None = None, step: float | None = None, contact_lengths: float = 1.5,
                  max_contact_lengths: float = 5.0, steady_tolerance: float = 2e-3, load_tolerance: float = 1e-6,
-                 track_speed: float = 1.0):
+                 track_speed: float = 1.0, soil_memory: bool = False):
         from .vehicle import GRAVITY, load_vehicle
+        self.soil_memory = bool(soil_memory)
+        if self.soil_memory and getattr(_soils.get(soil) if isinstance(soil, str) else soil,
+                                        "unload_k0", None) is None:
+            raise ValueError(f"soil_memory: soil {getattr(soil, 'name', soil)!r} has no repeated-loading "
+                             "parameters unload_k0, unload_Au (models/soils/README.md)")
 
         self.soil = _soils.get(soil) if isinstance(soil, str) else soil
         if not isinstance(self.soil, _soils.BekkerSoil):
@@ -326,6 +337,7 @@ class DrawbarRig:
         q = np.column_stack([self._x, np.full(self._x.size, z_guess), np.zeros(self._x.size)])
         seg = TrackSegment(self._wheels, self.track, q, soil=self.soil, terrain=self._terrain,
                            elements=self._elements, adaptive=self._adaptive, pretension=self._pretension,
+                           soil_memory=True if self.soil_memory else None,
                            name=f"{self.vehicle.name} drawbar rig ({self.n_wheels} wheels, {self.track_model})")
         return seg, q
 

@@ -66,6 +66,25 @@ def test_pitch_track_thrust_matches_wong_where_the_contact_is_continuous(slip, t
     assert point.thrust == pytest.approx(point.thrust_wong, rel=0.03)
 
 
+@pytest.mark.parametrize("slip", [0.02, 0.1, 0.5])
+def test_pitch_track_on_lete_sand_with_soil_memory_matches_wong(slip):
+    # the 24-pitch track on LETE sand lifts off between the front wheels (contact 0.93-0.95):
+    # without soil memory the element resets j to 0 in the gaps and its thrust is 9.7 %
+    # (i = 0.02) and 2.2 % (i = 0.1) below Wong's j = i x; with the memory j continues
+    # across the gaps: measured -2.15 %, +0.06 %, +0.40 %
+    point = DrawbarRig("LETE sand", soil_memory=True).run(slip)
+    assert point.contact_fraction < 0.97
+    assert point.thrust == pytest.approx(point.thrust_wong, rel=0.03)
+
+
+def test_soil_memory_needs_the_repeated_loading_parameters():
+    import dataclasses
+    from exudyn_twt import soils
+    bare = dataclasses.replace(soils.get("LETE sand"), unload_k0=None, unload_Au=None)
+    with pytest.raises(ValueError, match="unload_k0"):
+        DrawbarRig(bare, soil_memory=True)
+
+
 def test_drawbar_pull_rises_with_slip_and_saturates(pitch_lete_sweep):
     rig, points = pitch_lete_sweep
     dbp = np.array([p.drawbar_pull for p in points])
