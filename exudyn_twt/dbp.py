@@ -252,7 +252,8 @@ def main(args: argparse.Namespace) -> int:
     out = check_out_folder(args.out, args.overwrite)
     rig = rigs[0]
     print(f"twt dbp: {rig.vehicle.name}, {rig.n_wheels} roadwheels, {rig.track_model} track, load "
-          f"{rig.load / 1e3:.1f} kN, {len(slips)} slips x {len(rigs)} soil(s)")
+          f"{rig.load / 1e3:.1f} kN, {len(slips)} slips x {len(rigs)} soil(s)"
+          + (", soil memory (reference path, slower)" if rig.soil_memory else ""))
     try:
         rows = sweep(rigs, slips)
     except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained (--debug)
