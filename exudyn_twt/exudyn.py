@@ -496,6 +496,7 @@ class TrackSegmentHandle:
         self.last_solution_time: float | None = None
         self.last_error: TrackElementError | None = None
         self.object_number = None   # set by add_track_segment
+        self._jac_out: np.ndarray | None = None
 
     # -- public ---------------------------------------------------------------
     def history(self) -> TrackHistory:
@@ -633,7 +634,8 @@ class TrackSegmentHandle:
         sol = self._trial_solve(t, q, q_t, dt)
         if sol is None:
             return np.full(3 * self.n_wheels, np.nan)
-        return np.asarray(sol.forces, dtype=float).ravel()
+        flat = getattr(sol, "flat_forces", None)      # a loop's solution has them flat already
+        return flat if flat is not None else np.asarray(sol.forces, dtype=float).ravel()
 
     def _trial_solve(self, t: float, q, q_t, dt: float):
         """`_solve`; with ``reject_unsolved`` a trial state (dt > 0) the segment cannot solve
@@ -655,10 +657,14 @@ class TrackSegmentHandle:
         if sol is None:
             return np.full((3 * self.n_wheels, 3 * self.n_wheels), np.nan)
         jac = np.asarray(sol.jacobian, dtype=float)
-        out = -fODE2 * jac
+        # one buffer for every call: Exudyn copies what the function returns
+        out = self._jac_out
+        if out is None or out.shape != jac.shape:
+            out = self._jac_out = np.empty(jac.shape)
+        np.multiply(jac, -fODE2, out=out)
         damp = _get(sol, "damping")
         if damp is not None and fODE2_t != 0.0:
-            out = out - fODE2_t * np.asarray(damp, dtype=float)
+            out -= fODE2_t * np.asarray(damp, dtype=float)
         return out
 
     def _post_step(self, mbs, t) -> None:

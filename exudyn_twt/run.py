@@ -506,6 +506,56 @@ def _snapshot_plan(course, veh, duration: float, times, paper: bool, features=No
 # the run
 # ---------------------------------------------------------------------------
 
+class _StateReader:
+    """The sampled states of the vehicle from one read of Exudyn's coordinate vectors.
+
+    Equal to ``VehicleModel.node_state`` (reference + current coordinates of the node) for
+    the hull, the roadwheels and the idler, at a fraction of its cost (two vector reads per
+    sample instead of two node reads per node).
+    """
+
+    def __init__(self, model) -> None:
+        mbs = model.mbs
+        self.model = model
+        self.sd = mbs.systemData
+        self.loop = model.info.get("loop_handle")
+
+        def idx(n):
+            return np.asarray(mbs.systemData.GetNodeLTGODE2(n), dtype=np.int64)
+
+        def ref(n):
+            return np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), dtype=float)
+
+        nodes = model.nodes
+        self.i_hull = idx(nodes["hull"])
+        self.i_wheels = np.stack([idx(n) for n in nodes["wheels"]])
+        self.i_idler = idx(nodes["idler"])
+        self.r_hull = ref(nodes["hull"])
+        self.r_wheels = np.stack([ref(n) for n in nodes["wheels"]])
+        self.r_idler = ref(nodes["idler"])
+        self.q = self.v = None
+
+    def read(self) -> None:
+        """Read the current ODE2 coordinates and velocities (once per sample)."""
+        self.q = np.asarray(self.sd.GetODE2Coordinates(), dtype=float)
+        self.v = np.asarray(self.sd.GetODE2Coordinates_t(), dtype=float)
+
+    def hull(self) -> tuple[np.ndarray, np.ndarray]:
+        """Hull (X, Z, phi) and velocities."""
+        return self.r_hull + self.q[self.i_hull], self.v[self.i_hull]
+
+    def hull_velocity(self) -> np.ndarray:
+        """Hull velocities now (reads only the velocity vector)."""
+        return np.asarray(self.sd.GetODE2Coordinates_t(), dtype=float)[self.i_hull]
+
+    def wheels(self) -> tuple[np.ndarray, np.ndarray]:
+        """(7, 3) roadwheel states and velocities, rear to front (new arrays)."""
+        return self.r_wheels + self.q[self.i_wheels], self.v[self.i_wheels]
+
+    def idler_x(self) -> float:
+        return float(self.r_idler[0] + self.q[self.i_idler[0]])
+
+
 def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, track: str = "adaptive", *,
         duration: float = DEFAULT_DURATION, out: str | Path = "twt-results", sample_interval: float = DEFAULT_SAMPLE,
         step: float = DEFAULT_STEP, settle_time: float = DEFAULT_SETTLE, snapshot_times=None, gif: bool = True,
@@ -568,7 +618,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                              "next_npz": 5.0, "rows": 0, "t_run": -settle_time,
                              "press": {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []},
                              "gif": [], "snapshot_frames": [], "ref": None, "error": None, "stop_said": False,
-                             "wheels": {"t": [], "q": [], "qdot": []}}
+                             "wheels": {"t": [], "q": [], "qdot": []}, "next_settle_note": -math.inf}
     holder: dict[str, Any] = {}
     interrupt = _Interrupt()
     files: dict[str, Any] = {}
@@ -606,13 +656,16 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
             release_settling(model)
             state["released"] = True
         model.update_controller(t)
+        # the sampling work only at sample times (every second step at the defaults)
         if tr >= state["next_sample"] - 1e-9:
             state["next_sample"] += sample_interval
             while state["next_sample"] <= tr + 1e-9:
                 state["next_sample"] += sample_interval
             _sample(model, tr)
-        elif not state["rows"]:
-            prog.note(speed=float(model.hull_state()[1][0]))
+        elif not state["rows"] and tr >= state["next_settle_note"]:
+            # settling: the hull speed for the progress line, every 0.1 s
+            state["next_settle_note"] = tr + 0.1
+            prog.note(speed=float(reader(model).hull_velocity()[0]))
         if interrupt.requested:
             if not state["stop_said"]:
                 state["stop_said"] = True
@@ -621,28 +674,38 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
             return False
         return True
 
+    def reader(model) -> "_StateReader":
+        r = holder.get("reader")
+        if r is None:
+            r = holder["reader"] = _StateReader(model)
+        return r
+
     def _sample(model, tr):
         writer, fh = files["writer"], files["fh"]
-        qh, vh = model.hull_state()
-        wq = model.wheel_states()
-        sol = model.segment.last_solution
+        rd = reader(model)
+        rd.read()
+        qh, vh = rd.hull()
+        wq, wv = rd.wheels()
+        loop_sol = rd.loop.last_solution
+        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.segment.last_solution
         if state["ref"] is None:
             state["ref"] = {"hull_z": qh[1], "wheel4_z": wq[3, 1]}
         F = sol.forces
         fz_station = F[::-1, 1]                      # rear-to-front -> station 1 (front) first
-        tmin, tmax = model.loop_tensions()
+        tmin, tmax = (loop_sol.tension_range() if hasattr(loop_sol, "tension_range")
+                      else model.loop_tensions())
         g = sol.ground
         smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
         pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
-        idler_x = model.node_state(model.nodes["idler"])[0][0] - qh[0]
+        idler_x = rd.idler_x() - qh[0]
         row = [round(tr, 9), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
                sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
         writer.writerow([f"{x:.9g}" for x in row])
         fh.flush()
         ws = state["wheels"]
         ws["t"].append(tr)
-        ws["q"].append(wq.copy())
-        ws["qdot"].append(np.array([model.node_state(n)[1] for n in model.nodes["wheels"]]))
+        ws["q"].append(wq)
+        ws["qdot"].append(wv)
         state["rows"] += 1
         if tr >= state["next_press"] - 1e-9:
             state["next_press"] += inp.pressure_interval
@@ -655,7 +718,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         if gif and tr >= state["next_gif"] - 1e-9:
             state["next_gif"] += inp.gif_interval
             state["gif"].append(_frame(model, tr, wq, sol))
-        due = schedule.due(tr, _segment_centre(wq))
+        due = schedule.due(tr, _segment_centre(wq)) if schedule.pending else ()
         if due and figures:
             # the state is kept (plain arrays); the drawing is done with the other figures,
             # outside the step callback
