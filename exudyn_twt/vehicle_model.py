@@ -509,11 +509,17 @@ def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius:
     ss.timeIntegration.numberOfSteps = max(1, int(round(end_time / step)))
     ss.timeIntegration.adaptiveStep = bool(adaptive)
     ss.timeIntegration.minimumStepSize = float(min_step)
-    # full Newton with Exudyn's sparse LU: on the M1A1 model (3 s of the default run) the
-    # same results to all printed digits as the dense LU, 12 % less wall time; modified
-    # Newton with a Jacobian per step was 16 % slower (more iterations)
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    ss.timeIntegration.newton.useModifiedNewton = False
+    # Modified Newton with one Jacobian (and one LU) per step, Eigen's dense LU: on the M1A1
+    # run (98 unknowns, the track loop a dense 33 x 33 block) 2.03 instead of 2.00 Newton
+    # iterations per step, one Jacobian instead of two; the same residual tolerances, so the
+    # same solution to the Newton tolerance (docs/vehicle-run.md, "Speed"). Exudyn's own time
+    # per step: full Newton + sparse LU about 390 us, modified + sparse 230, modified +
+    # dense 175 (process time, best of 5, the loop's callbacks replaced by a linear spring).
+    # A step whose modified Newton stalls gets a fresh Jacobian (full Newton), then a
+    # smaller step (adaptive).
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
+    ss.timeIntegration.newton.useModifiedNewton = True
+    ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
     ss.timeIntegration.newton.relativeTolerance = 1e-8
     ss.timeIntegration.newton.absoluteTolerance = 1e-4
     ss.timeIntegration.newton.maxIterations = 12
