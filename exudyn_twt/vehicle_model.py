@@ -394,7 +394,11 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     ctrl = {"integral": 0.0, "t_last": None}
     drive = v.drive
 
+    profile_at = [None]        # time of the torque in torque_state (a torque profile depends on t only)
+
     def drive_torque(mbs_, t):
+        if t == profile_at[0]:
+            return torque_state[0]     # the same step's next evaluation (Newton iterations)
         tr = t - settle_time
         if tr <= 0.0:
             T = 0.0
@@ -405,6 +409,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
             T = max(-drive.torque_limit, min(drive.torque_limit, T))
         else:
             T = float(drive.torque_at(tr))
+            profile_at[0] = t
         torque_state[0] = T
         return T
 
@@ -509,18 +514,22 @@ def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius:
     ss.timeIntegration.numberOfSteps = max(1, int(round(end_time / step)))
     ss.timeIntegration.adaptiveStep = bool(adaptive)
     ss.timeIntegration.minimumStepSize = float(min_step)
-    # Modified Newton with one Jacobian (and one LU) per step, Eigen's dense LU: on the M1A1
-    # run (98 unknowns, the track loop a dense 33 x 33 block) 2.03 instead of 2.00 Newton
-    # iterations per step, one Jacobian instead of two; the same residual tolerances, so the
-    # same solution to the Newton tolerance (docs/vehicle-run.md, "Speed"). Exudyn's own time
-    # per step: full Newton + sparse LU about 390 us, modified + sparse 230, modified +
-    # dense 175 (process time, best of 5, the loop's callbacks replaced by a linear spring).
-    # A step whose modified Newton stalls gets a fresh Jacobian (full Newton), then a
-    # smaller step (adaptive).
+    # Modified Newton with one Jacobian (and one LU) per step, Eigen's dense LU (98 unknowns
+    # on the M1A1, the track loop a dense 33 x 33 block): Exudyn's own time per step with
+    # the loop replaced by a linear spring was full Newton + sparse LU 390 us, modified +
+    # sparse 230, modified + dense 175 (process time, best of 5). The residual tolerance is
+    # tighter than full Newton's (relative 1e-10, so the absolute 1e-4 N decides): full
+    # Newton's last, quadratic iteration lands far below its 1e-8, modified Newton's linear
+    # iterations stop just below the tolerance, and at 1e-8 that difference grew on the
+    # chaotic course (from 1e-8 relative at 5 s to a 4th-wheel peak at the last bump of
+    # 199 instead of 298 kN); at 1e-10 it follows full Newton as closely as full Newton at
+    # 1e-9 does (last-bump peak 293 / 296 / 298 kN). 2.9 Newton iterations and one Jacobian
+    # per step instead of 2.0 and two (docs/vehicle-run.md, "Speed"). A step whose modified
+    # Newton stalls gets a fresh Jacobian (full Newton), then a smaller step (adaptive).
     ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
     ss.timeIntegration.newton.useModifiedNewton = True
     ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
-    ss.timeIntegration.newton.relativeTolerance = 1e-8
+    ss.timeIntegration.newton.relativeTolerance = 1e-10
     ss.timeIntegration.newton.absoluteTolerance = 1e-4
     ss.timeIntegration.newton.maxIterations = 12
     ss.timeIntegration.generalizedAlpha.spectralRadius = float(spectral_radius)

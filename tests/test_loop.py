@@ -48,3 +48,78 @@ def test_loop_errors_name_the_piece_and_bad_layouts_are_refused():
         TrackLoop([(seg, range(6))])
     with pytest.raises(ValueError, match=r"wheel indices \[7\] belong to no piece"):
         TrackLoop([(seg, range(7)), (span, [6, 8])])
+
+
+def closed_loop():
+    """A 7-wheel ground segment closed by five spans over idler, two rollers and sprocket
+    (the M1A1 layout: the spans' wheels are not consecutive in the union)."""
+    seg = make_segment()
+    q7 = seven_wheel_states()
+    x0, x6, z = q7[0, 0], q7[-1, 0], q7[0, 1]
+    others = np.array([[x6 + 0.6, z + 0.35, 0.0], [x6 - 1.2, z + 0.75, 0.0], [x0 + 1.5, z + 0.75, 0.0],
+                       [x0 - 0.6, z + 0.45, 0.0]])
+    radii = [0.32, 0.12, 0.12, 0.31]
+    q = np.vstack([q7, others])
+    chain = [6, 7, 8, 9, 10, 0]
+    r = [RADIUS] * 7 + radii
+    pieces = [(seg, range(7), "ground")]
+    for a, b in zip(chain[:-1], chain[1:]):
+        sp = twt.TrackSpan(twt.Wheel(r[a], 2e8), twt.Wheel(r[b], 2e8), seg.track, q[[a, b]], pretension=2e4)
+        pieces.append((sp, [a, b], f"span {a}-{b}"))
+    return TrackLoop(pieces), q
+
+
+def test_compiled_spans_give_the_one_by_one_solution_bit_for_bit():
+    loop, q = closed_loop()
+    assert loop._group is not None and loop._group.members == [1, 2, 3, 4, 5]
+    qd = np.zeros_like(q)
+    qd[:7, 0], qd[:7, 2] = 1.0, -1.0 / RADIUS
+    q1 = q + 0.004 * np.sin(np.arange(q.size)).reshape(q.shape)
+    fast = loop.solve(q1, qd, 1e-3)
+    group, loop._group = loop._group, None                 # every span through TrackSpan.solve
+    slow = loop.solve(q1, qd, 1e-3)
+    loop._group = group
+    assert np.array_equal(fast.forces, slow.forces)
+    assert np.array_equal(fast.jacobian, slow.jacobian) and np.array_equal(fast.damping, slow.damping)
+    assert fast.tension_range() == slow.tension_range()
+    for k in range(1, 6):                                  # a span's solution is built when read
+        assert fast.pieces._items[k] is None
+        assert np.array_equal(fast.pieces[k].forces, slow.pieces[k].forces)
+        assert np.array_equal(fast.pieces[k].tension, slow.pieces[k].tension)
+    lo = min(float(p.tension.min()) for p in slow.pieces)
+    hi = max(float(p.tension.max()) for p in slow.pieces)
+    assert fast.tension_range() == (lo, hi)
+    assert loop.stats[3].solves == 2                       # counted on both paths
+
+
+def test_a_replaced_span_is_solved_by_its_replacement():
+    loop, q = closed_loop()
+    span, idx = loop.pieces[2]
+    calls = []
+
+    class Counting:
+        n_wheels = 2
+
+        def solve(self, q, qdot=None, dt=0.0, jacobian=True):
+            calls.append(1)
+            return span.solve(q, qdot, dt, jacobian)
+
+        def commit(self, sol):
+            span.commit(sol)
+
+    loop.pieces[2] = (Counting(), idx)
+    sol = loop.solve(q)
+    assert calls and sol._group_raw is None
+    loop.commit(sol)
+
+
+def test_a_span_state_the_kernel_refuses_gives_the_span_solves_error():
+    loop, q = closed_loop()
+    bad = q.copy()
+    bad[8, :2] = bad[7, :2] + 0.01                          # idler and roller 1 overlap: no tangent
+    with pytest.raises(ValueError, match="too close") as fast:
+        loop.solve(bad)
+    loop._group = None
+    with pytest.raises(ValueError, match="too close") as slow:
+        loop.solve(bad)
+    assert str(fast.value) == str(slow.value)
