@@ -101,6 +101,22 @@ def _spans_forces(q, dofs, radii, pars, forces, raw):
     return -1
 
 
+@njit(cache=True, error_model="numpy")
+def _assemble_blocks(J, D, off, Jp, Dp, raw, dofs):
+    """Add one piece's (n x n) Jacobian and damping at rows/columns ``off`` .. ``off + n`` and
+    the compiled spans' Jacobians (``raw[s, 6:42]``) at ``dofs[s]`` into J and D, in this
+    order (the order of `TrackLoop._assemble`)."""
+    n = Jp.shape[0]
+    for i in range(n):
+        for j in range(n):
+            J[off + i, off + j] += Jp[i, j]
+            D[off + i, off + j] += Dp[i, j]
+    for s in range(raw.shape[0]):
+        for i in range(6):
+            for j in range(6):
+                J[dofs[s, i], dofs[s, j]] += raw[s, 6 + 6 * i + j]
+
+
 class _SpanGroup:
     """The loop's compiled spans, solved together by one compiled call (`_spans_forces`).
 
@@ -197,7 +213,7 @@ class LoopSolution:
     """
 
     __slots__ = ("forces", "flat_forces", "converged", "iterations", "residual", "pieces", "_loop", "_raw",
-                 "_jacobian", "_damping", "_has_jacobian")
+                 "_group_raw", "_jacobian", "_damping", "_has_jacobian")
 
     def __init__(self, loop: "TrackLoop", flat_forces: np.ndarray, pieces: _Pieces, raw: list,
                  converged: bool, iterations: int, residual: float, has_jacobian: bool):
@@ -211,6 +227,7 @@ class LoopSolution:
         self.residual = residual
         self._has_jacobian = has_jacobian
         self._jacobian = self._damping = None
+        self._group_raw = None
 
     def __getattr__(self, name: str) -> Any:
         if name in ("nodes", "s", "length", "tension", "ground_force", "ground", "wheel_contact_forces",
@@ -327,6 +344,7 @@ class TrackLoop:
         items: list = [None] * n
         raws: list = [None] * n
         done: Any = ()
+        group_raw = None
         grp = self._group
         if grp is not None and grp.intact(self.pieces):
             raw = np.empty((len(grp.members), 93))
@@ -340,6 +358,7 @@ class TrackLoop:
                     st.solves += 1
                     st.solve_time += share
                 done = grp.rows
+                group_raw = raw
             else:
                 forces[:] = 0.0     # one by one below: the refusing span's solve names the error
         converged, iterations, residual = True, 0, 0.0
@@ -366,16 +385,29 @@ class TrackLoop:
                 iterations = int(s.iterations)
             if s.residual > residual:
                 residual = float(s.residual)
-        return LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), raws, converged, iterations,
-                            residual, bool(jacobian))
+        sol = LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), raws, converged, iterations,
+                           residual, bool(jacobian))
+        sol._group_raw = group_raw
+        return sol
 
     def _assemble(self, sol: LoopSolution) -> tuple[np.ndarray, np.ndarray]:
         """The union Jacobian and damping matrix of ``sol`` (sum of the pieces' blocks)."""
         nq = 3 * self.n_wheels
         J = np.zeros((nq, nq))
         D = np.zeros((nq, nq))
-        Jf, Df = J.reshape(-1), D.reshape(-1)
         items = sol.pieces._items
+        gr = sol._group_raw
+        if gr is not None and gr.shape[0] == len(items) - 1 and self._group.members[0] == 1:
+            # the common layout (the M1A1 loop): piece 0 on consecutive wheels, then the spans
+            s0 = items[0]
+            blk = self._blocks[0]
+            Jp, Dp = s0.jacobian, s0.damping
+            if (isinstance(blk, tuple) and type(Jp) is np.ndarray and type(Dp) is np.ndarray
+                    and Jp.dtype == np.float64 and Dp.dtype == np.float64 and Jp.flags.c_contiguous
+                    and Dp.flags.c_contiguous and Jp.shape == Dp.shape == (blk[0].stop - blk[0].start,) * 2):
+                _assemble_blocks(J, D, blk[0].start, Jp, Dp, gr, self._group.dofs)
+                return J, D
+        Jf, Df = J.reshape(-1), D.reshape(-1)
         for k, raw in enumerate(sol._raw):
             blk = self._blocks[k]
             if raw is not None:                       # a compiled span: no damping
