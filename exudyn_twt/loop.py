@@ -162,7 +162,9 @@ def _span_group(loop: "TrackLoop", compiled: list) -> _SpanGroup | None:
             f = np.zeros(q.size)
             raw = np.empty((len(members), 93))
             if group.kernel(q, dofs, radii, pars, f, raw) != -1:
-                return None
+                if scale == 0.0:
+                    return None
+                continue                    # a displaced state without a tangent: not a test
             expect = np.zeros(q.size)
             for i, k in enumerate(members):
                 p, idx = loop.pieces[k]

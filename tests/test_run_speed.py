@@ -51,3 +51,12 @@ def test_one_jacobian_per_step_and_the_drive_torque_of_the_profile(short_run):
     drive = load_vehicle("m1a1").drive
     t = d["t"][d["t"] > 0]
     assert np.allclose(d["sprocket_torque"][d["t"] > 0], [drive.torque_at(x) for x in t], rtol=1e-8, atol=1e-6)
+
+
+def test_the_m1a1_loop_solves_its_spans_in_one_compiled_call(short_run):
+    s, model, _ = short_run
+    loop = model.info["loop_handle"].segment
+    assert loop._group is not None and loop._group.members == [1, 2, 3, 4, 5]
+    sol = model.info["loop_handle"].last_solution
+    assert sol._group_raw is not None                      # the run's last step went that way
+    assert all(st.solves > 0 for st in loop.stats)
