@@ -10,7 +10,9 @@ Also: the commit, a free span (`TrackSpan.solve`), the same runs on the Python r
 path (``fast=False``) and how often the fast path fell back to it.
 
 Run: ``python benchmarks/bench_segment.py [--steps 300] [--repeat 3] [--reference]`` (best of
-the repeats: the machine's speed varies between runs). The first-call compile time is
+the repeats: the machine's speed varies between runs). Times are this thread's CPU time
+(`time.thread_time`, so time slices given to other processes of a shared machine do not
+count; ``--wall`` for `time.perf_counter`), the mean over the steps of a run. The first-call compile time is
 measured with ``python benchmarks/bench_segment.py --compile`` in a fresh process (cold
 disk cache: ``NUMBA_CACHE_DIR`` pointing at an empty folder; warm: the second such call).
 """
@@ -28,6 +30,7 @@ from exudyn_twt import soils
 from exudyn_twt.terrain import Terrain
 
 RADIUS, SPACING = 0.3175, 0.76
+CLOCK = time.thread_time
 
 
 def make(pitch, elements, fast=True):
@@ -55,7 +58,7 @@ def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True):
         seg.commit(sol)
     ref0 = seg.stats.reference
     t_solve = t_commit = 0.0
-    clock = time.perf_counter
+    clock = CLOCK
     for _ in range(steps):
         q = q + qd * dt
         t0 = clock()
@@ -75,10 +78,10 @@ def span_us(calls=20000):
     q = np.array([[3.1, 0.5, 0.0], [1.0, 0.75, 0.0]])
     span = twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, q, pretension=4e4)
     span.solve(q)
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for _ in range(calls):
         span.solve(q)
-    return (time.perf_counter() - t0) / calls * 1e6
+    return (CLOCK() - t0) / calls * 1e6
 
 
 def compile_time():
@@ -101,7 +104,10 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3, help="runs per mesh; the fastest is reported")
     ap.add_argument("--reference", action="store_true", help="also time the Python reference path")
     ap.add_argument("--compile", action="store_true", help="only report the first-call time of this process")
+    ap.add_argument("--wall", action="store_true", help="wall-clock time instead of this thread's CPU time")
     args = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = time.perf_counter if args.wall else time.thread_time
     if args.compile:
         print(f"first warm solve incl. compilation / cache load: {compile_time():.2f} s")
         return

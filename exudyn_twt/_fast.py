@@ -88,7 +88,7 @@ def work_size(m, N, cap):
     nq = 3 * N
     cp = n * N
     slot = 23 * m + 21 * n + 12 * cp + 2 + N_GF * cap
-    fl = 2 * slot + 101 * m + 42 * n + 16 + N_CE * 6 + 80 + 4 * nq + 4 * m * nq + 2 * nq
+    fl = 2 * slot + 101 * m + 42 * n + 16 + N_CE * 6 + 80 + 4 * nq + 4 * m * nq + 2 * nq + 2 * nq * nq
     it = 2 * (2 * cp + cap + 4) + 4 * nq
     return fl, it
 
@@ -96,14 +96,17 @@ def work_size(m, N, cap):
 @njit(cache=True, error_model="numpy")
 def out_layout(m, N, cap):
     """Offsets of the outputs in the float output array: F, J, Dm, Y, T, C, ground force,
-    s, context (A, B, vA, vB, L, sigma_A), samples (7, cap); and the total."""
-    o = np.empty(11, np.int64)
+    s, context (A, B, vA, vB, L, sigma_A), samples (8, cap: x, z, sinkage, p, tau, j, W and
+    the element index), du/dq and du/dqdot of the free nodes (2 (m - 2), 3N) each; and the
+    total. The segment allocates a fresh output array per solve: the solution owns it."""
+    o = np.empty(13, np.int64)
     k = 0
-    sizes = (N * 3, 9 * N * N, 9 * N * N, m * 2, m - 1, N * 2, 2, m, 10, 7 * cap)
-    for i in range(10):
+    nf = 2 * max(m - 2, 0)
+    sizes = (N * 3, 9 * N * N, 9 * N * N, m * 2, m - 1, N * 2, 2, m, 10, 8 * cap, 3 * N * nf, 3 * N * nf)
+    for i in range(12):
         o[i] = k
         k += sizes[i]
-    o[10] = k
+    o[12] = k
     return o
 
 
@@ -1123,44 +1126,78 @@ def _block_lu(K, nb, bw):
 
 @njit(cache=True, error_model="numpy")
 def _block_solve(K, nb, bw, R, nc):
-    """Solve with the factors of `_block_lu`; R (2 nb, >= nc) overwritten in its first nc columns."""
+    """Solve with the factors of `_block_lu`; R (2 nb, >= nc) overwritten in its first nc columns.
+    One pass over the columns per block row (forward: both multipliers; backward: both upper
+    blocks and the inverse diagonal block), in the same order of operations as one pass per block."""
     for i in range(nb):
-        for ii in range(1, bw + 1):
-            k = i - ii
-            if k < 0:
-                break
-            l00 = K[i, 2 - ii, 0, 0]
-            l01 = K[i, 2 - ii, 0, 1]
-            l10 = K[i, 2 - ii, 1, 0]
-            l11 = K[i, 2 - ii, 1, 1]
+        nn = min(bw, i)
+        if nn == 0:
+            continue
+        a00 = K[i, 1, 0, 0]
+        a01 = K[i, 1, 0, 1]
+        a10 = K[i, 1, 1, 0]
+        a11 = K[i, 1, 1, 1]
+        k1 = 2 * (i - 1)
+        if nn == 1:
             for c in range(nc):
-                r0 = R[2 * k, c]
-                r1 = R[2 * k + 1, c]
-                R[2 * i, c] -= l00 * r0 + l01 * r1
-                R[2 * i + 1, c] -= l10 * r0 + l11 * r1
+                r0 = R[k1, c]
+                r1 = R[k1 + 1, c]
+                R[2 * i, c] -= a00 * r0 + a01 * r1
+                R[2 * i + 1, c] -= a10 * r0 + a11 * r1
+        else:
+            b00 = K[i, 0, 0, 0]
+            b01 = K[i, 0, 0, 1]
+            b10 = K[i, 0, 1, 0]
+            b11 = K[i, 0, 1, 1]
+            k2 = 2 * (i - 2)
+            for c in range(nc):
+                r0 = R[k1, c]
+                r1 = R[k1 + 1, c]
+                s0 = R[k2, c]
+                s1 = R[k2 + 1, c]
+                R[2 * i, c] = (R[2 * i, c] - (a00 * r0 + a01 * r1)) - (b00 * s0 + b01 * s1)
+                R[2 * i + 1, c] = (R[2 * i + 1, c] - (a10 * r0 + a11 * r1)) - (b10 * s0 + b11 * s1)
     for i in range(nb - 1, -1, -1):
-        for jj in range(1, bw + 1):
-            j = i + jj
-            if j >= nb:
-                break
-            u00 = K[i, 2 + jj, 0, 0]
-            u01 = K[i, 2 + jj, 0, 1]
-            u10 = K[i, 2 + jj, 1, 0]
-            u11 = K[i, 2 + jj, 1, 1]
-            for c in range(nc):
-                r0 = R[2 * j, c]
-                r1 = R[2 * j + 1, c]
-                R[2 * i, c] -= u00 * r0 + u01 * r1
-                R[2 * i + 1, c] -= u10 * r0 + u11 * r1
+        nn = min(bw, nb - 1 - i)
         i00 = K[i, 2, 0, 0]
         i01 = K[i, 2, 0, 1]
         i10 = K[i, 2, 1, 0]
         i11 = K[i, 2, 1, 1]
-        for c in range(nc):
-            x0 = R[2 * i, c]
-            x1 = R[2 * i + 1, c]
-            R[2 * i, c] = i00 * x0 + i01 * x1
-            R[2 * i + 1, c] = i10 * x0 + i11 * x1
+        if nn == 0:
+            for c in range(nc):
+                x0 = R[2 * i, c]
+                x1 = R[2 * i + 1, c]
+                R[2 * i, c] = i00 * x0 + i01 * x1
+                R[2 * i + 1, c] = i10 * x0 + i11 * x1
+            continue
+        u00 = K[i, 3, 0, 0]
+        u01 = K[i, 3, 0, 1]
+        u10 = K[i, 3, 1, 0]
+        u11 = K[i, 3, 1, 1]
+        j1 = 2 * (i + 1)
+        if nn == 1:
+            for c in range(nc):
+                r0 = R[j1, c]
+                r1 = R[j1 + 1, c]
+                x0 = R[2 * i, c] - (u00 * r0 + u01 * r1)
+                x1 = R[2 * i + 1, c] - (u10 * r0 + u11 * r1)
+                R[2 * i, c] = i00 * x0 + i01 * x1
+                R[2 * i + 1, c] = i10 * x0 + i11 * x1
+        else:
+            v00 = K[i, 4, 0, 0]
+            v01 = K[i, 4, 0, 1]
+            v10 = K[i, 4, 1, 0]
+            v11 = K[i, 4, 1, 1]
+            j2 = 2 * (i + 2)
+            for c in range(nc):
+                r0 = R[j1, c]
+                r1 = R[j1 + 1, c]
+                s0 = R[j2, c]
+                s1 = R[j2 + 1, c]
+                x0 = (R[2 * i, c] - (u00 * r0 + u01 * r1)) - (v00 * s0 + v01 * s1)
+                x1 = (R[2 * i + 1, c] - (u10 * r0 + u11 * r1)) - (v10 * s0 + v11 * s1)
+                R[2 * i, c] = i00 * x0 + i01 * x1
+                R[2 * i + 1, c] = i10 * x0 + i11 * x1
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 10 (condensation)
@@ -1183,30 +1220,26 @@ def _block(D, U, Lo, U2, Lo2, bend, j, k):
 
 
 @njit(cache=True, error_model="numpy")
-def _axpy_fux(J, Dm, R, cmap, nact, jrow, node, c, val, m, nq):
-    """J[jrow] += val dy_(node, c)/dq and Dm[jrow] += val dy_(node, c)/dqdot (one entry of F_u X),
-    over the non-zero columns of X only: R (2 m_free, nact) holds them, cmap their columns in X."""
+def _axpy_fux(G, R, nact, jrow, node, c, val, m):
+    """G[jrow] += val dy_(node, c)/d(q, qdot) (one entry of F_u X) over the non-zero columns of
+    X only: R (2 m_free, nact) holds them (G is scattered into J and Dm once at the end)."""
     if node < 1 or node > m - 2 or val == 0.0:
         return
     row = 2 * (node - 1) + c
     for j in range(nact):
-        col = cmap[j]
-        if col < nq:
-            J[jrow, col] += val * R[row, j]
-        else:
-            Dm[jrow, col - nq] += val * R[row, j]
+        G[jrow, j] += val * R[row, j]
 
 
 @njit(cache=True, error_model="numpy")
 def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
-              icst, jac, F, J, Dm, C, X, cw, K):
-    """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and X = [du/dq, du/dqdot] of the
+              icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
+    """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the
     free nodes (segment._sensitivities and segment._finish), by the implicit function theorem.
     All q-derivatives of the context live in the six end columns; the wheel contact adds the
     X, Z columns of its wheel. Only the non-zero right-hand sides are solved. Returns a status."""
     (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
      isc) = ev
-    (dPdd, Pe, Pd, Pn, C4, Rf, cmap, cinv) = cw
+    (dPdd, Pe, Pd, Pn, C4, Rf, cmap, cinv, Gf) = cw
     m = Y.shape[0]
     n_el = m - 1
     N = radii.size
@@ -1510,18 +1543,28 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
         return FAIL_CONDENSE
     _block_solve(K, nb, reach, R, nact)
     for row in range(nf):
-        for col in range(2 * nq):
-            X[row, col] = 0.0
+        for col in range(nq):
+            Xq[row, col] = 0.0
+            Xd[row, col] = 0.0
         for j in range(nact):
-            X[row, cmap[j]] = R[row, j]
-    # --- J += F_u X, Dm += F_u X (F_u: the wheels' loads' dependence on the free nodes)
+            col = cmap[j]
+            if col < nq:
+                Xq[row, col] = R[row, j]
+            else:
+                Xd[row, col - nq] = R[row, j]
+    # --- J += F_u X, Dm += F_u X (F_u: the wheels' loads' dependence on the free nodes), summed in
+    # G over the non-zero columns of X, then scattered
+    G = Gf[:nq * nact].reshape((nq, nact))
+    for r in range(nq):
+        for j in range(nact):
+            G[r, j] = 0.0
     for k in range(npair):
         w = pw[k]
         e = pe[k]
         for r in range(2):
             for c in range(2):
-                _axpy_fux(J, Dm, R, cmap, nact, 3 * w + r, e, c, -Ga[k, r, c], m, nq)
-                _axpy_fux(J, Dm, R, cmap, nact, 3 * w + r, e + 1, c, -Gb[k, r, c], m, nq)
+                _axpy_fux(G, R, nact, 3 * w + r, e, c, -Ga[k, r, c], m)
+                _axpy_fux(G, R, nact, 3 * w + r, e + 1, c, -Gb[k, r, c], m)
     for ww in range(2):
         w = 0 if ww == 0 else N - 1
         k = 0 if ww == 0 else m - 1
@@ -1530,12 +1573,12 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             b00, b01, b10, b11, ok = _block(D, U, Lo, U2, Lo2, bend, k, jn)
             if not ok:
                 continue
-            _axpy_fux(J, Dm, R, cmap, nact, 3 * w, jn, 0, b00, m, nq)
-            _axpy_fux(J, Dm, R, cmap, nact, 3 * w, jn, 1, b01, m, nq)
-            _axpy_fux(J, Dm, R, cmap, nact, 3 * w + 1, jn, 0, b10, m, nq)
-            _axpy_fux(J, Dm, R, cmap, nact, 3 * w + 1, jn, 1, b11, m, nq)
-            _axpy_fux(J, Dm, R, cmap, nact, 3 * w + 2, jn, 0, rr * (n0 * b10 - n1 * b00), m, nq)
-            _axpy_fux(J, Dm, R, cmap, nact, 3 * w + 2, jn, 1, rr * (n0 * b11 - n1 * b01), m, nq)
+            _axpy_fux(G, R, nact, 3 * w, jn, 0, b00, m)
+            _axpy_fux(G, R, nact, 3 * w, jn, 1, b01, m)
+            _axpy_fux(G, R, nact, 3 * w + 1, jn, 0, b10, m)
+            _axpy_fux(G, R, nact, 3 * w + 1, jn, 1, b11, m)
+            _axpy_fux(G, R, nact, 3 * w + 2, jn, 0, rr * (n0 * b10 - n1 * b00), m)
+            _axpy_fux(G, R, nact, 3 * w + 2, jn, 1, rr * (n0 * b11 - n1 * b01), m)
     if bend:
         for end in range(2):
             if end == 0:
@@ -1546,8 +1589,15 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             b0 = 1 if end == 0 else 0
             for g2 in range(2):
                 node = (0 if end == 0 else m - 2) + g2
-                _axpy_fux(J, Dm, R, cmap, nact, 3 * w + 2, node, 0, kw * grad[i, b0 + g2, 0], m, nq)
-                _axpy_fux(J, Dm, R, cmap, nact, 3 * w + 2, node, 1, kw * grad[i, b0 + g2, 1], m, nq)
+                _axpy_fux(G, R, nact, 3 * w + 2, node, 0, kw * grad[i, b0 + g2, 0], m)
+                _axpy_fux(G, R, nact, 3 * w + 2, node, 1, kw * grad[i, b0 + g2, 1], m)
+    for r in range(nq):
+        for j in range(nact):
+            col = cmap[j]
+            if col < nq:
+                J[r, col] += G[r, j]
+            else:
+                Dm[r, col - nq] += G[r, j]
     return OK
 
 
@@ -1650,30 +1700,29 @@ def _slot(wf, o, wi, oi, m, cp, cap):
 
 @njit(cache=True, error_model="numpy")
 def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, sfirst, mode, Y0, bq, bqd, bnodes,
-                 bSq, bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, oi, X):
+                 bSq, bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap):
     """One warm solve of a track segment (TrackSegment.solve), start to end, allocation-free.
 
     mode 0 starts Newton from ``Y0``; mode 1 from the predictor on the base state
     (bq, bqd, bnodes, bSq, bSqd, same_top, blabels). ``wf``, ``wi`` are the segment's work
     arrays (`work_size`), ``of`` the float outputs (`out_layout`: F, J, Dm, Y, T, C, ground
-    force, s, A, B, vA, vB, L, sigma_A, samples (x, z, sinkage, p, tau, j, W)), ``oi`` the
-    elements of the samples (its size is the room for ground points), X (2 m_free, 6N) the
-    sensitivities [du/dq, du/dqdot] (written if ``jac``). Returns (status, Newton iterations,
-    residual, number of ground points); FAIL_WORK: more room needed (the 4th value).
+    force, s, A, B, vA, vB, L, sigma_A, samples (x, z, sinkage, p, tau, j, W, element), the
+    sensitivities du/dq, du/dqdot of the free nodes (written if ``jac``)), ``cap`` the room
+    for ground points. Returns (status, Newton iterations, residual, number of ground points,
+    smallest element tension [N]); FAIL_WORK: more room needed (the 4th value).
     """
     N = q.shape[0]
     nq = 3 * N
     m = s0.size
     n = m - 1
     nb = m - 2
-    cap = oi.size
     cp = n * N
     radii = wheel[0]
     kwheel = wheel[1]
     nfl, nin = work_size(m, N, cap)
     lay = out_layout(m, N, cap)
-    if wf.size < nfl or wi.size < nin or of.size < lay[10]:
-        return FAIL_WORK, 0, math.inf, cap
+    if wf.size < nfl or wi.size < nin or of.size < lay[12]:
+        return FAIL_WORK, 0, math.inf, cap, math.nan
     # --- outputs and work arrays (views)
     F = of[lay[0]:lay[0] + 3 * N].reshape((N, 3))
     J = of[lay[1]:lay[1] + 9 * N * N].reshape((nq, nq))
@@ -1684,7 +1733,9 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     Go = of[lay[6]:lay[6] + 2]
     s = of[lay[7]:lay[7] + m]
     CXo = of[lay[8]:lay[8] + 10]
-    SMP = of[lay[9]:lay[9] + 7 * cap].reshape((7, cap))
+    SMP = of[lay[9]:lay[9] + 8 * cap].reshape((8, cap))
+    Xq = of[lay[10]:lay[11]].reshape((2 * nb, nq))
+    Xd = of[lay[11]:lay[12]].reshape((2 * nb, nq))
     evA, YA, o, oint = _slot(wf, 0, wi, 0, m, cp, cap)
     evB, YB, o, oint = _slot(wf, o, wi, oint, m, cp, cap)
     cx, o = _take(wf, o, 16)
@@ -1720,11 +1771,12 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     Pn, o = _take(wf, o, 4 * nq)
     C4, o = _take(wf, o, 24 * n)
     Rf, o = _take(wf, o, 2 * m * 2 * nq)
+    Gf, o = _take(wf, o, 2 * nq * nq)
     dqs, o = _take(wf, o, 2 * nq)
     cmap, oint = _take(wi, oint, 2 * nq)
     cinv, oint = _take(wi, oint, 2 * nq)
     cw = (dPdd.reshape((n, 2, 2)), Pe.reshape((m, 2, 6)), Pd.reshape((m, 2, 6)), Pn.reshape((2, 2, nq)),
-          C4.reshape((n, 4, 6)), Rf, cmap, cinv)
+          C4.reshape((n, 4, 6)), Rf, cmap, cinv, Gf)
     bk = sm[64:72]          # Bekker constants (sm[:64] is the evaluation's scratch)
     # --- context (Sec. 1-2), kink springs (Sec. 13), inertia (Sec. 15)
     status = _context(q, qdot, radii, cst, s0, ma, mb, cx, ce, s, d, dd)
@@ -1739,7 +1791,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     CXo[8] = cx[X_L]
     CXo[9] = cx[X_SIGA]
     if status != 0:
-        return status, 0, math.inf, 0
+        return status, 0, math.inf, 0, math.nan
     L = cx[X_L]
     bend = icst[I_BEND] != 0
     bw = 2 if bend else 1
@@ -1769,9 +1821,9 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
               sfirst, bk, bscr, sm)
     st0 = evA[23][0]
     if st0 == -1:
-        return FAIL_WORK, 0, math.inf, evA[23][2]
+        return FAIL_WORK, 0, math.inf, evA[23][2], math.nan
     if st0 != 0:
-        return FAIL_NEWTON, 0, math.inf, 0
+        return FAIL_NEWTON, 0, math.inf, 0, math.nan
     it = 0
     mu = 0.0
     maxit = icst[I_MAXIT]
@@ -1791,24 +1843,26 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         if it >= maxit:
             break
         it += 1
-        _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, K, nb)
+        # the Newton matrix is built in KF and factorised in place; a Levenberg-Marquardt retry
+        # builds it again (no copy of K per attempt)
+        _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
         mu_unit = 0.0
         for f in range(nb):
-            mu_unit = max(mu_unit, abs(K[f, 2, 0, 0]), abs(K[f, 2, 1, 1]))
+            mu_unit = max(mu_unit, abs(KF[f, 2, 0, 0]), abs(KF[f, 2, 1, 1]))
         mu_unit *= 1e-9
         rn = _free_norm(P)
         accepted = False
+        fresh = True
         for _ in range(14):
-            for f in range(nb):
-                for o5 in range(5):
-                    for r in range(2):
-                        for c in range(2):
-                            KF[f, o5, r, c] = K[f, o5, r, c]
-                if mu != 0.0:
+            if not fresh:
+                _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
+            fresh = False
+            if mu != 0.0:
+                for f in range(nb):
                     KF[f, 2, 0, 0] += mu
                     KF[f, 2, 1, 1] += mu
             if not _block_lu(KF, nb, bw):
-                return FAIL_PIVOT, it, math.inf, 0
+                return FAIL_PIVOT, it, math.inf, 0, math.nan
             for f in range(nb):
                 du2[2 * f, 0] = P[f + 1, 0]
                 du2[2 * f + 1, 0] = P[f + 1, 1]
@@ -1835,7 +1889,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
                               gauss, svals, sfirst, bk, bscr, sm)
                     stt = evt[23][0]
                     if stt == -1:
-                        return FAIL_WORK, it, math.inf, evt[23][2]
+                        return FAIL_WORK, it, math.inf, evt[23][2], math.nan
                     rt = math.inf if stt != 0 else _free_norm(evt[0])
                     if rt < (1.0 - 1e-4 * alpha) * rn or (step_small and rt <= 10.0 * rn):
                         accepted = True
@@ -1851,18 +1905,20 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         cur = 1 - cur
         mu = 0.0 if mu <= mu_unit else 0.1 * mu
     if not conv:
-        return FAIL_NEWTON, it, res, 0
+        return FAIL_NEWTON, it, res, 0, math.nan
     ev = evA if cur == 0 else evB
     Y = YA if cur == 0 else YB
     # --- condensation (Sec. 10) and ground samples
     st = _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
-                   icst, jac, F, J, Dm, Co, X, cw, K)
+                   icst, jac, F, J, Dm, Co, Xq, Xd, cw, K)
     for i in range(m):
         Yo[i, 0] = Y[i, 0]
         Yo[i, 1] = Y[i, 1]
     T = ev[6]
+    tmin = math.inf
     for e in range(n):
         To[e] = T[e]
+        tmin = min(tmin, T[e])
     Go[0] = ev[20][0]
     Go[1] = ev[20][1]
     gi = ev[21]
@@ -1878,8 +1934,8 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         SMP[4, g] = gf[g, G_TAU]
         SMP[5, g] = gf[g, G_J]
         SMP[6, g] = gf[g, G_W]
-        oi[g] = e
-    return st, it, res, npt
+        SMP[7, g] = e
+    return st, it, res, npt, tmin
 
 
 @njit(cache=True, error_model="numpy")

@@ -110,6 +110,99 @@ class SegmentSolution:
         return self._state.weight_force
 
 
+class _OutputView:
+    """Non-data descriptor of `_FastSolution`: the field is made from the solution's output
+    buffer on first access and then stored on the instance (later reads are plain)."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, sol, owner=None):
+        if sol is None:
+            return self
+        value = sol._field(self.name)
+        sol.__dict__[self.name] = value
+        return value
+
+
+class _FastSolution(SegmentSolution):
+    """`SegmentSolution` of the compiled path (`TrackSegment._solve_fast`).
+
+    It owns the output array the kernel wrote (`_fast.out_layout`, a fresh one per solve);
+    its arrays are views of it, made when first read: inside an implicit integrator most
+    solutions are read for forces and Jacobian only. Same fields and values as the
+    dataclass; ``jacobian`` and ``damping`` are None for a forces-only solve.
+    """
+
+    forces = _OutputView()
+    jacobian = _OutputView()
+    damping = _OutputView()
+    nodes = _OutputView()
+    s = _OutputView()
+    length = _OutputView()
+    tension = _OutputView()
+    ground_force = _OutputView()
+    ground = _OutputView()
+    wheel_contact_forces = _OutputView()
+
+    def __init__(self, out: np.ndarray, views: dict, npt: int, jacobian: bool, iterations: int,
+                 residual: float, state: "_FastState") -> None:
+        d = self.__dict__
+        d["_out"] = out
+        d["_views"] = views          # field -> (start, stop, shape) in ``out``
+        d["_npt"] = npt
+        d["converged"] = True
+        d["iterations"] = iterations
+        d["residual"] = residual
+        d["_state"] = state
+        if not jacobian:
+            d["jacobian"] = d["damping"] = None
+
+    def _field(self, name: str):
+        views = self._views
+        if name == "length":
+            a = views["context"][0]
+            return float(self._out[a + 8])
+        if name == "ground":
+            npt = self._npt
+            if not npt:
+                return GroundSamples.empty()
+            a, _, (_, cap) = views["samples"]
+            smp = self._out[a:a + 8 * cap].reshape(8, cap)[:, :npt]
+            return GroundSamples(x=smp[0], z=smp[1], sinkage=smp[2], pressure=smp[3], shear=smp[4],
+                                 shear_displacement=smp[5], weight=smp[6], element=smp[7].astype(np.int64))
+        a, b, shape = views[name]
+        return self._out[a:b].reshape(shape)
+
+
+class _FastState:
+    """`_TrialState` of a fast-path solution; the step context (`_StepContext`, read by
+    `commit`) and the weight force are made on first use."""
+
+    __slots__ = ("serial", "du_dq", "du_dqdot", "_q", "_qdot", "_dt", "_cx", "_wpl", "_ctx")
+    fast = True
+
+    def __init__(self, serial: int, du_dq, du_dqdot, q: np.ndarray, qdot: np.ndarray, dt: float,
+                 cx: np.ndarray, weight_per_length: float) -> None:
+        self.serial = serial
+        self.du_dq = du_dq
+        self.du_dqdot = du_dqdot
+        self._q, self._qdot, self._dt, self._cx, self._wpl = q, qdot, dt, cx, weight_per_length
+        self._ctx = None
+
+    @property
+    def ctx(self) -> "_StepContext":
+        if self._ctx is None:
+            cx = self._cx
+            self._ctx = _StepContext(q=self._q, qdot=self._qdot, dt=self._dt, A=cx[0:2], B=cx[2:4], L=float(cx[8]),
+                                     sigma_A=float(cx[9]), vA=cx[4:6], vB=cx[6:8])
+        return self._ctx
+
+    @property
+    def weight_force(self) -> np.ndarray:
+        return np.array([0.0, -self._wpl * float(self._cx[8])])
+
+
 @dataclass
 class _Context:
     """Everything a solve needs that depends on (q, qdot, dt) but not on the node positions."""
@@ -487,7 +580,8 @@ class TrackSegment:
             gauss[i, :g.size] = g
         self._fast_const = (cst, icst, np.ascontiguousarray(np.stack([self.radii, self.k_wheel])),
                             np.concatenate(terr), gauss)
-        self._fast_work: dict = {}     # node count -> work arrays, outputs and their views
+        self._fast_work: dict = {}     # node count -> work arrays, output size and the fields' places
+        self._weight_per_length = self.track.mass_per_length * self.gravity
 
     # ------------------------------------------------------------------ inputs
     def _check_q(self, q: Any, name: str) -> np.ndarray:
@@ -1152,6 +1246,8 @@ class TrackSegment:
             sol = self._solve_fast(q, qdot, dt, jacobian, base)
             if sol is not None:
                 self.stats.fast += 1
+                if not self._bend or sol._tmin > -1e-4 * self.track.EA:     # `_stable`'s cheap test
+                    return sol
                 return self._stable(sol, q, qdot, dt, jacobian, base)
         self.stats.reference += 1
         cm = self._committed
@@ -1271,59 +1367,50 @@ class TrackSegment:
         work = self._fast_work.get(m)
         if work is None:
             work = self._fast_work[m] = self._fast_work_arrays(m, max(64, 12 * (m - 1)))
-        X = np.empty((nf, 2 * nq)) if jacobian else _EMPTY_2D
         for _ in range(8):
-            wf, wi, of, oi, views = work
-            status, it, res, npt = _fast.solve_kernel(
+            wf, wi, cap, size, views = work
+            out = np.empty(size)               # owned by the solution (no copies of the outputs)
+            status, it, res, npt, tmin = _fast.solve_kernel(
                 q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
-                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, of, oi, X)
+                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap)
             if status != _fast.FAIL_WORK:
                 break
-            work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * oi.size, npt))
+            work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
         if status != _fast.OK:
             fb = self.stats.fallbacks
             fb[status] = fb.get(status, 0) + 1
             return None
-        vF, vJ, vDm, vY, vT, vC, vG, vs, vcx, vsmp = views
-        # the solution keeps copies: the outputs are overwritten by the next solve
-        cxv = vcx.copy()
-        L = float(cxv[8])
-        Y = vY.copy()
-        if jacobian:
-            J, Dm = vJ.copy(), vDm.copy()
-            du_dq = X[:, :nq] if nf else None
-            du_dqdot = X[:, nq:] if nf else None
+        if jacobian and nf:
+            a, b, shape = views["du_dq"]
+            du_dq = out[a:b].reshape(shape)
+            a, b, shape = views["du_dqdot"]
+            du_dqdot = out[a:b].reshape(shape)
+        elif jacobian:
+            du_dq = du_dqdot = None
         else:
-            J = Dm = None
             du_dq = base.du_dq if base is not None else None
             du_dqdot = base.du_dqdot if base is not None else None
-        if npt:
-            smp = vsmp[:, :npt].copy()
-            ground = GroundSamples(x=smp[0], z=smp[1], sinkage=smp[2], pressure=smp[3], shear=smp[4],
-                                   shear_displacement=smp[5], weight=smp[6], element=oi[:npt].copy())
-        else:
-            ground = GroundSamples.empty()
-        ctx = _StepContext(q=q, qdot=qdot, dt=dt, A=cxv[0:2], B=cxv[2:4], L=L, sigma_A=float(cxv[9]),
-                           vA=cxv[4:6], vB=cxv[6:8])
-        weight = np.array([0.0, -self.track.mass_per_length * self.gravity * L])
-        state = _TrialState(ctx=ctx, serial=cm.serial, weight_force=weight, du_dq=du_dq, du_dqdot=du_dqdot,
-                            fast=True)
-        self._remember_trial(q, qdot, Y, du_dq, du_dqdot)
-        return SegmentSolution(forces=vF.copy(), jacobian=J, damping=Dm, nodes=Y, s=vs.copy(), length=L,
-                               tension=vT.copy(), ground_force=vG.copy(), ground=ground, converged=True,
-                               iterations=it, residual=res, wheel_contact_forces=vC.copy(), _state=state)
+        a = views["context"][0]
+        state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[a:a + 10], self._weight_per_length)
+        sol = _FastSolution(out, views, npt, jacobian, it, res, state)
+        sol._tmin = tmin
+        if du_dq is not None:
+            self._remember_trial(q, qdot, sol.nodes, du_dq, du_dqdot)
+        return sol
 
     def _fast_work_arrays(self, m: int, cap: int) -> tuple:
-        """Work arrays of `_fast.solve_kernel` for m nodes and ``cap`` ground points, its
-        outputs and their views (F, J, Dm, Y, T, C, ground force, s, context, samples)."""
+        """Work arrays of `_fast.solve_kernel` for m nodes and ``cap`` ground points, the size
+        of its output array and the fields' places in it (`_fast.out_layout`)."""
         N = self.n_wheels
         nfl, nin = _fast.work_size(m, N, cap)
         lay = [int(v) for v in _fast.out_layout(m, N, cap)]
-        wf, wi = np.zeros(nfl), np.zeros(nin, dtype=np.int64)
-        of, oi = np.zeros(lay[10]), np.zeros(cap, dtype=np.int64)
-        shapes = ((N, 3), (3 * N, 3 * N), (3 * N, 3 * N), (m, 2), (m - 1,), (N, 2), (2,), (m,), (10,), (7, cap))
-        views = tuple(of[lay[i]:lay[i + 1]].reshape(sh) for i, sh in enumerate(shapes))
-        return wf, wi, of, oi, views
+        nf = 2 * max(m - 2, 0)
+        names = ("forces", "jacobian", "damping", "nodes", "tension", "wheel_contact_forces", "ground_force", "s",
+                 "context", "samples", "du_dq", "du_dqdot")
+        shapes = ((N, 3), (3 * N, 3 * N), (3 * N, 3 * N), (m, 2), (m - 1,), (N, 2), (2,), (m,), (10,), (8, cap),
+                  (nf, 3 * N), (nf, 3 * N))
+        views = {nm: (lay[i], lay[i + 1], sh) for i, (nm, sh) in enumerate(zip(names, shapes))}
+        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views
 
     def _finish(self, Y, ev, ctx: _Context, converged: bool, it: int, res: float, jacobian: bool = True,
                 base: _Base | None = None) -> SegmentSolution:
@@ -1452,7 +1539,8 @@ class TrackSegment:
         samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
         weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
         if X is not None and nf:
-            du_dq, du_dqdot = X[:, :nq], X[:, nq:]
+            # contiguous, as the fast path's: one compiled signature of `_fast.solve_kernel`
+            du_dq, du_dqdot = np.ascontiguousarray(X[:, :nq]), np.ascontiguousarray(X[:, nq:])
         elif nf and base is not None:        # forces only: keep the base's sensitivities
             du_dq, du_dqdot = base.du_dq, base.du_dqdot
         else:
