@@ -12,7 +12,8 @@ path (``fast=False``) and how often the fast path fell back to it.
 Run: ``python benchmarks/bench_segment.py [--steps 300] [--repeat 3] [--reference]`` (best of
 the repeats: the machine's speed varies between runs). Times are this thread's CPU time
 (`time.thread_time`, so time slices given to other processes of a shared machine do not
-count; ``--wall`` for `time.perf_counter`), the mean over the steps of a run. The first-call compile time is
+count; ``--wall`` for `time.perf_counter`): the mean over the steps of a run and, less
+sensitive to a busy machine, the median of the steps' times, each the best of the repeats. The first-call compile time is
 measured with ``python benchmarks/bench_segment.py --compile`` in a fresh process (cold
 disk cache: ``NUMBA_CACHE_DIR`` pointing at an empty folder; warm: the second such call).
 """
@@ -45,7 +46,8 @@ def make(pitch, elements, fast=True):
 
 def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True):
     """Returns (us per solve, us per commit, mean Newton iterations, elements, min tension,
-    fallbacks to the reference path)."""
+    fallbacks to the reference path, median us per solve, median us per commit); the first
+    two are means over the steps."""
     seg, q = make(pitch, elements, fast)
     qd = np.zeros_like(q)
     qd[:, 0] = speed
@@ -57,19 +59,20 @@ def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True):
         sol = seg.solve(q, qd, dt)
         seg.commit(sol)
     ref0 = seg.stats.reference
-    t_solve = t_commit = 0.0
+    t_solve, t_commit = np.zeros(steps), np.zeros(steps)
     clock = CLOCK
-    for _ in range(steps):
+    for k in range(steps):
         q = q + qd * dt
         t0 = clock()
         sol = seg.solve(q, qd, dt)
         t1 = clock()
         seg.commit(sol)
-        t_commit += clock() - t1
-        t_solve += t1 - t0
+        t_commit[k] = clock() - t1
+        t_solve[k] = t1 - t0
         iters.append(sol.iterations)
-    return (t_solve / steps * 1e6, t_commit / steps * 1e6, float(np.mean(iters)), sol.nodes.shape[0] - 1,
-            float(sol.tension.min()), seg.stats.reference - ref0)
+    return (t_solve.mean() * 1e6, t_commit.mean() * 1e6, float(np.mean(iters)), sol.nodes.shape[0] - 1,
+            float(sol.tension.min()), seg.stats.reference - ref0, float(np.median(t_solve)) * 1e6,
+            float(np.median(t_commit)) * 1e6)
 
 
 def span_us(calls=20000):
@@ -115,17 +118,20 @@ def main(argv=None):
              ("band 600", None, 600)]
     out = {}
     paths = (True, False) if args.reference else (True,)
-    print(f"{'mesh':<22}{'path':>10}{'elements':>9}{'us/solve':>10}{'us/commit':>10}{'Newton it':>11}"
-          f"{'min T [kN]':>12}{'fallbacks':>10}")
+    print(f"{'mesh':<22}{'path':>10}{'elements':>9}{'us/solve':>10}{'us/commit':>10}{'median':>8}{'median':>8}"
+          f"{'Newton it':>11}{'min T [kN]':>12}{'fallbacks':>10}")
     for label, pitch, n in cases:
         for fast in paths:
             runs = [run(pitch, n, args.steps, fast=fast) for _ in range(args.repeat if fast else 1)]
             us = min(r[0] for r in runs)
             uc = min(r[1] for r in runs)
-            _, _, it, nel, tmin, fb = runs[0]
+            ms = min(r[6] for r in runs)
+            mc = min(r[7] for r in runs)
+            _, _, it, nel, tmin, fb = runs[0][:6]
             if fast:
                 out[label] = us
-            print(f"{label:<22}{'fast' if fast else 'reference':>10}{nel:>9}{us:>10.1f}{uc:>10.1f}{it:>11.2f}"
+            print(f"{label:<22}{'fast' if fast else 'reference':>10}{nel:>9}{us:>10.1f}{uc:>10.1f}{ms:>8.1f}{mc:>8.1f}"
+                  f"{it:>11.2f}"
                   f"{tmin / 1e3:>12.1f}{fb if fast else '-':>10}")
     print(f"free span (TrackSpan.solve): {min(span_us() for _ in range(args.repeat)):.2f} us")
     print(f"cost ratio band 150 / pitch 24: {out['band 150'] / out['pitch 24 (adaptive)']:.2f}")

@@ -36,6 +36,13 @@ import numpy as np
 from numba import njit
 
 
+# The heavy kernels may contract a * b + c into one fused multiply-add (LLVM's "contract" flag
+# only: no reassociation, no approximate functions, NaN and inf kept). Each contraction rounds
+# once instead of twice; the results move by rounding only (about 1e-13 of the largest nodal
+# force per evaluation, measured), far below the solver tolerance, and the fast path still
+# agrees with the reference path as tests/test_fast_path.py checks. About 10 % per evaluation.
+_CONTRACT = {"contract"}
+
 # status codes of solve_kernel
 OK = 0
 FAIL_GEOMETRY = 1      # wheels too close for an external tangent
@@ -343,7 +350,7 @@ def _theta_hessian(loc, o, h00, h01, h11):
             loc[r0 + 1, c0 + 1] += sgn * h11
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
               svals, sfirst, bk, bscr, sm):
     """Nodal forces P with their 2x2 position-derivative blocks, written into the slot ``ev``
@@ -1060,7 +1067,7 @@ def _kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, K, nb):
                     K[f + 2, 0, r, c] = -Lo2[k, r, c]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _block_lu(K, nb, bw):
     """In-place block LU without pivoting (the diagonal blocks are replaced by their inverses,
     the sub-diagonal ones by the multipliers). The pivots checked are those of the scalar LU
@@ -1124,7 +1131,7 @@ def _block_lu(K, nb, bw):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _block_solve(K, nb, bw, R, nc):
     """Solve with the factors of `_block_lu`; R (2 nb, >= nc) overwritten in its first nc columns.
     One pass over the columns per block row (forward: both multipliers; backward: both upper
@@ -1230,7 +1237,7 @@ def _axpy_fux(G, R, nact, jrow, node, c, val, m):
         G[jrow, j] += val * R[row, j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
               icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
     """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 from scipy.linalg import lapack
@@ -161,8 +161,7 @@ class _FastSolution(SegmentSolution):
     def _field(self, name: str):
         views = self._views
         if name == "length":
-            a = views["context"][0]
-            return float(self._out[a + 8])
+            return float(self._out[views["length"]])
         if name == "ground":
             npt = self._npt
             if not npt:
@@ -173,6 +172,29 @@ class _FastSolution(SegmentSolution):
                                  shear_displacement=smp[5], weight=smp[6], element=smp[7].astype(np.int64))
         a, b, shape = views[name]
         return self._out[a:b].reshape(shape)
+
+
+class _SpanState:
+    """`_TrialState` of a compiled free-span solution (`TrackSpan.solve`)."""
+
+    __slots__ = ("serial", "_out")
+    fast = True
+    ctx = None
+    du_dq = du_dqdot = None
+
+    def __init__(self, serial: int, out: np.ndarray) -> None:
+        self.serial = serial
+        self._out = out
+
+    @property
+    def weight_force(self) -> np.ndarray:
+        return self._out[85:87]
+
+
+# fields of `_fast.span_kernel`'s output array
+_SPAN_VIEWS = {"forces": (0, 6, (2, 3)), "jacobian": (6, 42, (6, 6)), "damping": (42, 78, (6, 6)),
+               "nodes": (78, 82, (2, 2)), "s": (82, 84, (2,)), "length": 83, "tension": (84, 85, (1,)),
+               "ground_force": (87, 89, (2,)), "wheel_contact_forces": (89, 93, (2, 2))}
 
 
 class _FastState:
@@ -194,8 +216,8 @@ class _FastState:
     def ctx(self) -> "_StepContext":
         if self._ctx is None:
             cx = self._cx
-            self._ctx = _StepContext(q=self._q, qdot=self._qdot, dt=self._dt, A=cx[0:2], B=cx[2:4], L=float(cx[8]),
-                                     sigma_A=float(cx[9]), vA=cx[4:6], vB=cx[6:8])
+            self._ctx = _StepContext(self._q, self._qdot, self._dt, cx[0:2], cx[2:4], float(cx[8]), float(cx[9]),
+                                     cx[4:6], cx[6:8])
         return self._ctx
 
     @property
@@ -272,9 +294,9 @@ class _Committed:
     same_topology: bool = True           # the next step's mesh has the committed nodes
 
 
-@dataclass
-class _StepContext:
-    """What `commit` needs of a solve's context (the fast path's stand-in for `_Context`)."""
+class _StepContext(NamedTuple):
+    """What `commit` needs of a solve's context (the fast path's stand-in for `_Context`; a
+    named tuple: built once per commit, cheaper than a dataclass)."""
 
     q: np.ndarray
     qdot: np.ndarray
@@ -1410,6 +1432,7 @@ class TrackSegment:
         shapes = ((N, 3), (3 * N, 3 * N), (3 * N, 3 * N), (m, 2), (m - 1,), (N, 2), (2,), (m,), (10,), (8, cap),
                   (nf, 3 * N), (nf, 3 * N))
         views = {nm: (lay[i], lay[i + 1], sh) for i, (nm, sh) in enumerate(zip(names, shapes))}
+        views["length"] = lay[8] + 8
         return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views
 
     def _finish(self, Y, ev, ctx: _Context, converged: bool, it: int, res: float, jacobian: bool = True,
@@ -1663,14 +1686,7 @@ class TrackSpan(TrackSegment):
                                           tr.compression_transition, 0.5 * tr.mass_per_length * self.gravity)
             status, o = _fast.span_kernel(q, *args)
             if status == _fast.OK:
-                sL = o[82:84]
-                return SegmentSolution(forces=o[0:6].reshape(2, 3), jacobian=o[6:42].reshape(6, 6),
-                                       damping=o[42:78].reshape(6, 6), nodes=o[78:82].reshape(2, 2), s=sL,
-                                       length=float(sL[1]), tension=o[84:85], ground_force=o[87:89],
-                                       ground=_EMPTY_GROUND, converged=True, iterations=0, residual=0.0,
-                                       wheel_contact_forces=o[89:93].reshape(2, 2),
-                                       _state=_TrialState(ctx=None, serial=self._committed.serial,
-                                                          weight_force=o[85:87]))
+                return _FastSolution(o, _SPAN_VIEWS, 0, True, 0, 0.0, _SpanState(self._committed.serial, o))
         return self._solve_reference(q)
 
     def _solve_reference(self, q: Any) -> SegmentSolution:
