@@ -245,3 +245,38 @@ def test_compiled_free_span_matches_its_reference():
         span.commit(a)
     with pytest.raises(ValueError, match="not finite"):
         span.solve(np.array([[np.nan, 0.5, 0.0], [1.0, 0.75, 0.0]]))
+
+
+def test_a_fast_solution_owns_its_arrays():
+    """A solution's arrays (made when first read) are not overwritten by later solves."""
+    fast, ref = pair()
+    q = seven_wheel_states()
+    for seg in (fast, ref):
+        seg.commit(seg.solve(q))
+    q1 = q + np.array([0.002, -0.001, -0.002 / RADIUS])
+    a = fast.solve(q1)                               # no field read yet
+    fast.solve(q1 + 0.003)
+    fast.solve(q1 - 0.002, jacobian=False)
+    compare(a, ref.solve(q1))
+    b = fast.solve(q1)
+    assert b.forces is not a.forces and not np.shares_memory(b.jacobian, a.jacobian)
+    fast.commit(a)                                   # an older trial of the same step commits
+    ref.commit(ref.solve(q1))
+    compare_committed(fast, ref)
+
+
+def test_one_compiled_signature_of_the_solve_kernel():
+    """Cold, warm, forces-only solves and a base made by the reference path all call the same
+    compiled specialisation (a second one would double the first-call compile time)."""
+    fast, _ = pair(max_iterations=1)                 # the cold solve falls back to the reference path
+    q = seven_wheel_states()
+    fast.commit(fast.solve(q))
+    fast.max_iterations = 60
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 1.0, -1.0 / RADIUS
+    for k in range(3):
+        q = q + qd * 1e-3
+        fast.solve(q, qd, 1e-3, jacobian=(k != 1))
+        fast.commit(fast.solve(q, qd, 1e-3))
+    assert fast.stats.reference == 1 and fast.stats.fast >= 6
+    assert len(_fast.solve_kernel.signatures) == 1
