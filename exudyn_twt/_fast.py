@@ -1040,12 +1040,10 @@ def _free_norm(P):
 # ---------------------------------------------------------------- docs/theory.md Sec. 4, 9 (2x2 block band, LU)
 @njit(cache=True, error_model="numpy")
 def _kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, K, nb):
-    """K = -dR/du of the free nodes as 2x2 blocks, K[f, 2 + o] = block (f, f + o), |o| <= 2."""
-    for f in range(nb):
-        for o in range(5):
-            for r in range(2):
-                for c in range(2):
-                    K[f, o, r, c] = 0.0
+    """K = -dR/du of the free nodes as 2x2 blocks, K[f, 2 + o] = block (f, f + o), |o| <= 2,
+    written row by row in one pass (zeros outside the band). Returns the largest |entry|
+    (the pivot scale of `_block_lu`)."""
+    scale = 0.0
     for f in range(nb):
         k = f + 1
         for r in range(2):
@@ -1054,30 +1052,40 @@ def _kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, K, nb):
                 if use_kneg:
                     v += kneg[k, r, c] + kneg[k - 1, r, c]
                 K[f, 2, r, c] = -v
+                if f >= 1:
+                    lo = Lo[f, r, c]
+                    if use_kneg:
+                        lo -= kneg[f, r, c]
+                    K[f, 1, r, c] = -lo
+                else:
+                    K[f, 1, r, c] = 0.0
                 if f + 1 < nb:
                     u = U[k, r, c]
-                    lo = Lo[k, r, c]
                     if use_kneg:
                         u -= kneg[k, r, c]
-                        lo -= kneg[k, r, c]
                     K[f, 3, r, c] = -u
-                    K[f + 1, 1, r, c] = -lo
-                if bend and f + 2 < nb:
-                    K[f, 4, r, c] = -U2[k, r, c]
-                    K[f + 2, 0, r, c] = -Lo2[k, r, c]
+                else:
+                    K[f, 3, r, c] = 0.0
+                K[f, 0, r, c] = -Lo2[f - 1, r, c] if (bend and f >= 2) else 0.0
+                K[f, 4, r, c] = -U2[k, r, c] if (bend and f + 2 < nb) else 0.0
+                for o in range(5):
+                    scale = max(scale, abs(K[f, o, r, c]))
+    return scale
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
-def _block_lu(K, nb, bw):
+def _block_lu(K, nb, bw, scale):
     """In-place block LU without pivoting (the diagonal blocks are replaced by their inverses,
     the sub-diagonal ones by the multipliers). The pivots checked are those of the scalar LU
-    without pivoting; False if one is small (the reference path pivots)."""
-    scale = 0.0
-    for f in range(nb):
-        for o in range(5):
-            for r in range(2):
-                for c in range(2):
-                    scale = max(scale, abs(K[f, o, r, c]))
+    without pivoting; False if one is small (the reference path pivots). ``scale``: the
+    largest |entry| of K (`_kband`'s), negative to compute it here."""
+    if scale < 0.0:
+        scale = 0.0
+        for f in range(nb):
+            for o in range(5):
+                for r in range(2):
+                    for c in range(2):
+                        scale = max(scale, abs(K[f, o, r, c]))
     if not (scale > 0.0 and scale < math.inf):
         return False
     tiny = 1e-12 * scale
@@ -1355,8 +1363,46 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             for a in range(2):
                 for c in range(6):
                     Cn[i, a, c] = 0.0
+        # the points come element by element: each element's sums are kept in registers (the
+        # arrays are views of one work buffer) and added to its two nodes when the element ends
+        ecur = -1
+        p00 = p01 = p02 = p03 = p04 = p05 = 0.0
+        p10 = p11 = p12 = p13 = p14 = p15 = 0.0
+        q00 = q01 = q02 = q03 = q04 = q05 = 0.0
+        q10 = q11 = q12 = q13 = q14 = q15 = 0.0
         for g in range(npt):
             e = gi[g]
+            if e != ecur:
+                if ecur >= 0:
+                    Cn[ecur, 0, 0] += p00
+                    Cn[ecur, 0, 1] += p01
+                    Cn[ecur, 0, 2] += p02
+                    Cn[ecur, 0, 3] += p03
+                    Cn[ecur, 0, 4] += p04
+                    Cn[ecur, 0, 5] += p05
+                    Cn[ecur, 1, 0] += p10
+                    Cn[ecur, 1, 1] += p11
+                    Cn[ecur, 1, 2] += p12
+                    Cn[ecur, 1, 3] += p13
+                    Cn[ecur, 1, 4] += p14
+                    Cn[ecur, 1, 5] += p15
+                    Cn[ecur + 1, 0, 0] += q00
+                    Cn[ecur + 1, 0, 1] += q01
+                    Cn[ecur + 1, 0, 2] += q02
+                    Cn[ecur + 1, 0, 3] += q03
+                    Cn[ecur + 1, 0, 4] += q04
+                    Cn[ecur + 1, 0, 5] += q05
+                    Cn[ecur + 1, 1, 0] += q10
+                    Cn[ecur + 1, 1, 1] += q11
+                    Cn[ecur + 1, 1, 2] += q12
+                    Cn[ecur + 1, 1, 3] += q13
+                    Cn[ecur + 1, 1, 4] += q14
+                    Cn[ecur + 1, 1, 5] += q15
+                p00 = p01 = p02 = p03 = p04 = p05 = 0.0
+                p10 = p11 = p12 = p13 = p14 = p15 = 0.0
+                q00 = q01 = q02 = q03 = q04 = q05 = 0.0
+                q10 = q11 = q12 = q13 = q14 = q15 = 0.0
+                ecur = e
             x = gf[g, G_XI]
             sl = gf[g, G_SLOPE]
             iv = 1.0 / math.sqrt(1.0 + sl * sl)
@@ -1378,17 +1424,59 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             Wg = gf[g, G_W]
             w0 = Wg * gf[g, G_FJ0]
             w1 = Wg * gf[g, G_FJ1]
-            for a in range(4):
-                nod = (1.0 - x) if a < 2 else x
-                wv = nod * (w0 if a % 2 == 0 else w1)
-                node = e + a // 2
-                r = a % 2
-                Cn[node, r, 0] += wv * c0
-                Cn[node, r, 1] += wv * c1
-                Cn[node, r, 2] += wv * c2
-                Cn[node, r, 3] += wv * c3
-                Cn[node, r, 4] += wv * c4
-                Cn[node, r, 5] += wv * c5
+            wv = (1.0 - x) * w0
+            p00 += wv * c0
+            p01 += wv * c1
+            p02 += wv * c2
+            p03 += wv * c3
+            p04 += wv * c4
+            p05 += wv * c5
+            wv = (1.0 - x) * w1
+            p10 += wv * c0
+            p11 += wv * c1
+            p12 += wv * c2
+            p13 += wv * c3
+            p14 += wv * c4
+            p15 += wv * c5
+            wv = x * w0
+            q00 += wv * c0
+            q01 += wv * c1
+            q02 += wv * c2
+            q03 += wv * c3
+            q04 += wv * c4
+            q05 += wv * c5
+            wv = x * w1
+            q10 += wv * c0
+            q11 += wv * c1
+            q12 += wv * c2
+            q13 += wv * c3
+            q14 += wv * c4
+            q15 += wv * c5
+        if ecur >= 0:
+            Cn[ecur, 0, 0] += p00
+            Cn[ecur, 0, 1] += p01
+            Cn[ecur, 0, 2] += p02
+            Cn[ecur, 0, 3] += p03
+            Cn[ecur, 0, 4] += p04
+            Cn[ecur, 0, 5] += p05
+            Cn[ecur, 1, 0] += p10
+            Cn[ecur, 1, 1] += p11
+            Cn[ecur, 1, 2] += p12
+            Cn[ecur, 1, 3] += p13
+            Cn[ecur, 1, 4] += p14
+            Cn[ecur, 1, 5] += p15
+            Cn[ecur + 1, 0, 0] += q00
+            Cn[ecur + 1, 0, 1] += q01
+            Cn[ecur + 1, 0, 2] += q02
+            Cn[ecur + 1, 0, 3] += q03
+            Cn[ecur + 1, 0, 4] += q04
+            Cn[ecur + 1, 0, 5] += q05
+            Cn[ecur + 1, 1, 0] += q10
+            Cn[ecur + 1, 1, 1] += q11
+            Cn[ecur + 1, 1, 2] += q12
+            Cn[ecur + 1, 1, 3] += q13
+            Cn[ecur + 1, 1, 4] += q14
+            Cn[ecur + 1, 1, 5] += q15
         anyd = dt != 0.0
         for node in range(m):
             for r in range(2):
@@ -1545,8 +1633,8 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                         R[2 * (e - 1) + r, jc] -= Ga[k, r, c]
                     if e + 1 <= m - 2:
                         R[2 * e + r, jc] -= Gb[k, r, c]
-    _kband(D, U, Lo, U2, Lo2, kneg, False, bend, K, nb)
-    if not _block_lu(K, nb, reach):
+    kscale = _kband(D, U, Lo, U2, Lo2, kneg, False, bend, K, nb)
+    if not _block_lu(K, nb, reach, kscale):
         return FAIL_CONDENSE
     _block_solve(K, nb, reach, R, nact)
     for row in range(nf):
@@ -1852,7 +1940,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         it += 1
         # the Newton matrix is built in KF and factorised in place; a Levenberg-Marquardt retry
         # builds it again (no copy of K per attempt)
-        _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
+        kscale = _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
         mu_unit = 0.0
         for f in range(nb):
             mu_unit = max(mu_unit, abs(KF[f, 2, 0, 0]), abs(KF[f, 2, 1, 1]))
@@ -1868,7 +1956,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
                 for f in range(nb):
                     KF[f, 2, 0, 0] += mu
                     KF[f, 2, 1, 1] += mu
-            if not _block_lu(KF, nb, bw):
+            if not _block_lu(KF, nb, bw, kscale if mu == 0.0 else -1.0):
                 return FAIL_PIVOT, it, math.inf, 0, math.nan
             for f in range(nb):
                 du2[2 * f, 0] = P[f + 1, 0]
