@@ -88,8 +88,10 @@ def span_us(calls=20000):
 
 
 def compile_time():
-    """Seconds from import to the end of the first warm pitch solve (this process)."""
+    """Seconds from the first solve to the end of the first warm pitch solve, a forces-only
+    solve and a free span (this process): (wall clock, this process's CPU time)."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     seg, q = make(0.19, 24)
     seg.commit(seg.solve(q))
     qd = np.zeros_like(q)
@@ -98,7 +100,7 @@ def compile_time():
     seg.commit(seg.solve(q + qd * 1e-3, qd, 1e-3))
     seg.solve(q + 2e-3 * qd, qd, 1e-3, jacobian=False)
     twt.TrackSpan(twt.Wheel(0.3, 1e8), twt.Wheel(0.3, 1e8), seg.track, q[:2]).solve(q[:2])
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def main(argv=None):
@@ -112,7 +114,8 @@ def main(argv=None):
     global CLOCK
     CLOCK = time.perf_counter if args.wall else time.thread_time
     if args.compile:
-        print(f"first warm solve incl. compilation / cache load: {compile_time():.2f} s")
+        wall, cpu = compile_time()
+        print(f"first warm solve incl. compilation / cache load: {wall:.2f} s ({cpu:.2f} s CPU)")
         return
     cases = [("pitch 24 (adaptive)", 0.19, 24), ("band 20", None, 20), ("band 150", None, 150),
              ("band 600", None, 600)]
