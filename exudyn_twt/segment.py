@@ -319,9 +319,9 @@ class _TrialState:
     fast: bool = False
 
 
-@dataclass
-class _Base:
-    """A converged state the predictor starts from: the committed one or the last trial."""
+class _Base(NamedTuple):
+    """A converged state the predictor starts from: the committed one or the last trial (a
+    named tuple: one is made per solve)."""
 
     q: np.ndarray
     qdot: np.ndarray
@@ -978,8 +978,7 @@ class TrackSegment:
     def _remember_trial(self, q, qdot, Y, du_dq, du_dqdot) -> None:
         if du_dq is None:
             return
-        self._trial = _Base(q=q, qdot=qdot, nodes=Y, du_dq=du_dq, du_dqdot=du_dqdot, labels=None,
-                            same_topology=True)
+        self._trial = _Base(q, qdot, Y, du_dq, du_dqdot, None, True)
         self._trial_serial = self._committed.serial
 
     def _initial_nodes(self, ctx: _Context, base: _Base | None = None) -> np.ndarray:
