@@ -145,8 +145,12 @@ class _FastSolution(SegmentSolution):
     ground = _OutputView()
     wheel_contact_forces = _OutputView()
 
-    def __init__(self, out: np.ndarray, views: dict, npt: int, jacobian: bool, iterations: int,
-                 residual: float, state: "_FastState") -> None:
+    @classmethod
+    def of_output(cls, out: np.ndarray, views: dict, npt: int, jacobian: bool, iterations: int,
+                  residual: float, state: Any) -> "_FastSolution":
+        """A solution on the output array ``out`` (the dataclass constructor is kept for
+        `dataclasses.replace`, which passes every field)."""
+        self = cls.__new__(cls)
         d = self.__dict__
         d["_out"] = out
         d["_views"] = views          # field -> (start, stop, shape) in ``out``
@@ -157,6 +161,7 @@ class _FastSolution(SegmentSolution):
         d["_state"] = state
         if not jacobian:
             d["jacobian"] = d["damping"] = None
+        return self
 
     def _field(self, name: str):
         views = self._views
@@ -1413,7 +1418,7 @@ class TrackSegment:
             du_dqdot = base.du_dqdot if base is not None else None
         a = views["context"][0]
         state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[a:a + 10], self._weight_per_length)
-        sol = _FastSolution(out, views, npt, jacobian, it, res, state)
+        sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state)
         sol._tmin = tmin
         if du_dq is not None:
             self._remember_trial(q, qdot, sol.nodes, du_dq, du_dqdot)
@@ -1685,7 +1690,8 @@ class TrackSpan(TrackSegment):
                                           tr.compression_transition, 0.5 * tr.mass_per_length * self.gravity)
             status, o = _fast.span_kernel(q, *args)
             if status == _fast.OK:
-                return _FastSolution(o, _SPAN_VIEWS, 0, True, 0, 0.0, _SpanState(self._committed.serial, o))
+                return _FastSolution.of_output(o, _SPAN_VIEWS, 0, True, 0, 0.0,
+                                               _SpanState(self._committed.serial, o))
         return self._solve_reference(q)
 
     def _solve_reference(self, q: Any) -> SegmentSolution:
