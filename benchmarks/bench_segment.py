@@ -23,12 +23,17 @@ import argparse
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-import exudyn_twt as twt
-from exudyn_twt import soils
-from exudyn_twt.terrain import Terrain
+# measure the checkout this file is in (run as a script, sys.path[0] is benchmarks/, and an
+# installed exudyn_twt elsewhere would be imported instead)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import exudyn_twt as twt  # noqa: E402
+from exudyn_twt import soils  # noqa: E402
+from exudyn_twt.terrain import Terrain  # noqa: E402
 
 RADIUS, SPACING = 0.3175, 0.76
 CLOCK = time.thread_time
