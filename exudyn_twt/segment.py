@@ -13,6 +13,7 @@ ON the wheels, in the global frame, with the torque about the wheel centre.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Sequence
 
@@ -357,6 +358,23 @@ _EMPTY_2D = np.zeros((0, 0))
 
 
 _EMPTY_GROUND = GroundSamples.empty()
+
+
+_POOL_SIZE = 4
+
+
+def _free_buffer(pool: list, size: int) -> np.ndarray:
+    """An output array of the compiled solve: one of ``pool`` that nothing references any more
+    (no solution, view or predictor base: its reference count is the pool's alone), else a
+    new one (kept in the pool while it has room). Reusing them spares the allocator and the
+    page faults of a fresh large array per solve (band 600: about 0.9 MB)."""
+    for buf in pool:
+        if sys.getrefcount(buf) == 3:        # the pool, ``buf`` and getrefcount's argument
+            return buf
+    buf = np.empty(size)
+    if len(pool) < _POOL_SIZE:
+        pool.append(buf)
+    return buf
 
 
 def _node_lengths(d: np.ndarray) -> np.ndarray:
@@ -1394,8 +1412,8 @@ class TrackSegment:
         if work is None:
             work = self._fast_work[m] = self._fast_work_arrays(m, max(64, 12 * (m - 1)))
         for _ in range(8):
-            wf, wi, cap, size, views = work
-            out = np.empty(size)               # owned by the solution (no copies of the outputs)
+            wf, wi, cap, size, views, pool = work
+            out = _free_buffer(pool, size)     # owned by the solution (no copies of the outputs)
             status, it, res, npt, tmin = _fast.solve_kernel(
                 q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
                 bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap)
@@ -1437,7 +1455,7 @@ class TrackSegment:
                   (nf, 3 * N), (nf, 3 * N))
         views = {nm: (lay[i], lay[i + 1], sh) for i, (nm, sh) in enumerate(zip(names, shapes))}
         views["length"] = lay[8] + 8
-        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views
+        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views, []
 
     def _finish(self, Y, ev, ctx: _Context, converged: bool, it: int, res: float, jacobian: bool = True,
                 base: _Base | None = None) -> SegmentSolution:

@@ -280,3 +280,23 @@ def test_one_compiled_signature_of_the_solve_kernel():
         fast.commit(fast.solve(q, qd, 1e-3))
     assert fast.stats.reference == 1 and fast.stats.fast >= 6
     assert len(_fast.solve_kernel.signatures) == 1
+
+
+def test_output_arrays_are_reused_once_nothing_references_them():
+    from exudyn_twt import segment
+    fast, ref = pair()
+    q = seven_wheel_states()
+    fast.commit(fast.solve(q))
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 1.0, -1.0 / RADIUS
+    buffers, kept = set(), []
+    for k in range(12):
+        q = q + qd * 1e-3
+        sol = fast.solve(q, qd, 1e-3)
+        buffers.add(id(sol._out))
+        if k == 3:
+            kept.append((sol, sol.forces.copy(), sol.jacobian.copy()))   # held by the caller: never reused
+        fast.commit(sol)
+    assert len(buffers) <= segment._POOL_SIZE
+    sol, forces, jac = kept[0]
+    assert np.array_equal(sol.forces, forces) and np.array_equal(sol.jacobian, jac)
