@@ -10,7 +10,10 @@ Also: the commit, a free span (`TrackSpan.solve`), the same runs on the Python r
 path (``fast=False``) and how often the fast path fell back to it.
 
 Run: ``python benchmarks/bench_segment.py [--steps 300] [--repeat 3] [--reference]`` (best of
-the repeats: the machine's speed varies between runs). The first-call compile time is
+the repeats: the machine's speed varies between runs). Times are this thread's CPU time
+(`time.thread_time`, so time slices given to other processes of a shared machine do not
+count; ``--wall`` for `time.perf_counter`): the mean over the steps of a run and, less
+sensitive to a busy machine, the median of the steps' times, each the best of the repeats. The first-call compile time is
 measured with ``python benchmarks/bench_segment.py --compile`` in a fresh process (cold
 disk cache: ``NUMBA_CACHE_DIR`` pointing at an empty folder; warm: the second such call).
 """
@@ -20,14 +23,20 @@ import argparse
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-import exudyn_twt as twt
-from exudyn_twt import soils
-from exudyn_twt.terrain import Terrain
+# measure the checkout this file is in (run as a script, sys.path[0] is benchmarks/, and an
+# installed exudyn_twt elsewhere would be imported instead)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import exudyn_twt as twt  # noqa: E402
+from exudyn_twt import soils  # noqa: E402
+from exudyn_twt.terrain import Terrain  # noqa: E402
 
 RADIUS, SPACING = 0.3175, 0.76
+CLOCK = time.thread_time
 
 
 def make(pitch, elements, fast=True):
@@ -42,7 +51,8 @@ def make(pitch, elements, fast=True):
 
 def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True):
     """Returns (us per solve, us per commit, mean Newton iterations, elements, min tension,
-    fallbacks to the reference path)."""
+    fallbacks to the reference path, median us per solve, median us per commit); the first
+    two are means over the steps."""
     seg, q = make(pitch, elements, fast)
     qd = np.zeros_like(q)
     qd[:, 0] = speed
@@ -54,19 +64,20 @@ def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True):
         sol = seg.solve(q, qd, dt)
         seg.commit(sol)
     ref0 = seg.stats.reference
-    t_solve = t_commit = 0.0
-    clock = time.perf_counter
-    for _ in range(steps):
+    t_solve, t_commit = np.zeros(steps), np.zeros(steps)
+    clock = CLOCK
+    for k in range(steps):
         q = q + qd * dt
         t0 = clock()
         sol = seg.solve(q, qd, dt)
         t1 = clock()
         seg.commit(sol)
-        t_commit += clock() - t1
-        t_solve += t1 - t0
+        t_commit[k] = clock() - t1
+        t_solve[k] = t1 - t0
         iters.append(sol.iterations)
-    return (t_solve / steps * 1e6, t_commit / steps * 1e6, float(np.mean(iters)), sol.nodes.shape[0] - 1,
-            float(sol.tension.min()), seg.stats.reference - ref0)
+    return (t_solve.mean() * 1e6, t_commit.mean() * 1e6, float(np.mean(iters)), sol.nodes.shape[0] - 1,
+            float(sol.tension.min()), seg.stats.reference - ref0, float(np.median(t_solve)) * 1e6,
+            float(np.median(t_commit)) * 1e6)
 
 
 def span_us(calls=20000):
@@ -75,15 +86,17 @@ def span_us(calls=20000):
     q = np.array([[3.1, 0.5, 0.0], [1.0, 0.75, 0.0]])
     span = twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, q, pretension=4e4)
     span.solve(q)
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for _ in range(calls):
         span.solve(q)
-    return (time.perf_counter() - t0) / calls * 1e6
+    return (CLOCK() - t0) / calls * 1e6
 
 
 def compile_time():
-    """Seconds from import to the end of the first warm pitch solve (this process)."""
+    """Seconds from the first solve to the end of the first warm pitch solve, a forces-only
+    solve and a free span (this process): (wall clock, this process's CPU time)."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     seg, q = make(0.19, 24)
     seg.commit(seg.solve(q))
     qd = np.zeros_like(q)
@@ -92,7 +105,7 @@ def compile_time():
     seg.commit(seg.solve(q + qd * 1e-3, qd, 1e-3))
     seg.solve(q + 2e-3 * qd, qd, 1e-3, jacobian=False)
     twt.TrackSpan(twt.Wheel(0.3, 1e8), twt.Wheel(0.3, 1e8), seg.track, q[:2]).solve(q[:2])
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def main(argv=None):
@@ -101,25 +114,32 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3, help="runs per mesh; the fastest is reported")
     ap.add_argument("--reference", action="store_true", help="also time the Python reference path")
     ap.add_argument("--compile", action="store_true", help="only report the first-call time of this process")
+    ap.add_argument("--wall", action="store_true", help="wall-clock time instead of this thread's CPU time")
     args = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = time.perf_counter if args.wall else time.thread_time
     if args.compile:
-        print(f"first warm solve incl. compilation / cache load: {compile_time():.2f} s")
+        wall, cpu = compile_time()
+        print(f"first warm solve incl. compilation / cache load: {wall:.2f} s ({cpu:.2f} s CPU)")
         return
     cases = [("pitch 24 (adaptive)", 0.19, 24), ("band 20", None, 20), ("band 150", None, 150),
              ("band 600", None, 600)]
     out = {}
     paths = (True, False) if args.reference else (True,)
-    print(f"{'mesh':<22}{'path':>10}{'elements':>9}{'us/solve':>10}{'us/commit':>10}{'Newton it':>11}"
-          f"{'min T [kN]':>12}{'fallbacks':>10}")
+    print(f"{'mesh':<22}{'path':>10}{'elements':>9}{'us/solve':>10}{'us/commit':>10}{'median':>8}{'median':>8}"
+          f"{'Newton it':>11}{'min T [kN]':>12}{'fallbacks':>10}")
     for label, pitch, n in cases:
         for fast in paths:
             runs = [run(pitch, n, args.steps, fast=fast) for _ in range(args.repeat if fast else 1)]
             us = min(r[0] for r in runs)
             uc = min(r[1] for r in runs)
-            _, _, it, nel, tmin, fb = runs[0]
+            ms = min(r[6] for r in runs)
+            mc = min(r[7] for r in runs)
+            _, _, it, nel, tmin, fb = runs[0][:6]
             if fast:
                 out[label] = us
-            print(f"{label:<22}{'fast' if fast else 'reference':>10}{nel:>9}{us:>10.1f}{uc:>10.1f}{it:>11.2f}"
+            print(f"{label:<22}{'fast' if fast else 'reference':>10}{nel:>9}{us:>10.1f}{uc:>10.1f}{ms:>8.1f}{mc:>8.1f}"
+                  f"{it:>11.2f}"
                   f"{tmin / 1e3:>12.1f}{fb if fast else '-':>10}")
     print(f"free span (TrackSpan.solve): {min(span_us() for _ in range(args.repeat)):.2f} us")
     print(f"cost ratio band 150 / pitch 24: {out['band 150'] / out['pitch 24 (adaptive)']:.2f}")

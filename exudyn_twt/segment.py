@@ -13,8 +13,9 @@ ON the wheels, in the global frame, with the torque about the wheel centre.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 from scipy.linalg import lapack
@@ -110,6 +111,126 @@ class SegmentSolution:
         return self._state.weight_force
 
 
+class _OutputView:
+    """Non-data descriptor of `_FastSolution`: the field is made from the solution's output
+    buffer on first access and then stored on the instance (later reads are plain)."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, sol, owner=None):
+        if sol is None:
+            return self
+        value = sol._field(self.name)
+        sol.__dict__[self.name] = value
+        return value
+
+
+class _FastSolution(SegmentSolution):
+    """`SegmentSolution` of the compiled path (`TrackSegment._solve_fast`).
+
+    It owns the output array the kernel wrote (`_fast.out_layout`, a fresh one per solve);
+    its arrays are views of it, made when first read: inside an implicit integrator most
+    solutions are read for forces and Jacobian only. Same fields and values as the
+    dataclass; ``jacobian`` and ``damping`` are None for a forces-only solve.
+    """
+
+    forces = _OutputView()
+    jacobian = _OutputView()
+    damping = _OutputView()
+    nodes = _OutputView()
+    s = _OutputView()
+    length = _OutputView()
+    tension = _OutputView()
+    ground_force = _OutputView()
+    ground = _OutputView()
+    wheel_contact_forces = _OutputView()
+
+    @classmethod
+    def of_output(cls, out: np.ndarray, views: dict, npt: int, jacobian: bool, iterations: int,
+                  residual: float, state: Any) -> "_FastSolution":
+        """A solution on the output array ``out`` (the dataclass constructor is kept for
+        `dataclasses.replace`, which passes every field)."""
+        self = cls.__new__(cls)
+        d = self.__dict__
+        d["_out"] = out
+        d["_views"] = views          # field -> (start, stop, shape) in ``out``
+        d["_npt"] = npt
+        d["converged"] = True
+        d["iterations"] = iterations
+        d["residual"] = residual
+        d["_state"] = state
+        if not jacobian:
+            d["jacobian"] = d["damping"] = None
+        return self
+
+    def _field(self, name: str):
+        views = self._views
+        if name == "length":
+            return float(self._out[views["length"]])
+        if name == "ground":
+            npt = self._npt
+            if not npt:
+                return GroundSamples.empty()
+            a, _, (_, cap) = views["samples"]
+            smp = self._out[a:a + 8 * cap].reshape(8, cap)[:, :npt]
+            return GroundSamples(x=smp[0], z=smp[1], sinkage=smp[2], pressure=smp[3], shear=smp[4],
+                                 shear_displacement=smp[5], weight=smp[6], element=smp[7].astype(np.int64))
+        a, b, shape = views[name]
+        return self._out[a:b].reshape(shape)
+
+
+class _SpanState:
+    """`_TrialState` of a compiled free-span solution (`TrackSpan.solve`)."""
+
+    __slots__ = ("serial", "_out")
+    fast = True
+    ctx = None
+    du_dq = du_dqdot = None
+
+    def __init__(self, serial: int, out: np.ndarray) -> None:
+        self.serial = serial
+        self._out = out
+
+    @property
+    def weight_force(self) -> np.ndarray:
+        return self._out[85:87]
+
+
+# fields of `_fast.span_kernel`'s output array
+_SPAN_VIEWS = {"forces": (0, 6, (2, 3)), "jacobian": (6, 42, (6, 6)), "damping": (42, 78, (6, 6)),
+               "nodes": (78, 82, (2, 2)), "s": (82, 84, (2,)), "length": 83, "tension": (84, 85, (1,)),
+               "ground_force": (87, 89, (2,)), "wheel_contact_forces": (89, 93, (2, 2))}
+
+
+class _FastState:
+    """`_TrialState` of a fast-path solution; the step context (`_StepContext`, read by
+    `commit`) and the weight force are made on first use."""
+
+    __slots__ = ("serial", "du_dq", "du_dqdot", "_q", "_qdot", "_dt", "_cx", "_wpl", "_ctx")
+    fast = True
+
+    def __init__(self, serial: int, du_dq, du_dqdot, q: np.ndarray, qdot: np.ndarray, dt: float,
+                 cx: np.ndarray, weight_per_length: float) -> None:
+        self.serial = serial
+        self.du_dq = du_dq
+        self.du_dqdot = du_dqdot
+        self._q, self._qdot, self._dt, self._cx, self._wpl = q, qdot, dt, cx, weight_per_length
+        self._ctx = None
+
+    @property
+    def ctx(self) -> "_StepContext":
+        if self._ctx is None:
+            cx = self._cx
+            self._ctx = _StepContext(self._q, self._qdot, self._dt, cx[0:2], cx[2:4], float(cx[8]), float(cx[9]),
+                                     cx[4:6], cx[6:8])
+        return self._ctx
+
+    @property
+    def weight_force(self) -> np.ndarray:
+        return np.array([0.0, -self._wpl * float(self._cx[8])])
+
+
 @dataclass
 class _Context:
     """Everything a solve needs that depends on (q, qdot, dt) but not on the node positions."""
@@ -179,9 +300,9 @@ class _Committed:
     same_topology: bool = True           # the next step's mesh has the committed nodes
 
 
-@dataclass
-class _StepContext:
-    """What `commit` needs of a solve's context (the fast path's stand-in for `_Context`)."""
+class _StepContext(NamedTuple):
+    """What `commit` needs of a solve's context (the fast path's stand-in for `_Context`; a
+    named tuple: built once per commit, cheaper than a dataclass)."""
 
     q: np.ndarray
     qdot: np.ndarray
@@ -204,9 +325,9 @@ class _TrialState:
     fast: bool = False
 
 
-@dataclass
-class _Base:
-    """A converged state the predictor starts from: the committed one or the last trial."""
+class _Base(NamedTuple):
+    """A converged state the predictor starts from: the committed one or the last trial (a
+    named tuple: one is made per solve)."""
 
     q: np.ndarray
     qdot: np.ndarray
@@ -237,6 +358,23 @@ _EMPTY_2D = np.zeros((0, 0))
 
 
 _EMPTY_GROUND = GroundSamples.empty()
+
+
+_POOL_SIZE = 4
+
+
+def _free_buffer(pool: list, size: int) -> np.ndarray:
+    """An output array of the compiled solve: one of ``pool`` that nothing references any more
+    (no solution, view or predictor base: its reference count is the pool's alone), else a
+    new one (kept in the pool while it has room). Reusing them spares the allocator and the
+    page faults of a fresh large array per solve (band 600: about 0.9 MB)."""
+    for buf in pool:
+        if sys.getrefcount(buf) == 3:        # the pool, ``buf`` and getrefcount's argument
+            return buf
+    buf = np.empty(size)
+    if len(pool) < _POOL_SIZE:
+        pool.append(buf)
+    return buf
 
 
 def _node_lengths(d: np.ndarray) -> np.ndarray:
@@ -529,7 +667,8 @@ class TrackSegment:
             gauss[i, :g.size] = g
         self._fast_const = (cst, icst, np.ascontiguousarray(np.stack([self.radii, self.k_wheel])),
                             np.concatenate(terr), gauss)
-        self._fast_work: dict = {}     # node count -> work arrays, outputs and their views
+        self._fast_work: dict = {}     # node count -> work arrays, output size and the fields' places
+        self._weight_per_length = self.track.mass_per_length * self.gravity
 
     # ------------------------------------------------------------------ inputs
     def _check_q(self, q: Any, name: str) -> np.ndarray:
@@ -977,8 +1116,7 @@ class TrackSegment:
     def _remember_trial(self, q, qdot, Y, du_dq, du_dqdot) -> None:
         if du_dq is None:
             return
-        self._trial = _Base(q=q, qdot=qdot, nodes=Y, du_dq=du_dq, du_dqdot=du_dqdot, labels=None,
-                            same_topology=True)
+        self._trial = _Base(q, qdot, Y, du_dq, du_dqdot, None, True)
         self._trial_serial = self._committed.serial
 
     def _initial_nodes(self, ctx: _Context, base: _Base | None = None) -> np.ndarray:
@@ -1267,6 +1405,8 @@ class TrackSegment:
             sol = self._solve_fast(q, qdot, dt, jacobian, base)
             if sol is not None:
                 self.stats.fast += 1
+                if not self._bend or sol._tmin > -1e-4 * self.track.EA:     # `_stable`'s cheap test
+                    return sol
                 return self._stable(sol, q, qdot, dt, jacobian, base)
         self.stats.reference += 1
         cm = self._committed
@@ -1386,59 +1526,51 @@ class TrackSegment:
         work = self._fast_work.get(m)
         if work is None:
             work = self._fast_work[m] = self._fast_work_arrays(m, max(64, 12 * (m - 1)))
-        X = np.empty((nf, 2 * nq)) if jacobian else _EMPTY_2D
         for _ in range(8):
-            wf, wi, of, oi, views = work
-            status, it, res, npt = _fast.solve_kernel(
+            wf, wi, cap, size, views, pool = work
+            out = _free_buffer(pool, size)     # owned by the solution (no copies of the outputs)
+            status, it, res, npt, tmin = _fast.solve_kernel(
                 q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
-                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, of, oi, X)
+                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap)
             if status != _fast.FAIL_WORK:
                 break
-            work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * oi.size, npt))
+            work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
         if status != _fast.OK:
             fb = self.stats.fallbacks
             fb[status] = fb.get(status, 0) + 1
             return None
-        vF, vJ, vDm, vY, vT, vC, vG, vs, vcx, vsmp = views
-        # the solution keeps copies: the outputs are overwritten by the next solve
-        cxv = vcx.copy()
-        L = float(cxv[8])
-        Y = vY.copy()
-        if jacobian:
-            J, Dm = vJ.copy(), vDm.copy()
-            du_dq = X[:, :nq] if nf else None
-            du_dqdot = X[:, nq:] if nf else None
+        if jacobian and nf:
+            a, b, shape = views["du_dq"]
+            du_dq = out[a:b].reshape(shape)
+            a, b, shape = views["du_dqdot"]
+            du_dqdot = out[a:b].reshape(shape)
+        elif jacobian:
+            du_dq = du_dqdot = None
         else:
-            J = Dm = None
             du_dq = base.du_dq if base is not None else None
             du_dqdot = base.du_dqdot if base is not None else None
-        if npt:
-            smp = vsmp[:, :npt].copy()
-            ground = GroundSamples(x=smp[0], z=smp[1], sinkage=smp[2], pressure=smp[3], shear=smp[4],
-                                   shear_displacement=smp[5], weight=smp[6], element=oi[:npt].copy())
-        else:
-            ground = GroundSamples.empty()
-        ctx = _StepContext(q=q, qdot=qdot, dt=dt, A=cxv[0:2], B=cxv[2:4], L=L, sigma_A=float(cxv[9]),
-                           vA=cxv[4:6], vB=cxv[6:8])
-        weight = np.array([0.0, -self.track.mass_per_length * self.gravity * L])
-        state = _TrialState(ctx=ctx, serial=cm.serial, weight_force=weight, du_dq=du_dq, du_dqdot=du_dqdot,
-                            fast=True)
-        self._remember_trial(q, qdot, Y, du_dq, du_dqdot)
-        return SegmentSolution(forces=vF.copy(), jacobian=J, damping=Dm, nodes=Y, s=vs.copy(), length=L,
-                               tension=vT.copy(), ground_force=vG.copy(), ground=ground, converged=True,
-                               iterations=it, residual=res, wheel_contact_forces=vC.copy(), _state=state)
+        a = views["context"][0]
+        state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[a:a + 10], self._weight_per_length)
+        sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state)
+        sol._tmin = tmin
+        if du_dq is not None:
+            self._remember_trial(q, qdot, sol.nodes, du_dq, du_dqdot)
+        return sol
 
     def _fast_work_arrays(self, m: int, cap: int) -> tuple:
-        """Work arrays of `_fast.solve_kernel` for m nodes and ``cap`` ground points, its
-        outputs and their views (F, J, Dm, Y, T, C, ground force, s, context, samples)."""
+        """Work arrays of `_fast.solve_kernel` for m nodes and ``cap`` ground points, the size
+        of its output array and the fields' places in it (`_fast.out_layout`)."""
         N = self.n_wheels
         nfl, nin = _fast.work_size(m, N, cap)
         lay = [int(v) for v in _fast.out_layout(m, N, cap)]
-        wf, wi = np.zeros(nfl), np.zeros(nin, dtype=np.int64)
-        of, oi = np.zeros(lay[10]), np.zeros(cap, dtype=np.int64)
-        shapes = ((N, 3), (3 * N, 3 * N), (3 * N, 3 * N), (m, 2), (m - 1,), (N, 2), (2,), (m,), (10,), (7, cap))
-        views = tuple(of[lay[i]:lay[i + 1]].reshape(sh) for i, sh in enumerate(shapes))
-        return wf, wi, of, oi, views
+        nf = 2 * max(m - 2, 0)
+        names = ("forces", "jacobian", "damping", "nodes", "tension", "wheel_contact_forces", "ground_force", "s",
+                 "context", "samples", "du_dq", "du_dqdot")
+        shapes = ((N, 3), (3 * N, 3 * N), (3 * N, 3 * N), (m, 2), (m - 1,), (N, 2), (2,), (m,), (10,), (8, cap),
+                  (nf, 3 * N), (nf, 3 * N))
+        views = {nm: (lay[i], lay[i + 1], sh) for i, (nm, sh) in enumerate(zip(names, shapes))}
+        views["length"] = lay[8] + 8
+        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views, []
 
     def _finish(self, Y, ev, ctx: _Context, converged: bool, it: int, res: float, jacobian: bool = True,
                 base: _Base | None = None) -> SegmentSolution:
@@ -1569,7 +1701,8 @@ class TrackSegment:
         samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
         weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
         if X is not None and nf:
-            du_dq, du_dqdot = X[:, :nq], X[:, nq:]
+            # contiguous, as the fast path's: one compiled signature of `_fast.solve_kernel`
+            du_dq, du_dqdot = np.ascontiguousarray(X[:, :nq]), np.ascontiguousarray(X[:, nq:])
         elif nf and base is not None:        # forces only: keep the base's sensitivities
             du_dq, du_dqdot = base.du_dq, base.du_dqdot
         else:
@@ -1734,14 +1867,8 @@ class TrackSpan(TrackSegment):
                                           tr.compression_transition, 0.5 * tr.mass_per_length * self.gravity)
             status, o = _fast.span_kernel(q, *args)
             if status == _fast.OK:
-                sL = o[82:84]
-                return SegmentSolution(forces=o[0:6].reshape(2, 3), jacobian=o[6:42].reshape(6, 6),
-                                       damping=o[42:78].reshape(6, 6), nodes=o[78:82].reshape(2, 2), s=sL,
-                                       length=float(sL[1]), tension=o[84:85], ground_force=o[87:89],
-                                       ground=_EMPTY_GROUND, converged=True, iterations=0, residual=0.0,
-                                       wheel_contact_forces=o[89:93].reshape(2, 2),
-                                       _state=_TrialState(ctx=None, serial=self._committed.serial,
-                                                          weight_force=o[85:87]))
+                return _FastSolution.of_output(o, _SPAN_VIEWS, 0, True, 0, 0.0,
+                                               _SpanState(self._committed.serial, o))
         return self._solve_reference(q)
 
     def _solve_reference(self, q: Any) -> SegmentSolution:
