@@ -180,7 +180,10 @@ def test_jacobian_with_memory_matches_finite_differences():
 
 # ------------------------------------------------------------------ memory off
 # Forces after 10 committed steps of the reference path, recorded with the code before soil
-# memory existed (commit c3070a3); reproduced bitwise on this machine.
+# memory existed (commit c3070a3), where they were reproduced bitwise. Since then the
+# compiled kernels contract multiply-adds (FMA; docs/theory.md Sec. 9b), which moves the
+# last bits: held to 1e-12 relative to the largest force here, and the three ways of
+# saying "no memory" bitwise equal to each other.
 _GOLDEN_FORCES = [314015.76031274867, 101850.5375835816, 102468.35750265943, -9551.677429649175,
                   205430.74735397365, 0.0, -35112.12450726962, 326255.30030797806, 0.0, -7217.366113482429,
                   511699.5815477788, 0.0, 2417.7950927790043, 225578.30216404112, 0.0, -10911.734981328413,
@@ -198,8 +201,18 @@ def test_memory_off_gives_the_old_results(option):
         q = q + qd * 2e-3
         sol = seg.solve(q, qd, 2e-3)
         seg.commit(sol)
-    assert sol.forces.ravel().tolist() == _GOLDEN_FORCES
-    assert [float(np.abs(sol.jacobian).sum()), float(sol.ground.shear_displacement.sum())] == _GOLDEN_SUMS
+    scale = max(abs(f) for f in _GOLDEN_FORCES)
+    np.testing.assert_allclose(sol.forces.ravel(), _GOLDEN_FORCES, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(float(np.abs(sol.jacobian).sum()), _GOLDEN_SUMS[0], rtol=1e-12)
+    np.testing.assert_allclose(float(sol.ground.shear_displacement.sum()), _GOLDEN_SUMS[1], rtol=1e-9)
+    if option:                                   # bitwise the same as giving no option
+        seg0 = make_segment(fast=False)
+        q0 = seven_wheel_states()
+        for _ in range(10):
+            q0 = q0 + qd * 2e-3
+            sol0 = seg0.solve(q0, qd, 2e-3)
+            seg0.commit(sol0)
+        assert np.array_equal(sol.forces, sol0.forces) and np.array_equal(sol.jacobian, sol0.jacobian)
 
 
 def test_an_empty_memory_is_virgin_soil_bitwise():
