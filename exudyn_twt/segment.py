@@ -1727,8 +1727,26 @@ class TrackSegment:
         margin = 4                       # cells beyond the ends: room for the track laid in the next step
         k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
         k = np.arange(k[0] - margin, k[-1] + margin + 1)
+        s, X, contact, jc = self._advanced_shear(ctx, sol, shear, k)
+        self._memory.record(sol.nodes, self.terrain, X[contact], jc[contact])
+        # the leading wheel: the last one moving towards +X, else the first (SoilMemory, Notes)
+        advance = 0.5 * (ctx.A[0] + ctx.B[0]) - 0.5 * (self._committed.A[0] + self._committed.B[0])
+        sign = self._lead[1] if advance == 0.0 else math.copysign(1.0, advance)
+        self._lead = (float(ctx.B[0] if sign > 0 else ctx.A[0]), sign)
+        self._memory.activate(*self._lead, self.radii[-1 if sign > 0 else 0])
+        # where the material is (or will be laid / was lifted): unrolled beyond A and B
+        X_off = np.where(s < 0.0, ctx.A[0] + s, np.where(s > ctx.L, ctx.B[0] + (s - ctx.L), X))
+        jnew = np.where(contact, jc, self._memory.shear_at(X_off))
+        return ShearField(shear.spacing, int(k[0]), jnew)
+
+    def _advanced_shear(self, ctx, sol: SegmentSolution, shear, k: np.ndarray):
+        """Material labels ``k`` of the shear grid advanced over the step: their position X,
+        whether they are in ground contact, and their committed j plus the slip of the
+        rim along the terrain over dt (theory.md Sec. 7). Returns (s, X, contact, j)."""
         sig = k * shear.spacing
         s = sig - ctx.sigma_A
+        # material behind A has left for the first wheel; its grid values still shape j in
+        # the cell that straddles A, so it keeps growing as if at A. Ahead of B: fresh track.
         inside = s <= ctx.L
         X = np.interp(s, sol.s, sol.nodes[:, 0])
         Z = np.interp(s, sol.s, sol.nodes[:, 1])
@@ -1742,16 +1760,7 @@ class TrackSegment:
             vs = (1.0 - ratio)[:, None] * ctx.vA[None, :] + ratio[:, None] * ctx.vB[None, :]
             vt = (vs[:, 0] + sl * vs[:, 1]) * inv
             jc = jc + vt * ctx.dt
-        self._memory.record(sol.nodes, self.terrain, X[contact], jc[contact])
-        # the leading wheel: the last one moving towards +X, else the first (SoilMemory, Notes)
-        advance = 0.5 * (ctx.A[0] + ctx.B[0]) - 0.5 * (self._committed.A[0] + self._committed.B[0])
-        sign = self._lead[1] if advance == 0.0 else math.copysign(1.0, advance)
-        self._lead = (float(ctx.B[0] if sign > 0 else ctx.A[0]), sign)
-        self._memory.activate(*self._lead, self.radii[-1 if sign > 0 else 0])
-        # where the material is (or will be laid / was lifted): unrolled beyond A and B
-        X_off = np.where(s < 0.0, ctx.A[0] + s, np.where(s > ctx.L, ctx.B[0] + (s - ctx.L), X))
-        jnew = np.where(contact, jc, self._memory.shear_at(X_off))
-        return ShearField(shear.spacing, int(k[0]), jnew)
+        return s, X, contact, jc
 
     def commit(self, sol: SegmentSolution) -> None:
         """Accept ``sol`` as the end of a time step.
@@ -1777,23 +1786,7 @@ class TrackSegment:
             shear = ShearField(shear.spacing, first, jnew)
         elif self.has_ground:
             k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
-            sig = k * shear.spacing
-            s = sig - ctx.sigma_A
-            # material behind A has left for the first wheel; its grid values still shape j in
-            # the cell that straddles A, so it keeps growing as if at A. Ahead of B: fresh track.
-            inside = s <= ctx.L
-            X = np.interp(s, sol.s, sol.nodes[:, 0])
-            Z = np.interp(s, sol.s, sol.nodes[:, 1])
-            contact = inside & (np.asarray(self.terrain.height(X)) - Z > 0.0)
-            jc = shear.committed_at(k)
-            if ctx.dt:
-                piece = np.searchsorted(self._tx[1:-1], X, side="right")
-                sl = self._tslope[piece]
-                inv = 1.0 / np.sqrt(1.0 + sl * sl)
-                ratio = np.clip(s / ctx.L, 0.0, 1.0)
-                vs = (1.0 - ratio)[:, None] * ctx.vA[None, :] + ratio[:, None] * ctx.vB[None, :]
-                vt = (vs[:, 0] + sl * vs[:, 1]) * inv
-                jc = jc + vt * ctx.dt
+            _, _, contact, jc = self._advanced_shear(ctx, sol, shear, k)
             jnew = np.where(contact, jc, 0.0)
             shear = ShearField(shear.spacing, int(k[0]), jnew)
         labels = ctx.sigma_A + sol.s
