@@ -154,7 +154,8 @@ def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequ
         study = Study(vs, duration=duration, settle_time=settle_time, step=step, substeps=substeps)
         study.check_out(out, overwrite)
     except ValueError as exc:
-        raise InputError(str(exc).replace("overwrite=True (--overwrite)", "--overwrite")) from None
+        msg = str(exc).replace("overwrite=True (--overwrite)", "--overwrite")
+        raise InputError("--" + msg if msg.startswith("out ") else msg) from None
     if use_mpi:
         from .study import mpi_available
         ok, why = mpi_available()
