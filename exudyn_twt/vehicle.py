@@ -98,7 +98,20 @@ TEMPLATES = {
     "track": ("TrackWheelTerrain",),
     "drive": ("TorqueProfile", "SpeedController"),
 }
-"""Known ``template`` values per subsystem."""
+"""Known ``template`` values per subsystem (the builders of :mod:`exudyn_twt.subsystems`
+add theirs through :func:`register_template`)."""
+
+
+def register_template(kind: str, name: str) -> None:
+    """Accept ``name`` as a ``template`` of subsystem ``kind`` in vehicle files.
+
+    Called by :func:`exudyn_twt.subsystems.register_builder`; a template without a
+    registered builder loads but is refused when the model is built.
+    """
+    if kind not in TEMPLATES:
+        raise ValueError(f"unknown subsystem kind {kind!r}; kinds: {', '.join(TEMPLATES)}")
+    if name not in TEMPLATES[kind]:
+        TEMPLATES[kind] = TEMPLATES[kind] + (name,)
 
 
 # ---------------------------------------------------------------------------

@@ -39,6 +39,15 @@ Initial static equilibrium ("settling phase")
    dashpot is switched off (its damping set to 0). The run's clock starts there:
    reported time ``t = t_exudyn - settle_time``; nothing before is recorded.
 
+Code structure
+--------------
+Each subsystem is added by the builder registered for its ``template`` in the vehicle
+file (:mod:`exudyn_twt.subsystems`: ``RigidHull``, ``TrailingArmTorsionBar`` with
+``RoadWheel``, ``TranslationalIdler`` with ``TranslationalTensioner``, ``Sprocket``,
+``SupportRoller``, ``TorqueProfile``/``SpeedController``, ``TrackWheelTerrain``);
+:func:`build_vehicle_model` resolves all builders first (an unknown template is a
+``ValueError`` before any work), places the vehicle, then composes them in a fixed order.
+
 One-way mode
 ------------
 :func:`one_way` feeds prescribed wheel motion (a time table of X, Z, phi per wheel)
@@ -53,18 +62,15 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 import exudyn as exu
-import exudyn.graphics as exu_graphics
 from exudyn.itemInterface import (
-    CoordinateSpringDamper, CoordinateSpringDamperExt, LoadForceVector, LoadMassProportional, LoadTorqueVector, MarkerBodyMass, MarkerBodyPosition,
-    MarkerBodyRigid, MarkerNodeCoordinate, NodeGenericData, NodeRigidBody2D, ObjectConnectorCartesianSpringDamper,
-    ObjectConnectorSpringDamper, ObjectGround, ObjectJointPrismatic2D, RevoluteJoint2D, RigidBody2D,
-    VObjectConnectorCartesianSpringDamper, VRigidBody2D,
+    CoordinateSpringDamper, LoadForceVector, LoadMassProportional, MarkerBodyMass, MarkerBodyPosition,
+    MarkerNodeCoordinate, ObjectConnectorCartesianSpringDamper, ObjectGround, VObjectConnectorCartesianSpringDamper,
 )
 
 from . import soils as _soils
-from .exudyn import add_track_loop
-from .segment import TrackSegment, TrackSpan
+from .segment import TrackSegment
 from .statics import settle_wheels
+from .subsystems import BuildContext, add_station_spring, builder_for
 from .track import Track, Wheel
 from .vehicle import GRAVITY, SpeedController, Vehicle, load_vehicle
 
@@ -250,76 +256,115 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
         soil = _soils.get(soil)
 
     v = vehicle
+    # every subsystem's builder first: an unknown template is refused before any work
+    hull_builder = builder_for("hull", v.hull)
+    suspension_builder = builder_for("suspension", v.suspension)
+    roadwheel_builder = builder_for("roadwheel", v.roadwheel)
+    idler_builder = builder_for("idler", v.idler)
+    tensioner_builder = builder_for("tensioner", v.idler.tensioner)
+    sprocket_builder = builder_for("sprocket", v.sprocket)
+    roller_builders = [builder_for("support_roller", r) for r in v.support_rollers]
+    drive_builder = builder_for("drive", v.drive)
+    track_builder = builder_for("track", v.track)
+
     g = GRAVITY
     track, elements, adaptive = make_track(v, track_variant, elements=track_elements, adaptive=track_adaptive)
     T0 = float(v.static_track_tension())
     stations = v.stations_rear_to_front          # segment order
     rw = v.roadwheel
     wheel = Wheel(rw.radius, rw.contact_stiffness)
-
-    # ---------------------------------------------------------------- masses
-    idler_carriage_mass = 0.25 * v.idler.mass
-    idler_wheel_mass = v.idler.mass - idler_carriage_mass
     body_mass = (v.hull.mass + sum(a.arm_mass for a in stations) + len(stations) * rw.mass
                  + v.idler.mass + v.sprocket.mass + sum(r.mass for r in v.support_rollers))
-
-    # ---------------------------------------------------------------- vertical placement
-    # design frame: hull CoM at the origin; shift by (x_start, dz) so the wheels sit in the soil
-    centres = np.array([a.wheel_centre for a in stations])
     pieces, _ = v.track_loop()
-    span_len = 0.0
-    for p in pieces:
-        if not (p.frm.startswith("roadwheel") and p.to.startswith("roadwheel")):
-            span_len += p.length
-    # the track wrapped round sprocket, idler, rollers and end wheels (not in a piece) weighs
-    # on the hull (below), so the ground carries the whole loop
-    wrapped_mass = max(v.track.mass - track.mass_per_length * sum(p.length for p in pieces), 0.0)
-    transmitted = (body_mass + track.mass_per_length * span_len + wrapped_mass) * g
-    z_guess = float(terrain.height(np.array([x_start]))[0]) + rw.radius - 0.005
-    q_try = np.column_stack([centres[:, 0] + x_start, np.full(len(stations), z_guess), np.zeros(len(stations))])
-    probe = TrackSegment([wheel] * len(stations), track, q_try, soil=soil, terrain=terrain, elements=elements,
-                         adaptive=adaptive, pretension=T0, name="settle probe")
-    q_set, _ = settle_wheels(probe, q_try, np.full(len(stations), transmitted / len(stations)))
-    dz = float(np.mean(q_set[:, 1]) - np.mean(centres[:, 1]))
-    shift = np.array([x_start, dz])
-
-    def P(p):
-        return np.asarray(p, float) + shift
+    dz, span_len, wrapped_mass, transmitted = _vertical_placement(v, track, elements, adaptive, T0, wheel, pieces,
+                                                                  body_mass, terrain, soil, x_start)
+    m_track, I_loop = _track_inertia(v, pieces, track_inertia)
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     if post_step is not None:
         mbs.SetPostStepUserFunction(post_step)
     ground = mbs.AddObject(ObjectGround())
+    ctx = BuildContext(mbs=mbs, ground=ground, shift=np.array([x_start, dz]), graphics=graphics, gravity=g,
+                       track_inertia_mass=m_track, track_pitch_inertia=I_loop)
 
-    bodies = []
+    hull_builder.build(ctx)
+    suspension_builder.build(ctx, roadwheel_builder, stations)
+    idler_builder.build(ctx, tensioner_builder)
+    sprocket_builder.build(ctx)
+    ctx.nodes["rollers"] = []
+    for rb in roller_builders:
+        rb.build(ctx)
+    _add_gravity(ctx, (m_track - wrapped_mass) * g)
+    settle_obj, settle_rot = _add_settling_dashpot(ctx, v, stations, body_mass, settle_damping)
+    drive_builder.build(ctx, settle_time)
+    h_loop, h_seg, spans = track_builder.build(
+        ctx, track=track, elements=elements, adaptive=adaptive, pretension=T0, soil=soil, terrain=terrain,
+        wheel=wheel, contact_stiffness=rw.contact_stiffness, idler_radius=v.idler.radius,
+        sprocket_radius=v.sprocket.radius, roller_radii=[r.radius for r in v.support_rollers],
+        min_pitch_fraction=min_pitch_fraction, soil_memory=soil_memory, record_interval=record_interval)
 
-    def rigid(pos, mass, inertia, gfx=None):
-        n = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[float(pos[0]), float(pos[1]), 0.0]))
-        vis = VRigidBody2D(graphicsData=gfx or [])
-        b = mbs.AddObject(RigidBody2D(nodeNumber=n, mass=float(mass), inertia=float(inertia), visualization=vis))
-        bodies.append(b)
-        return n, b
+    mbs.Assemble()
+    nodes = ctx.nodes
+    model = VehicleModel(SC=SC, mbs=mbs, vehicle=v,
+                         nodes={"hull": nodes["hull"], "arms": nodes["arms"], "wheels": nodes["wheels"],
+                                "idler": nodes["idler"], "carriage": nodes["carriage"],
+                                "sprocket": nodes["sprocket"], "rollers": nodes["rollers"]},
+                         segment=h_seg, spans=spans, settle_time=float(settle_time), terrain=terrain, soil=soil,
+                         track_variant=track_variant, settle_damper=settle_obj,
+                         arm_objects=ctx.objects["arm_springs"],
+                         info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
+                               "settle_rot": settle_rot, "span_length": span_len,
+                               "transmitted_weight": transmitted, "wrapped_track_mass": wrapped_mass,
+                               "elements": elements, "adaptive": adaptive,
+                               "track": track, "track_inertia_mass": m_track, "track_pitch_inertia": I_loop,
+                               "loop_handle": h_loop})
+    model._torque = drive_builder.torque_state
+    model._ctrl = drive_builder.controller
+    return model
 
-    def circle_gfx(r, color):
-        return [exu_graphics.Circle([0, 0, 0], r, color=color), exu_graphics.Lines([[0, 0, 0], [r, 0, 0]], color=color)]
 
-    def revolute(b0, p0_local, b1, p1_local):
-        m0 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b0, localPosition=[p0_local[0], p0_local[1], 0.0]))
-        m1 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b1, localPosition=[p1_local[0], p1_local[1], 0.0]))
-        return mbs.AddObject(RevoluteJoint2D(markerNumbers=[m0, m1]))
+def _vertical_placement(v: Vehicle, track: Track, elements: int, adaptive: bool, pretension: float, wheel: Wheel,
+                        pieces: list, body_mass: float, terrain: Any, soil: Any,
+                        x_start: float) -> tuple[float, float, float, float]:
+    """Vertical shift of the design frame that sets the wheels into the soil.
 
-    hull_pos = P(v.hull.com)
-    hull_gfx = [exu_graphics.Quad([[-3.8, -0.55, 0], [3.8, -0.55, 0], [3.8, 0.6, 0], [-3.8, 0.6, 0]],
-                                  color=[0.5, 0.55, 0.4, 1.0])] if graphics else []
-    # The track pieces are quasi-static (massless in the dynamics; their weight acts): the
-    # track's inertia is added to the bodies when track_inertia is True. A rigid loop moving
-    # with the hull (velocity v) and circulating at speed u has kinetic energy
-    # m_t v^2 / 2 + m_t u^2 / 2 (the cross term vanishes on a closed loop), so: the loop
-    # mass m_t to the hull (translation; pitch inertia sum m' L d^2 about the CoM), and
-    # m_t r_s^2 to the sprocket (u = omega_s r_s). Of the added hull mass only the part
-    # wrapped round the wheels weighs on the hull (an upward force cancels the rest): the
-    # pieces' weight already acts through the segment and the spans.
+    :func:`~exudyn_twt.statics.settle_wheels` on a probe ground segment, each wheel
+    carrying 1/N of the weight the wheels transmit (bodies, free spans, wrapped track).
+    Returns (dz [m], free-span length [m], wrapped track mass [kg], transmitted weight [N]).
+    """
+    stations = v.stations_rear_to_front
+    rw = v.roadwheel
+    centres = np.array([a.wheel_centre for a in stations])
+    span_len = 0.0
+    for p in pieces:
+        if not (p.frm.startswith("roadwheel") and p.to.startswith("roadwheel")):
+            span_len += p.length
+    # the track wrapped round sprocket, idler, rollers and end wheels (not in a piece) weighs
+    # on the hull (see _add_gravity), so the ground carries the whole loop
+    wrapped_mass = max(v.track.mass - track.mass_per_length * sum(p.length for p in pieces), 0.0)
+    transmitted = (body_mass + track.mass_per_length * span_len + wrapped_mass) * GRAVITY
+    z_guess = float(terrain.height(np.array([x_start]))[0]) + rw.radius - 0.005
+    q_try = np.column_stack([centres[:, 0] + x_start, np.full(len(stations), z_guess), np.zeros(len(stations))])
+    probe = TrackSegment([wheel] * len(stations), track, q_try, soil=soil, terrain=terrain, elements=elements,
+                         adaptive=adaptive, pretension=pretension, name="settle probe")
+    q_set, _ = settle_wheels(probe, q_try, np.full(len(stations), transmitted / len(stations)))
+    dz = float(np.mean(q_set[:, 1]) - np.mean(centres[:, 1]))
+    return dz, span_len, wrapped_mass, transmitted
+
+
+def _track_inertia(v: Vehicle, pieces: list, track_inertia: bool) -> tuple[float, float]:
+    """(mass [kg], pitch inertia about the hull CoM [kg m^2]) of the track given to the hull.
+
+    The track pieces are quasi-static (massless in the dynamics; their weight acts): the
+    track's inertia is added to the bodies when track_inertia is True. A rigid loop moving
+    with the hull (velocity v) and circulating at speed u has kinetic energy
+    m_t v^2 / 2 + m_t u^2 / 2 (the cross term vanishes on a closed loop), so: the loop
+    mass m_t to the hull (translation; pitch inertia sum m' L d^2 about the CoM), and
+    m_t r_s^2 to the sprocket (u = omega_s r_s). Of the added hull mass only the part
+    wrapped round the wheels weighs on the hull (an upward force cancels the rest): the
+    pieces' weight already acts through the segment and the spans.
+    """
     m_track = v.track.mass if track_inertia else 0.0
     I_loop = 0.0
     if track_inertia:
@@ -327,186 +372,47 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
             mid = 0.5 * (np.asarray(p.start) + np.asarray(p.end)) - np.asarray(v.hull.com)
             I_loop += v.track.mass_per_length * p.length * float(mid @ mid)
         I_loop *= v.track.loop_length / max(sum(p.length for p in pieces), 1e-9)
-    n_hull, b_hull = rigid(hull_pos, v.hull.mass + m_track, v.hull.pitch_inertia + I_loop, hull_gfx)
+    return m_track, I_loop
 
-    def hull_local(p_global):
-        return (np.asarray(p_global) - hull_pos).tolist()
 
-    # ---------------------------------------------------------------- suspension
-    arm_nodes, wheel_nodes, arm_objects = [], [], []
-    m_hull_phi = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_hull, coordinate=2))
-    for arm in stations:
-        piv = P(arm.pivot)
-        wc = P(arm.wheel_centre)
-        com = 0.5 * (piv + wc)
-        na, ba = rigid(com, arm.arm_mass, arm.arm_inertia)
-        revolute(b_hull, hull_local(piv), ba, (piv - com).tolist())
-        nw, bw = rigid(wc, rw.mass, rw.inertia, circle_gfx(rw.radius, [0.2, 0.2, 0.2, 1]) if graphics else None)
-        revolute(ba, (wc - com).tolist(), bw, [0.0, 0.0])
-        m_arm_phi = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=na, coordinate=2))
-        oc = _add_station_spring(mbs, arm, m_hull_phi, m_arm_phi)
-        arm_nodes.append(na)
-        wheel_nodes.append(nw)
-        arm_objects.append(oc)
-
-    # ---------------------------------------------------------------- idler on its adjuster
-    ipos = P(v.idler.position)
-    ten = v.idler.tensioner
-    u = ten.direction
-    n_car, b_car = rigid(ipos, idler_carriage_mass, 0.1 * v.idler.inertia)
-    m_h = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_hull, localPosition=hull_local(ipos) + [0.0]))
-    m_c = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_car, localPosition=[0.0, 0.0, 0.0]))
-    mbs.AddObject(ObjectJointPrismatic2D(markerNumbers=[m_h, m_c], axisMarker0=[u[0], u[1], 0.0],
-                                         normalMarker1=[-u[1], u[0], 0.0], constrainRotation=True))
-    L_adj = 1.0
-    m_back = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b_hull, localPosition=hull_local(ipos - L_adj * u) + [0.0]))
-    # f = k (L - L0) + d L_t + force; f > 0 pulls the markers together: force = -preload pushes
-    mbs.AddObject(ObjectConnectorSpringDamper(markerNumbers=[m_back, m_c], referenceLength=L_adj,
-                                              stiffness=ten.stiffness, damping=ten.damping, force=-ten.preload))
-    n_idl, b_idl = rigid(ipos, idler_wheel_mass, v.idler.inertia,
-                         circle_gfx(v.idler.radius, [0.3, 0.3, 0.3, 1]) if graphics else None)
-    revolute(b_car, [0.0, 0.0], b_idl, [0.0, 0.0])
-
-    # ---------------------------------------------------------------- sprocket and rollers
-    spos = P(v.sprocket.position)
-    n_spr, b_spr = rigid(spos, v.sprocket.mass, v.sprocket.inertia + m_track * v.sprocket.radius ** 2,
-                         circle_gfx(v.sprocket.radius, [0.4, 0.2, 0.2, 1]) if graphics else None)
-    revolute(b_hull, hull_local(spos), b_spr, [0.0, 0.0])
-    roller_nodes = []
-    for r in v.support_rollers:
-        rp = P(r.position)
-        nr, br = rigid(rp, r.mass, r.inertia, circle_gfx(r.radius, [0.3, 0.3, 0.3, 1]) if graphics else None)
-        revolute(b_hull, hull_local(rp), br, [0.0, 0.0])
-        roller_nodes.append(nr)
-
-    # ---------------------------------------------------------------- gravity
-    for b in bodies:
+def _add_gravity(ctx: BuildContext, hull_lift: float) -> None:
+    """Weight of every body, and the upward force ``hull_lift`` [N] on the hull that cancels
+    the weight of the track inertia given to it except the wrapped part."""
+    mbs = ctx.mbs
+    for b in ctx.bodies:
         mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=b))
-        mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[0.0, -g, 0.0]))
+        mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[0.0, -ctx.gravity, 0.0]))
+    m_hw = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ctx.objects["hull_body"], localPosition=[0.0, 0.0, 0.0]))
+    mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, hull_lift, 0.0]))
 
-    m_hw = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
-    mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, (m_track - wrapped_mass) * g, 0.0]))
 
-    # ---------------------------------------------------------------- settling dashpot
+def _add_settling_dashpot(ctx: BuildContext, v: Vehicle, stations: Sequence, body_mass: float,
+                          settle_damping: float) -> tuple[int, int]:
+    """Temporary hull-to-ground dashpot (X, Z and pitch, ``settle_damping`` x critical for
+    bounce and pitch); (translational object, rotational object), switched off by
+    :func:`release_settling`."""
+    mbs = ctx.mbs
+    hull_pos = ctx.hull_position
     kz = sum(a.vertical_stiffness for a in stations)
     kt = sum(a.vertical_stiffness * (a.wheel_centre[0] - v.hull.com[0]) ** 2 for a in stations)
     c_z = settle_damping * 2.0 * math.sqrt(kz * body_mass)
     c_t = settle_damping * 2.0 * math.sqrt(kt * v.hull.pitch_inertia)
     c_x = c_z
-    m_g = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[float(hull_pos[0]), float(hull_pos[1]), 0.0]))
-    m_hr = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
-    # rotational part via a coordinate dashpot on the pitch coordinate
-    m_gc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=[float(hull_pos[0]), float(hull_pos[1]), 0.0]))
-    m_hc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
+    m_gc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ctx.ground,
+                                            localPosition=[float(hull_pos[0]), float(hull_pos[1]), 0.0]))
+    m_hc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ctx.objects["hull_body"], localPosition=[0.0, 0.0, 0.0]))
     settle_obj = mbs.AddObject(ObjectConnectorCartesianSpringDamper(
         markerNumbers=[m_gc, m_hc], stiffness=[0.0, 0.0, 0.0], damping=[c_x, c_z, 0.0],
         visualization=VObjectConnectorCartesianSpringDamper(show=False)))
+    # rotational part via a coordinate dashpot on the pitch coordinate
     n_gnd = mbs.AddNode(exu.itemInterface.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
     m_gphi = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_gnd, coordinate=0))
-    settle_rot = mbs.AddObject(CoordinateSpringDamper(markerNumbers=[m_gphi, m_hull_phi], stiffness=0.0,
-                                                      damping=c_t))
-    del m_g, m_hr
-
-    # ---------------------------------------------------------------- drive
-    torque_state = [0.0]
-    ctrl = {"integral": 0.0, "t_last": None}
-    drive = v.drive
-
-    profile_at = [None]        # time of the torque in torque_state (a torque profile depends on t only)
-
-    def drive_torque(mbs_, t):
-        if t == profile_at[0]:
-            return torque_state[0]     # the same step's next evaluation (Newton iterations)
-        tr = t - settle_time
-        if tr <= 0.0:
-            T = 0.0
-        elif isinstance(drive, SpeedController):
-            vx = float(mbs_.GetNodeOutput(n_hull, exu.OutputVariableType.Velocity)[0])
-            e = drive.target_speed(tr) - vx
-            T = drive.kp * e + drive.ki * ctrl["integral"]
-            T = max(-drive.torque_limit, min(drive.torque_limit, T))
-        else:
-            T = float(drive.torque_at(tr))
-            profile_at[0] = t
-        torque_state[0] = T
-        return T
-
-    def spr_load(mbs_, t, load):
-        return [0.0, 0.0, -drive_torque(mbs_, t)]      # clockwise drives forward
-
-    def hull_load(mbs_, t, load):
-        return [0.0, 0.0, torque_state[0]]             # reaction
-
-    m_spr = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_spr, localPosition=[0.0, 0.0, 0.0]))
-    m_hull = mbs.AddMarker(MarkerBodyRigid(bodyNumber=b_hull, localPosition=[0.0, 0.0, 0.0]))
-    mbs.AddLoad(LoadTorqueVector(markerNumber=m_spr, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=spr_load))
-    mbs.AddLoad(LoadTorqueVector(markerNumber=m_hull, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=hull_load))
-
-    # ---------------------------------------------------------------- track loop
-    def ref_state(n):
-        return np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), float)
-
-    q_seg = np.array([ref_state(n) for n in wheel_nodes])
-    # partial pitch elements at the ends are merged below 1/4 pitch (the segment's default
-    # 1/10 allows 19 mm: a wheel turning more than that within one step, i.e. faster than
-    # 9.5 m/s at 2 ms steps, would give an element of negative length in the frozen mesh)
-    seg = TrackSegment([wheel] * len(stations), track, q_seg, soil=soil, terrain=terrain, elements=elements,
-                       adaptive=adaptive, pretension=T0, gravity=g, name="ground segment",
-                       min_pitch_fraction=min_pitch_fraction, soil_memory=soil_memory)
-    pieces = [(seg, wheel_nodes, "groundSegment")]
-    chain = [("roadwheel front", wheel_nodes[-1], wheel), ("idler", n_idl, Wheel(v.idler.radius, rw.contact_stiffness))]
-    for i, (r, nr) in enumerate(zip(v.support_rollers, roller_nodes)):
-        chain.append((f"roller {i + 1}", nr, Wheel(r.radius, rw.contact_stiffness)))
-    chain.append(("sprocket", n_spr, Wheel(v.sprocket.radius, rw.contact_stiffness)))
-    chain.append(("roadwheel rear", wheel_nodes[0], wheel))
-    labels = []
-    for (la, na_, wa), (lb, nb_, wb) in zip(chain[:-1], chain[1:]):
-        qr = np.array([ref_state(na_), ref_state(nb_)])
-        sp = TrackSpan(wa, wb, track, qr, pretension=T0, gravity=g, name=f"span {la} -> {lb}")
-        label = f"{la}->{lb}"
-        labels.append(label)
-        pieces.append((sp, [na_, nb_], "span_" + label.replace(" ", "_").replace("->", "_to_")))
-    # the whole loop (ground segment + 5 spans) is one Exudyn item: one force and one
-    # Jacobian callback per Newton iteration instead of six pairs
-    h_loop, views = add_track_loop(mbs, pieces, name="trackLoop", record_interval=record_interval,
-                                   graphics=graphics)
-    h_seg = views[0]
-    spans = list(zip(labels, views[1:]))
-
-    mbs.Assemble()
-    model = VehicleModel(SC=SC, mbs=mbs, vehicle=v,
-                         nodes={"hull": n_hull, "arms": arm_nodes, "wheels": wheel_nodes, "idler": n_idl,
-                                "carriage": n_car, "sprocket": n_spr, "rollers": roller_nodes},
-                         segment=h_seg, spans=spans, settle_time=float(settle_time), terrain=terrain, soil=soil,
-                         track_variant=track_variant, settle_damper=settle_obj, arm_objects=arm_objects,
-                         info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
-                               "settle_rot": settle_rot, "span_length": span_len,
-                               "transmitted_weight": transmitted, "wrapped_track_mass": wrapped_mass, "elements": elements, "adaptive": adaptive,
-                               "track": track, "track_inertia_mass": m_track, "track_pitch_inertia": I_loop,
-                               "loop_handle": h_loop})
-    model._torque = torque_state
-    model._ctrl = ctrl
-    return model
+    settle_rot = mbs.AddObject(CoordinateSpringDamper(markerNumbers=[m_gphi, ctx.objects["hull_rotation_marker"]],
+                                                      stiffness=0.0, damping=c_t))
+    return settle_obj, settle_rot
 
 
-def _add_station_spring(mbs, arm, marker_hull, marker_arm) -> int:
-    """Torsion bar, rotary damper and bump stops of one station as one native Exudyn item.
-
-    On the relative rotation q = phi_arm - phi_hull (theta = arm_angle + q below the
-    horizontal) the torque pushing the wheel down is ``RoadArm.spring_torque(theta) +
-    RoadArm.stop_torque(theta) - c q_t``. Exudyn's CoordinateSpringDamperExt applies
-    -f_SD to the arm's coordinate with f_SD = k (q - offset) + c q_t + f_contact, so
-    offset = preload / k, and the stops are its linear limit stops at
-    q = jounce_stop - arm_angle (lower) and rebound_stop - arm_angle (upper) with the stop
-    stiffness (no Python callback: the bars were 200 callbacks per step).
-    """
-    data = mbs.AddNode(NodeGenericData(initialCoordinates=[0.0, 0.0, 0.0], numberOfDataCoordinates=3))
-    return mbs.AddObject(CoordinateSpringDamperExt(
-        markerNumbers=[marker_hull, marker_arm], nodeNumber=data, stiffness=arm.torsion_rate,
-        damping=arm.damper_rate, offset=arm.torsion_preload / arm.torsion_rate,
-        useLimitStops=True, limitStopsLower=arm.jounce_stop - arm.arm_angle,
-        limitStopsUpper=arm.rebound_stop - arm.arm_angle, limitStopsStiffness=arm.stop_stiffness,
-        limitStopsDamping=0.0))
+_add_station_spring = add_station_spring     # the name the tests and older code import
 
 
 def release_settling(model: VehicleModel) -> None:
