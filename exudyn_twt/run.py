@@ -6,7 +6,8 @@ free spans close the track loop. The vehicle settles (damped, not recorded), the
 the vehicle file's sprocket torque drives it. Results are written AS THE RUN GOES
 into the results folder:
 
-- ``timeseries.csv``: one row per sample (appended and flushed each sample);
+- ``timeseries.csv``: one row per sample (buffered by the step callback, appended and
+  flushed every second of simulated time and at the end, also after Ctrl-C or a failure);
 - ``pressure.npz``: ground-pressure samples (rewritten every few seconds and at the end);
 - ``wheels.npz``: the roadwheel states (t, q (n, 7, 3) X, Z, phi rear to front, qdot) at
   every sample, the input of the one-way mode (:func:`exudyn_twt.vehicle_model.one_way`);
@@ -26,6 +27,10 @@ naming the time, the element and the residual, after saving what was computed
 after the current step and writes the same files from the rows computed so far, with
 status ``interrupted``.
 
+Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
+``VehicleRun(...).run()``. The step callback only copies the sampled state into memory;
+the summary and the figures are computed from those samples, not by re-reading the files.
+
 Safety: every input is checked before the results folder is created or touched, and a
 folder that already holds a run's results is refused unless ``overwrite=True``
 (``--overwrite``), so a run never truncates or deletes an earlier run's files.
@@ -41,6 +46,7 @@ docs/user-guide.md, "Checking a model; performance").
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
@@ -58,7 +64,7 @@ import numpy as np
 
 from .cli import InputError, RunFailure
 
-__all__ = ["run", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
+__all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
            "check_out_folder", "earlier_results", "RESULT_FILES"]
 
 DEFAULT_DURATION = 30.0
@@ -556,6 +562,428 @@ class _StateReader:
         return float(self.r_idler[0] + self.q[self.i_idler[0]])
 
 
+class VehicleRun:
+    """One main-job run: build -> solve -> outputs (in the spirit of PyBaMM's ``Simulation``).
+
+    ``VehicleRun(vehicle, course, soil, track, **options)`` checks every input
+    (:func:`check_inputs`; the options are those of :func:`run`) and touches no file.
+    Then:
+
+    - :meth:`build`: the Exudyn model (:func:`~exudyn_twt.vehicle_model.build_vehicle_model`)
+      with the run's step callbacks installed; ``RunFailure`` if it cannot be built;
+    - :meth:`solve`: creates the results folder (an earlier run's files only with
+      ``overwrite``), integrates, and returns the status (``"ok"``, ``"interrupted"``,
+      ``"failed"``); the step callback only copies the sampled state into memory
+      (:attr:`rows`, the wheel states, pressure samples, frames); the buffered rows go to
+      ``timeseries.csv`` every second of simulated time and at the end, ``wheels.npz`` and
+      ``pressure.npz`` every 5 s and at the end, also after Ctrl-C or a failure;
+    - :meth:`write_figures`: snapshots, figures and ``track.gif`` from the samples in memory;
+    - :meth:`write_summary`: ``summary.json`` / ``summary.txt``.
+
+    :attr:`summary` (computed from the in-memory samples) is available after
+    :meth:`solve`; :meth:`run` does all of the above as :func:`run` does.
+    """
+
+    csv_flush_interval = 1.0
+    """Simulated time between two writes of the buffered rows to timeseries.csv [s]."""
+    npz_interval = 5.0
+    """Simulated time between two rewrites of wheels.npz and pressure.npz [s]."""
+
+    def __init__(self, vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None,
+                 track: str = "adaptive", *, duration: float = DEFAULT_DURATION, out: str | Path = "twt-results",
+                 sample_interval: float = DEFAULT_SAMPLE, step: float = DEFAULT_STEP,
+                 settle_time: float = DEFAULT_SETTLE, snapshot_times=None, gif: bool = True,
+                 gif_interval: float = 0.2, pressure_interval: float = 0.05, progress: bool = True,
+                 spectrum_window: tuple[float, float] | None = None, figures: bool = True,
+                 drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
+                 model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
+                 course_features: list | None = None, track_elements: int | None = None,
+                 track_adaptive: bool | None = None, soil_memory: bool = False) -> None:
+        inp = check_inputs(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
+                           step=step, settle_time=settle_time, snapshot_times=snapshot_times,
+                           gif_interval=gif_interval, pressure_interval=pressure_interval,
+                           spectrum_window=spectrum_window, drive=drive, torque_scale=torque_scale,
+                           x_start=x_start, overwrite=overwrite)
+        self.inputs = inp
+        self.out, self.vehicle = inp.out, inp.vehicle
+        self.course, self.track, self.drive = course, track, drive
+        self.duration, self.sample_interval = inp.duration, inp.sample_interval
+        self.step, self.settle_time = inp.step, inp.settle_time
+        self.gif, self.figures, self.spectrum_window = gif, figures, spectrum_window
+        self.adaptive_step, self.model_hook, self.overwrite = adaptive_step, model_hook, overwrite
+        self.track_elements, self.track_adaptive, self.soil_memory = track_elements, track_adaptive, soil_memory
+        self.features, self.segment_length, snaps = _snapshot_plan(course, inp.vehicle, inp.duration, inp.snapshots,
+                                                                   paper_snapshots, course_features)
+        self.schedule = SnapshotSchedule(snaps)
+        self.columns = _columns(len(inp.vehicle.stations))
+        self.progress = _Progress(inp.duration, inp.settle_time, inp.step, progress)
+        soil_law = inp.soil if inp.soil is not None else getattr(getattr(inp.vehicle, "soil", None), "law", None)
+        self.soil_name = getattr(soil_law, "name", None) or "the vehicle file's soil"
+        if soil_memory and getattr(soil_law, "unload_k0", None) is None:
+            raise InputError(f"--soil-memory: soil {self.soil_name!r} has no repeated-loading parameters "
+                             f"unload_k0, unload_Au (models/soils/README.md)")
+        self.model = None
+        self.status: str | None = None
+        self.error: str | None = None
+        self.summary: RunResult | None = None
+        self.rows: list[list[float]] = []          # the timeseries rows as written (CSV_COLUMNS)
+        self.wheels = {"t": [], "q": [], "qdot": [], "length": [], "tension": []}
+        self.pressure = {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []}
+        self.gif_frames: list[dict] = []
+        self.snapshot_frames: list = []
+        self._csv_buffer: list[list[str]] = []
+        self._csv = None
+        self._reader: _StateReader | None = None
+        self._pre_step_before = None
+        self._interrupt = _Interrupt()
+        self._released = False
+        self._next = {"sample": 0.0, "press": 0.0, "gif": 0.0, "npz": self.npz_interval,
+                      "csv": self.csv_flush_interval, "settle_note": -math.inf}
+        self._t_run = -inp.settle_time
+        self._stop_said = False
+        self._ref = None
+        self._t_wall0: float | None = None
+        self._allocations: int | None = None
+
+    # ------------------------------------------------------------------ build
+    def build(self):
+        """Build the Exudyn model and install the step callbacks; the model."""
+        from .vehicle_model import build_vehicle_model
+
+        inp, veh, track = self.inputs, self.vehicle, self.track
+        self._t_wall0 = _time.perf_counter()
+        course = self.course
+        self.progress.message(f"twt run: building the {veh.name} model ({track} track, {self.soil_name}, course "
+                              f"{course if isinstance(course, (str, Path)) else 'custom'}; the first run also "
+                              "compiles the kernels) ...")
+        try:
+            model = build_vehicle_model(veh, inp.terrain, inp.soil, track_variant=track,
+                                        settle_time=self.settle_time,
+                                        record_interval=max(self.sample_interval, 0.05), post_step=self._post_step,
+                                        x_start=inp.x_start, track_elements=self.track_elements,
+                                        track_adaptive=self.track_adaptive,
+                                        **({"soil_memory": True} if self.soil_memory else {}))
+        except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained
+            self.progress.close()
+            raise RunFailure(f"building the {veh.name} model ({track} track on {self.soil_name}) failed: "
+                             f"{type(exc).__name__}: {exc}") from exc
+        self.model = model
+        if self.model_hook is not None:
+            self.model_hook(model)
+        prev_pre = model.mbs.GetPreStepUserFunction()
+        if isinstance(prev_pre, dict):             # Exudyn 1.13 returns {'function': f, 'type': 'Python'}
+            prev_pre = prev_pre.get("function")
+        self._pre_step_before = prev_pre if callable(prev_pre) else None
+        model.mbs.SetPreStepUserFunction(self._pre_step)
+        return model
+
+    # ------------------------------------------------------------------ step callbacks
+    def _pre_step(self, mbs_, t):
+        try:
+            dt = float(mbs_.sys["dynamicSolver"].it.currentStepSize)
+        except Exception:  # noqa: BLE001
+            dt = self.step
+        self.progress.note(trial=(t, dt))
+        prev = self._pre_step_before
+        return True if prev is None else prev(mbs_, t)
+
+    def _post_step(self, mbs, t):
+        model = self.model
+        if model is None:
+            return True
+        self.progress.note(t_sim=t)
+        tr = t - self.settle_time
+        self._t_run = tr
+        nxt = self._next
+        if not self._released and tr >= -1e-9:
+            from .vehicle_model import release_settling
+            release_settling(model)
+            self._released = True
+        model.update_controller(t)
+        # the sampling work only at sample times (every second step at the defaults)
+        if tr >= nxt["sample"] - 1e-9:
+            nxt["sample"] += self.sample_interval
+            while nxt["sample"] <= tr + 1e-9:
+                nxt["sample"] += self.sample_interval
+            self._sample(model, tr)
+            # files: the buffered rows every second, the arrays every 5 s of simulated time
+            if tr >= nxt["csv"] - 1e-9:
+                nxt["csv"] = tr + self.csv_flush_interval
+                self._flush_rows()
+            if tr >= nxt["npz"]:
+                nxt["npz"] += self.npz_interval
+                self.write_arrays()
+        elif not self.rows and tr >= nxt["settle_note"]:
+            # settling: the hull speed for the progress line, every 0.1 s
+            nxt["settle_note"] = tr + 0.1
+            self.progress.note(speed=float(self._state_reader().hull_velocity()[0]))
+        if self._interrupt.requested:
+            if not self._stop_said:
+                self._stop_said = True
+                self.progress.say(f"twt run: Ctrl-C at t = {tr:.3f} s: stopping; writing the results computed so "
+                                  "far (Ctrl-C again: skip the figures)")
+            return False
+        return True
+
+    def _state_reader(self) -> "_StateReader":
+        if self._reader is None:
+            self._reader = _StateReader(self.model)
+        return self._reader
+
+    def _sample(self, model, tr: float) -> None:
+        """Copy the state at run time ``tr`` [s] into the buffers (no file is written here)."""
+        inp = self.inputs
+        rd = self._state_reader()
+        rd.read()
+        qh, vh = rd.hull()
+        wq, wv = rd.wheels()
+        loop_sol = rd.loop.last_solution
+        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.ground_segment.last_solution
+        if self._ref is None:
+            self._ref = {"hull_z": qh[1], "wheel4_z": wq[3, 1]}
+        F = sol.forces
+        fz_station = F[::-1, 1]                      # rear-to-front -> station 1 (front) first
+        tmin, tmax = (loop_sol.tension_range() if hasattr(loop_sol, "tension_range")
+                      else model.loop_tensions())
+        g = sol.ground
+        smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
+        pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
+        idler_x = rd.idler_x() - qh[0]
+        row = [round(tr, 9), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
+               sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
+        text = [f"{x:.9g}" for x in row]
+        self._csv_buffer.append(text)
+        self.rows.append([float(x) for x in text])          # the values as the CSV holds them
+        ws = self.wheels
+        ws["t"].append(tr)
+        ws["q"].append(wq)
+        ws["qdot"].append(wv)
+        ws["length"].append(float(sol.length))
+        ws["tension"].append(float(np.mean(sol.tension)))
+        nxt = self._next
+        if tr >= nxt["press"] - 1e-9:
+            nxt["press"] += inp.pressure_interval
+            p = self.pressure
+            p["t"].append(tr)
+            p["x"].append(g.x.copy())
+            p["pressure"].append(g.pressure.copy())
+            p["sinkage"].append(g.sinkage.copy())
+            p["nodes"].append(np.asarray(sol.nodes, float).copy())
+        if self.gif and tr >= nxt["gif"] - 1e-9:
+            nxt["gif"] += inp.gif_interval
+            self.gif_frames.append(_frame(model, tr, wq, sol))
+        due = self.schedule.due(tr, _segment_centre(wq)) if self.schedule.pending else ()
+        if due and self.figures:
+            # the state is kept (plain arrays); the drawing is done with the other figures
+            frame = _frame(model, tr, wq, sol)
+            self.snapshot_frames.extend((frame, snap) for snap in due)
+        self.progress.note(speed=float(vh[0]))
+
+    # ------------------------------------------------------------------ files
+    def _open_results(self) -> None:
+        """Create the results folder (removing an earlier run's files only with overwrite)
+        and write the CSV header."""
+        out = self.out
+        out.mkdir(parents=True, exist_ok=True)
+        if self.overwrite:
+            for old in earlier_results(out):
+                old.unlink()
+        fh = open(out / "timeseries.csv", "w", newline="")
+        self._csv = (fh, csv.writer(fh))
+        self._csv[1].writerow(self.columns)
+        fh.flush()
+
+    def _flush_rows(self) -> None:
+        """Append the buffered rows to timeseries.csv."""
+        if self._csv is None or not self._csv_buffer:
+            return
+        fh, writer = self._csv
+        writer.writerows(self._csv_buffer)
+        fh.flush()
+        self._csv_buffer.clear()
+
+    def _close_csv(self) -> None:
+        if self._csv is not None:
+            self._flush_rows()
+            self._csv[0].close()
+            self._csv = None
+
+    def write_arrays(self) -> None:
+        """(Re)write wheels.npz and pressure.npz from the samples so far."""
+        out = self.out
+        w = self.wheels
+        if w["t"]:
+            # segment_length [m] (unstretched A-B length L of the ground segment) and
+            # segment_tension [N] (its mean element tension) let a one-way replay start a
+            # fresh segment with this run's amount of track and tension
+            # (exudyn_twt.study.one_way_start_length)
+            np.savez_compressed(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
+                                qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
+                                segment_tension=np.asarray(w["tension"]),
+                                segment_EA=float(self.model.ground_segment.track.EA))
+        p = self.pressure
+        if not p["t"]:
+            return
+        np.savez_compressed(out / "pressure.npz", t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
+                            pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
+                            nodes=_nan_padded(p["nodes"], (2,)))
+
+    def samples(self) -> dict[str, np.ndarray]:
+        """The timeseries columns in memory (:data:`CSV_COLUMNS`), equal to timeseries.csv."""
+        data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.columns))
+        return {c: data[:, i] for i, c in enumerate(self.columns)}
+
+    # ------------------------------------------------------------------ solve
+    def solve(self) -> str:
+        """Integrate (building the model first if needed); the status."""
+        import exudyn as exu
+        import exudyn.solver as exu_solver
+
+        from .vehicle_model import simulation_settings
+
+        if self.model is None:
+            self.build()
+        model, out, prog = self.model, self.out, self.progress
+        settle_time, step = self.settle_time, self.step
+        self._open_results()
+        ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step)
+        status, error = "ok", None
+        # Exudyn warns about "large amount (N) of memory allocations" after a solve in which
+        # its C++ side allocated more than 1e5 vectors/matrices, one or more per Newton step:
+        # here the copies of what the track pieces' ObjectGenericODE2 user functions return
+        # (about 2 vectors per force call, 3 matrices per Jacobian call), a cost inside the
+        # measured wall time. The count goes to the summary instead.
+        threshold = exu_solver.solverCheckMemoryAllocationsThreshold
+        alloc0 = _alloc_counts(exu)
+        with (contextlib.nullcontext() if self._interrupt._installed else self._interrupt):
+            prog.start()
+            try:
+                exu_solver.solverCheckMemoryAllocationsThreshold = float("inf")
+                with _SolverLog(exu, out / "solver.log"):
+                    model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+            except BaseException as exc:  # noqa: BLE001 - report, save, stop
+                if isinstance(exc, KeyboardInterrupt):
+                    status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
+                else:
+                    status, error = "failed", _failure_message(model, exc, settle_time)
+                    if (out / "solver.log").exists():
+                        error += f" (Exudyn's report: {out / 'solver.log'})"
+            finally:
+                exu_solver.solverCheckMemoryAllocationsThreshold = threshold
+                prog.stop()
+                self._close_csv()
+            if status == "ok" and self._interrupt.requested:
+                status = "interrupted"
+                error = f"interrupted by the user (Ctrl-C) at t = {self._t_run:.3f} s"
+            self._wall = _time.perf_counter() - self._t_wall0
+            alloc1 = _alloc_counts(exu)
+            self._allocations = (None if alloc0 is None or alloc1 is None
+                                 else max(b - a for a, b in zip(alloc0, alloc1)))
+            self.write_arrays()
+        self.status, self.error = status, error
+        self.summary = self._summarise()
+        return status
+
+    def _summarise(self) -> RunResult:
+        model, inp = self.model, self.inputs
+        summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self._wall, self.duration,
+                             self.track, self.course, self.step, self.settle_time)
+        summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
+        if self.soil_memory:
+            summary["soil_memory"] = True
+        if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
+            summary["warning"] = (
+                f"the vehicle did not break away from rest (moved {summary['distance']:.3f} m in "
+                f"{summary['simulated_time']:.1f} s): with the pitch track the roadwheels sit between pins and the "
+                "drive must exceed the cogging resistance; try --drive speed or --torque-scale 1.5")
+        try:
+            it = model.mbs.sys["dynamicSolver"].it
+            summary["steps"] = int(round((self._t_run + self.settle_time) / self.step))
+            summary["newton_per_step"] = float(it.newtonStepsCount) / max(1, summary["steps"])
+        except Exception:  # noqa: BLE001
+            pass
+        if self._allocations is not None:
+            summary["exudyn_allocations"] = int(self._allocations)
+        return summary
+
+    # ------------------------------------------------------------------ outputs
+    def write_figures(self) -> None:
+        """Snapshots, figures and track.gif from the samples in memory (after :meth:`solve`)."""
+        if self.summary is None:
+            raise RuntimeError("VehicleRun.write_figures: solve() first")
+        prog, summary, schedule, out = self.progress, self.summary, self.schedule, self.out
+        t_out = _time.perf_counter()
+        frames = self.snapshot_frames
+        errors = []
+        for k, (frame, snap) in enumerate(frames):
+            prog.message(f"twt run: drawing snapshot {k + 1} / {len(frames)} ({snap.name}) ...")
+            try:
+                schedule.taken.append(_draw_snapshot(out, self.inputs.terrain, frame, snap))
+            except Exception as exc:  # noqa: BLE001 - a figure must not hide the results
+                errors.append(f"{snap.name}: {type(exc).__name__}: {exc}")
+        summary["snapshots"] = schedule.taken
+        summary["snapshots_not_taken"] = schedule.not_taken()
+        if errors:
+            summary["snapshot_errors"] = errors
+        pressed = self._interrupt.presses
+        try:
+            prog.message("twt run: writing the figures ...")
+            w = self.wheels
+            centre_x = (0.5 * (np.asarray(w["q"])[:, 0, 0] + np.asarray(w["q"])[:, -1, 0]) if w["t"] else None)
+            _figures(out, self.vehicle, summary, self.spectrum_window, self.features, self.segment_length,
+                     schedule.taken, data=self.samples(), centre_x=centre_x)
+            if self.gif and self.gif_frames:
+                n = len(self.gif_frames)
+                interrupt = self._interrupt
+
+                def frame_done(i, total):
+                    if interrupt.presses > max(pressed, 1):
+                        raise _Skipped("track.gif skipped (Ctrl-C)")
+                    prog.message(f"twt run: writing track.gif, frame {i + 1} / {total} ...")
+
+                prog.message(f"twt run: writing track.gif ({n} frames) ...")
+                _gif(out, self.model, self.gif_frames, progress=frame_done)
+        except _Skipped as exc:
+            summary["figure_error"] = str(exc)
+        except Exception as exc:  # noqa: BLE001 - figures must not hide the results
+            summary["figure_error"] = f"{type(exc).__name__}: {exc}"
+        self._figures_time = _time.perf_counter() - t_out
+
+    def write_summary(self) -> None:
+        """summary.json and summary.txt (after :meth:`solve`)."""
+        if self.summary is None:
+            raise RuntimeError("VehicleRun.write_summary: solve() first")
+        _write_summary(self.out, self.summary)
+
+    def run(self) -> RunResult:
+        """build, solve, figures (if enabled), summary files; the summary."""
+        self.build()
+        with self._interrupt:        # Ctrl-C counted (not raised) through the outputs too
+            self.solve()
+            self.progress.newline()
+            if self.figures:
+                self.write_figures()
+            self.write_summary()
+            if self.figures:
+                self.progress.message(f"twt run: figures{' and track.gif' if self.gif and self.gif_frames else ''}"
+                                      f" written in {self._figures_time:.1f} s")
+        self.progress.close()
+        return self.summary
+
+
+def _nan_padded(rows: list[np.ndarray], tail_shape: tuple[int, ...] = ()) -> np.ndarray:
+    """Stack arrays of varying length k ((k,) or (k, *tail_shape)) into one NaN-padded array."""
+    if not rows:
+        return np.zeros((0, 0) + tail_shape)
+    kmax = max(int(r.shape[0]) if r.ndim else 0 for r in rows)
+    out = np.full((len(rows), kmax) + tail_shape, np.nan)
+    for i, r in enumerate(rows):
+        k = int(r.shape[0]) if r.ndim else 0
+        if k:
+            out[i, :k] = r.reshape((k,) + tail_shape)
+    return out
+
+
 def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, track: str = "adaptive", *,
         duration: float = DEFAULT_DURATION, out: str | Path = "twt-results", sample_interval: float = DEFAULT_SAMPLE,
         step: float = DEFAULT_STEP, settle_time: float = DEFAULT_SETTLE, snapshot_times=None, gif: bool = True,
@@ -601,274 +1029,13 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         The vehicle model could not be built (e.g. its static equilibrium on the soil
         was not found); nothing written.
     """
-    import exudyn as exu
-    import exudyn.solver as exu_solver
-
-    from .vehicle_model import build_vehicle_model, release_settling, simulation_settings
-
-    inp = check_inputs(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
-                       step=step, settle_time=settle_time, snapshot_times=snapshot_times,
-                       gif_interval=gif_interval, pressure_interval=pressure_interval,
-                       spectrum_window=spectrum_window, drive=drive, torque_scale=torque_scale, x_start=x_start,
-                       overwrite=overwrite)
-    out, veh = inp.out, inp.vehicle
-    features, seg_length, snaps = _snapshot_plan(course, veh, inp.duration, inp.snapshots, paper_snapshots,
-                                                 course_features)
-    schedule = SnapshotSchedule(snaps)
-    duration, sample_interval, step, settle_time = inp.duration, inp.sample_interval, inp.step, inp.settle_time
-    n_w = len(veh.stations)
-    cols = _columns(n_w)
-    prog = _Progress(duration, settle_time, step, progress)
-    soil_law = inp.soil if inp.soil is not None else getattr(getattr(veh, "soil", None), "law", None)
-    soil_name = getattr(soil_law, "name", None) or "the vehicle file's soil"
-    if soil_memory and getattr(soil_law, "unload_k0", None) is None:
-        raise InputError(f"--soil-memory: soil {soil_name!r} has no repeated-loading parameters "
-                         f"unload_k0, unload_Au (models/soils/README.md)")
-
-    state: dict[str, Any] = {"released": False, "next_sample": 0.0, "next_press": 0.0, "next_gif": 0.0,
-                             "next_npz": 5.0, "rows": 0, "t_run": -settle_time,
-                             "press": {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []},
-                             "gif": [], "snapshot_frames": [], "ref": None, "error": None, "stop_said": False,
-                             "wheels": {"t": [], "q": [], "qdot": [], "length": [], "tension": []},
-                             "next_settle_note": -math.inf}
-    holder: dict[str, Any] = {}
-    interrupt = _Interrupt()
-    files: dict[str, Any] = {}
-
-    def write_npz():
-        w = state["wheels"]
-        if w["t"]:
-            # segment_length [m] (unstretched A-B length L of the ground segment) and
-            # segment_tension [N] (its mean element tension) let a one-way replay start a
-            # fresh segment with this run's amount of track and tension
-            # (exudyn_twt.study.one_way_start_length)
-            np.savez_compressed(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
-                                qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
-                                segment_tension=np.asarray(w["tension"]),
-                                segment_EA=float(holder["model"].segment.segment.track.EA))
-        p = state["press"]
-        if not p["t"]:
-            return
-        from .exudyn import _pad_stack
-        np.savez_compressed(out / "pressure.npz", t=np.asarray(p["t"]), x=_pad_stack(p["x"]),
-                            pressure=_pad_stack(p["pressure"]), sinkage=_pad_stack(p["sinkage"]),
-                            nodes=_pad_stack(p["nodes"], (2,)))
-
-    def pre_step(mbs_, t):
-        try:
-            dt = float(mbs_.sys["dynamicSolver"].it.currentStepSize)
-        except Exception:  # noqa: BLE001
-            dt = step
-        prog.note(trial=(t, dt))
-        prev = holder.get("pre_step")
-        return True if prev is None else prev(mbs_, t)
-
-    def post_step(mbs, t):
-        model = holder.get("model")
-        if model is None:
-            return True
-        prog.note(t_sim=t)
-        tr = t - settle_time
-        state["t_run"] = tr
-        if not state["released"] and tr >= -1e-9:
-            release_settling(model)
-            state["released"] = True
-        model.update_controller(t)
-        # the sampling work only at sample times (every second step at the defaults)
-        if tr >= state["next_sample"] - 1e-9:
-            state["next_sample"] += sample_interval
-            while state["next_sample"] <= tr + 1e-9:
-                state["next_sample"] += sample_interval
-            _sample(model, tr)
-        elif not state["rows"] and tr >= state["next_settle_note"]:
-            # settling: the hull speed for the progress line, every 0.1 s
-            state["next_settle_note"] = tr + 0.1
-            prog.note(speed=float(reader(model).hull_velocity()[0]))
-        if interrupt.requested:
-            if not state["stop_said"]:
-                state["stop_said"] = True
-                prog.say(f"twt run: Ctrl-C at t = {tr:.3f} s: stopping; writing the results computed so far "
-                         "(Ctrl-C again: skip the figures)")
-            return False
-        return True
-
-    def reader(model) -> "_StateReader":
-        r = holder.get("reader")
-        if r is None:
-            r = holder["reader"] = _StateReader(model)
-        return r
-
-    def _sample(model, tr):
-        writer, fh = files["writer"], files["fh"]
-        rd = reader(model)
-        rd.read()
-        qh, vh = rd.hull()
-        wq, wv = rd.wheels()
-        loop_sol = rd.loop.last_solution
-        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.segment.last_solution
-        if state["ref"] is None:
-            state["ref"] = {"hull_z": qh[1], "wheel4_z": wq[3, 1]}
-        F = sol.forces
-        fz_station = F[::-1, 1]                      # rear-to-front -> station 1 (front) first
-        tmin, tmax = (loop_sol.tension_range() if hasattr(loop_sol, "tension_range")
-                      else model.loop_tensions())
-        g = sol.ground
-        smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
-        pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
-        idler_x = rd.idler_x() - qh[0]
-        row = [round(tr, 9), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
-               sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
-        writer.writerow([f"{x:.9g}" for x in row])
-        fh.flush()
-        ws = state["wheels"]
-        ws["t"].append(tr)
-        ws["q"].append(wq)
-        ws["qdot"].append(wv)
-        ws["length"].append(float(sol.length))
-        ws["tension"].append(float(np.mean(sol.tension)))
-        state["rows"] += 1
-        if tr >= state["next_press"] - 1e-9:
-            state["next_press"] += inp.pressure_interval
-            p = state["press"]
-            p["t"].append(tr)
-            p["x"].append(g.x.copy())
-            p["pressure"].append(g.pressure.copy())
-            p["sinkage"].append(g.sinkage.copy())
-            p["nodes"].append(np.asarray(sol.nodes, float).copy())
-        if gif and tr >= state["next_gif"] - 1e-9:
-            state["next_gif"] += inp.gif_interval
-            state["gif"].append(_frame(model, tr, wq, sol))
-        due = schedule.due(tr, _segment_centre(wq)) if schedule.pending else ()
-        if due and figures:
-            # the state is kept (plain arrays); the drawing is done with the other figures,
-            # outside the step callback
-            frame = _frame(model, tr, wq, sol)
-            state["snapshot_frames"].extend((frame, snap) for snap in due)
-        if tr >= state["next_npz"]:
-            state["next_npz"] += 5.0
-            write_npz()
-        prog.note(speed=float(vh[0]))
-
-    t_wall0 = _time.perf_counter()
-    prog.message(f"twt run: building the {veh.name} model ({track} track, {soil_name}, course "
-                 f"{course if isinstance(course, (str, Path)) else 'custom'}; the first run also compiles the "
-                 "kernels) ...")
-    try:
-        model = build_vehicle_model(veh, inp.terrain, inp.soil, track_variant=track, settle_time=settle_time,
-                                    record_interval=max(sample_interval, 0.05), post_step=post_step,
-                                    x_start=inp.x_start, track_elements=track_elements,
-                                    track_adaptive=track_adaptive,
-                                    **({"soil_memory": True} if soil_memory else {}))
-    except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained
-        prog.close()
-        raise RunFailure(f"building the {veh.name} model ({track} track on {soil_name}) failed: "
-                         f"{type(exc).__name__}: {exc}") from exc
-    holder["model"] = model
-    if model_hook is not None:
-        model_hook(model)
-    mbs = model.mbs
-    prev_pre = mbs.GetPreStepUserFunction()
-    holder["pre_step"] = prev_pre if callable(prev_pre) else None
-    mbs.SetPreStepUserFunction(pre_step)
-
-    # the results folder: created (or the earlier run's files removed) only now
-    out.mkdir(parents=True, exist_ok=True)
-    if overwrite:
-        for old in earlier_results(out):
-            old.unlink()
-    fh = open(out / "timeseries.csv", "w", newline="")
-    files["fh"], files["writer"] = fh, csv.writer(fh)
-    files["writer"].writerow(cols)
-    fh.flush()
-
-    ss = simulation_settings(settle_time + duration, step, adaptive=adaptive_step)
-    status, error = "ok", None
-    # Exudyn warns about "large amount (N) of memory allocations" after a solve in which
-    # its C++ side allocated more than 1e5 vectors/matrices, one or more per Newton step:
-    # here the copies of what the track pieces' ObjectGenericODE2 user functions return
-    # (about 2 vectors per force call, 3 matrices per Jacobian call), a cost inside the
-    # measured wall time. The count goes to the summary instead.
-    threshold = exu_solver.solverCheckMemoryAllocationsThreshold
-    alloc0 = _alloc_counts(exu)
-    with interrupt:
-        prog.start()
-        try:
-            exu_solver.solverCheckMemoryAllocationsThreshold = float("inf")
-            with _SolverLog(exu, out / "solver.log"):
-                mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-        except BaseException as exc:  # noqa: BLE001 - report, save, stop
-            if isinstance(exc, KeyboardInterrupt):
-                status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
-            else:
-                status, error = "failed", _failure_message(model, exc, settle_time)
-                if (out / "solver.log").exists():
-                    error += f" (Exudyn's report: {out / 'solver.log'})"
-        finally:
-            exu_solver.solverCheckMemoryAllocationsThreshold = threshold
-            prog.stop()
-            fh.close()
-        if status == "ok" and interrupt.requested:
-            status = "interrupted"
-            error = f"interrupted by the user (Ctrl-C) at t = {state['t_run']:.3f} s"
-        wall = _time.perf_counter() - t_wall0
-        alloc1 = _alloc_counts(exu)
-        allocations = None if alloc0 is None or alloc1 is None else max(b - a for a, b in zip(alloc0, alloc1))
-        write_npz()
-        summary = _summarise(out, model, veh, status, error, wall, duration, track, course, step, settle_time)
-        summary["drive"] = drive if inp.torque_scale == 1.0 else f"{drive} x {inp.torque_scale:g}"
-        if soil_memory:
-            summary["soil_memory"] = True
-        if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
-            summary["warning"] = (
-                f"the vehicle did not break away from rest (moved {summary['distance']:.3f} m in "
-                f"{summary['simulated_time']:.1f} s): with the pitch track the roadwheels sit between pins and the "
-                "drive must exceed the cogging resistance; try --drive speed or --torque-scale 1.5")
-        try:
-            it = mbs.sys["dynamicSolver"].it
-            summary["steps"] = int(round((state["t_run"] + settle_time) / step))
-            summary["newton_per_step"] = float(it.newtonStepsCount) / max(1, summary["steps"])
-        except Exception:  # noqa: BLE001
-            pass
-        if allocations is not None:
-            summary["exudyn_allocations"] = int(allocations)
-        prog.newline()
-        t_out = _time.perf_counter()
-        if figures:
-            frames = state["snapshot_frames"]
-            for k, (frame, snap) in enumerate(frames):
-                prog.message(f"twt run: drawing snapshot {k + 1} / {len(frames)} ({snap.name}) ...")
-                try:
-                    schedule.taken.append(_draw_snapshot(out, inp.terrain, frame, snap))
-                except Exception as exc:  # noqa: BLE001 - a figure must not hide the results
-                    state.setdefault("snapshot_errors", []).append(f"{snap.name}: {type(exc).__name__}: {exc}")
-            summary["snapshots"] = schedule.taken
-            summary["snapshots_not_taken"] = schedule.not_taken()
-            if state.get("snapshot_errors"):
-                summary["snapshot_errors"] = state["snapshot_errors"]
-            pressed = interrupt.presses
-            try:
-                prog.message("twt run: writing the figures ...")
-                _figures(out, veh, summary, spectrum_window, features, seg_length, schedule.taken)
-                if gif and state["gif"]:
-                    n = len(state["gif"])
-
-                    def frame_done(i, total):
-                        if interrupt.presses > max(pressed, 1):
-                            raise _Skipped("track.gif skipped (Ctrl-C)")
-                        prog.message(f"twt run: writing track.gif, frame {i + 1} / {total} ...")
-
-                    prog.message(f"twt run: writing track.gif ({n} frames) ...")
-                    _gif(out, model, state["gif"], progress=frame_done)
-            except _Skipped as exc:
-                summary["figure_error"] = str(exc)
-            except Exception as exc:  # noqa: BLE001 - figures must not hide the results
-                summary["figure_error"] = f"{type(exc).__name__}: {exc}"
-        _write_summary(out, summary)
-        if figures:
-            prog.message(f"twt run: figures{' and track.gif' if gif and state['gif'] else ''} written in "
-                         f"{_time.perf_counter() - t_out:.1f} s")
-    prog.close()
-    return summary
+    return VehicleRun(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
+                      step=step, settle_time=settle_time, snapshot_times=snapshot_times, gif=gif,
+                      gif_interval=gif_interval, pressure_interval=pressure_interval, progress=progress,
+                      spectrum_window=spectrum_window, figures=figures, drive=drive, torque_scale=torque_scale,
+                      x_start=x_start, adaptive_step=adaptive_step, model_hook=model_hook, overwrite=overwrite,
+                      paper_snapshots=paper_snapshots, course_features=course_features,
+                      track_elements=track_elements, track_adaptive=track_adaptive, soil_memory=soil_memory).run()
 
 
 class _Skipped(Exception):
@@ -979,12 +1146,12 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
     return {c: data[:, i] for i, c in enumerate(rows[0])}
 
 
-def _summarise(out, model, veh, status, error, wall, duration, track, course, step, settle_time) -> RunResult:
-    d = _read_csv(out / "timeseries.csv")
+def _summarise(d, model, veh, status, error, wall, duration, track, course, step, settle_time) -> RunResult:
+    """The summary of a run from its timeseries columns ``d`` (:meth:`VehicleRun.samples`)."""
     t = d.get("t", np.zeros(0))
     st = model.element_stats()
     loop = model.info["loop_handle"]
-    seg = model.segment.segment
+    seg = model.ground_segment
     simulated = float(t[-1]) if t.size else 0.0
     fz4 = d.get("Fz_station4", np.zeros(0))
     s = RunResult(
@@ -1217,7 +1384,7 @@ def _frame(model, tr, wq, sol) -> dict:
     radii = [model.vehicle.idler.radius, model.vehicle.sprocket.radius]
     radii += [r.radius for r in model.vehicle.support_rollers]
     hull, hull_v = model.hull_state()
-    seg = model.segment.segment
+    seg = model.ground_segment
     spans = [np.asarray(h.last_solution.nodes, float).copy() for _, h in model.spans if h.last_solution is not None]
     return {"t": tr, "q": wq.copy(), "nodes": np.asarray(sol.nodes, float).copy(),
             "gx": sol.ground.x.copy(), "gp": sol.ground.pressure.copy(), "gs": sol.ground.sinkage.copy(),
@@ -1323,15 +1490,17 @@ def spectrum_lines(mean_speed: float, pitch: float | None, wheel_spacing: float,
 
 
 def _figures(out: Path, veh, summary, spectrum_window, features=(), segment_length: float | None = None,
-             snapshots: list[dict] | None = None) -> None:
+             snapshots: list[dict] | None = None, data: dict | None = None,
+             centre_x: np.ndarray | None = None) -> None:
     """speed.png, displacement.png, wheel4_force.png (with the Fig. 13-15 windows) and
-    wheel4_spectrum.png from ``out/timeseries.csv`` (and ``out/wheels.npz`` for the
-    segment centre); spectrum results into ``summary``."""
+    wheel4_spectrum.png from the timeseries columns ``data`` (default: ``out/timeseries.csv``)
+    and the ground segment centre X ``centre_x`` per row (default: from ``out/wheels.npz``,
+    else the hull X); spectrum results into ``summary``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    d = _read_csv(out / "timeseries.csv")
+    d = _read_csv(out / "timeseries.csv") if data is None else data
     t = d.get("t", np.zeros(0))
     if t.size < 2:
         return
@@ -1362,7 +1531,10 @@ def _figures(out: Path, veh, summary, spectrum_window, features=(), segment_leng
         segment_length = float(np.hypot(*(c[0] - c[-1])))
     xc = d["hull_x"]
     wz = out / "wheels.npz"
-    if wz.exists():
+    if centre_x is not None:
+        if np.size(centre_x) == t.size:
+            xc = np.asarray(centre_x, float)
+    elif wz.exists():
         try:
             with np.load(wz) as w:
                 if w["t"].size == t.size:
@@ -1456,7 +1628,7 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
     from matplotlib.patches import Circle
 
     from .plotting import plot_segment
-    seg = model.segment.segment
+    seg = model.ground_segment
     pmax = max((float(np.max(fr["gp"], initial=0.0)) for fr in frames), default=0.0)
     scale = 0.3 / pmax if pmax > 0 else None
     fig, ax = plt.subplots(figsize=(9, 3.6))

@@ -122,7 +122,10 @@ class VehicleModel:
 
     Attributes: ``SC``, ``mbs``; ``vehicle``; ``nodes`` (dict: ``hull``, ``arms``,
     ``wheels`` (rear to front), ``idler``, ``carriage``, ``sprocket``, ``rollers``);
-    ``segment`` (handle of the ground segment), ``spans`` (list of (label, handle));
+    ``ground_piece`` (the Exudyn adapter's view of the ground segment inside the track-loop
+    item: ``last_solution``, ``stats``, ``wheel_nodes``; ``segment`` is an older name of it),
+    :attr:`ground_segment` (the :class:`~exudyn_twt.segment.TrackSegment` super-element
+    itself), ``spans`` (list of (label, piece view));
     ``settle_time`` [s] (Exudyn time at which the run's t = 0 starts);
     ``drive_torque`` (callable t_run -> current torque [N m], + forward).
     """
@@ -131,7 +134,7 @@ class VehicleModel:
     mbs: Any
     vehicle: Vehicle
     nodes: dict
-    segment: Any
+    ground_piece: Any
     spans: list
     settle_time: float
     terrain: Any
@@ -142,6 +145,16 @@ class VehicleModel:
     info: dict = field(default_factory=dict)
     _torque: list = field(default_factory=lambda: [0.0])
     _ctrl: dict = field(default_factory=dict)
+
+    @property
+    def ground_segment(self) -> TrackSegment:
+        """The ground segment's :class:`~exudyn_twt.segment.TrackSegment` (super-element)."""
+        return self.ground_piece.segment
+
+    @property
+    def segment(self) -> Any:
+        """Older name of :attr:`ground_piece` (kept for existing scripts)."""
+        return self.ground_piece
 
     # -------------------------------------------------------------- state
     def node_state(self, n: int, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
@@ -178,7 +191,7 @@ class VehicleModel:
         ctrl["t_last"] = tr
 
     def handles(self) -> list:
-        return [self.segment] + [h for _, h in self.spans]
+        return [self.ground_piece] + [h for _, h in self.spans]
 
     def loop_tensions(self) -> tuple[float, float]:
         """(min, max) tension over the ground segment and the free spans [N] (last commit)."""
@@ -198,7 +211,7 @@ class VehicleModel:
 
     def element_stats(self) -> dict[str, float]:
         """Super-element calls (solves) and the wall time inside them, over all pieces."""
-        seg = self.segment.stats
+        seg = self.ground_piece.stats
         sp = [h.stats for _, h in self.spans]
         return {"segment_solves": seg.solves, "segment_time": seg.solve_time,
                 "segment_force_calls": seg.force_calls, "segment_jacobian_calls": seg.jacobian_calls,
@@ -310,7 +323,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                          nodes={"hull": nodes["hull"], "arms": nodes["arms"], "wheels": nodes["wheels"],
                                 "idler": nodes["idler"], "carriage": nodes["carriage"],
                                 "sprocket": nodes["sprocket"], "rollers": nodes["rollers"]},
-                         segment=h_seg, spans=spans, settle_time=float(settle_time), terrain=terrain, soil=soil,
+                         ground_piece=h_seg, spans=spans, settle_time=float(settle_time), terrain=terrain, soil=soil,
                          track_variant=track_variant, settle_damper=settle_obj,
                          arm_objects=ctx.objects["arm_springs"],
                          info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
