@@ -738,7 +738,7 @@ class VehicleRun:
         qh, vh = rd.hull()
         wq, wv = rd.wheels()
         loop_sol = rd.loop.last_solution
-        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.ground_segment.last_solution
+        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.ground_piece.last_solution
         if self._ref is None:
             self._ref = {"hull_z": qh[1], "wheel4_z": wq[3, 1]}
         F = sol.forces

@@ -82,3 +82,25 @@ def test_outputs_need_a_solve_first(tmp_path):
     with pytest.raises(RuntimeError, match="solve"):
         r.write_figures()
     assert not (tmp_path / "never").exists()
+
+
+def test_a_failed_run_still_writes_the_buffered_rows(tmp_path):
+    # the solve fails at t = 0.35 s, before the first 1 s flush: every row computed so far
+    # must reach the CSV (the final flush), the summary counting the same rows
+    out = tmp_path / "failed"
+
+    def hook(model):
+        def pre_step(mbs_, t):
+            if t - model.settle_time >= 0.35:
+                raise RuntimeError("made-up failure")
+            return True
+
+        model.mbs.SetPreStepUserFunction(pre_step)
+
+    r = VehicleRun("m1a1", "flat", duration=1.0, out=out, settle_time=0.2, sample_interval=0.01, progress=False,
+                   gif=False, figures=False, model_hook=hook)
+    assert r.solve() == "failed"
+    d = _read_csv(out / "timeseries.csv")
+    assert 30 <= d["t"].size == len(r.rows) == r.summary["samples"]
+    assert np.array_equal(d["speed"], r.samples()["speed"])
+    assert r.summary["status"] == "failed" and r.summary["error"]
