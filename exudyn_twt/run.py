@@ -643,6 +643,8 @@ class VehicleRun:
         self._stop_said = False
         self._ref = None
         self._t_wall0: float | None = None
+        self._wall = math.nan
+        self._figures_time = 0.0
         self._allocations: int | None = None
 
     # ------------------------------------------------------------------ build
@@ -841,6 +843,9 @@ class VehicleRun:
 
         from .vehicle_model import simulation_settings
 
+        if self.status is not None:
+            raise RuntimeError(f"VehicleRun.solve: this run is already solved (status {self.status!r}); "
+                               "make a new VehicleRun")
         if self.model is None:
             self.build()
         model, out, prog = self.model, self.out, self.progress

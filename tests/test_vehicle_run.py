@@ -73,6 +73,8 @@ def test_rows_are_flushed_during_the_run(short_run):
     assert seen[0.5] == 1                          # the header only
     assert 1 + 100 <= seen[1.3] < 1 + total
     assert _lines(out / "timeseries.csv") == 1 + total
+    with pytest.raises(RuntimeError, match="already solved"):
+        r.solve()
 
 
 def test_outputs_need_a_solve_first(tmp_path):
