@@ -21,20 +21,20 @@ from .track import Wheel
 LBF = 4.4482216152605  # N per pound-force
 
 
-def build_segment(pitch: float | None = 0.19, elements: int = 150, soil: str = "LETE sand",
+def build_segment(band: bool = False, elements: int = 150, soil: str = "LETE sand",
                   bump_height: float = 0.05, vehicle: str = "m1a1") -> tuple[TrackSegment, np.ndarray]:
     """The vehicle file's ground segment on a 5 cm trapezoid bump under the middle wheels.
 
     Roadwheels (radius, contact stiffness, spacing of the stations), track (EA, mass,
     width, pin or bending stiffness) and pretension (the adjuster's static tension) come
-    from ``models/vehicles/<vehicle>.toml``; ``pitch`` None gives its band variant with
-    ``elements`` elements.
+    from ``models/vehicles/<vehicle>.toml``: its pitch track (adaptive mesh), or with
+    ``band`` its band variant with ``elements`` elements.
     """
     from .vehicle import load_vehicle
     from .vehicle_model import make_track
 
     v = load_vehicle(vehicle)
-    track, _, _ = make_track(v, "adaptive" if pitch is not None else "band")
+    track, _, _ = make_track(v, "band" if band else "adaptive")
     x = np.sort([a.wheel_centre[0] for a in v.stations_rear_to_front])
     x -= x[0]
     rw = v.roadwheel
@@ -47,7 +47,7 @@ def build_segment(pitch: float | None = 0.19, elements: int = 150, soil: str = "
     return seg, q
 
 
-def run_demo(out_dir: str | Path = "twt-results", *, pitch: float | None = 0.19, elements: int = 150,
+def run_demo(out_dir: str | Path = "twt-results", *, band: bool = False, elements: int = 150,
              soil: str = "LETE sand", vehicle_weight: float | None = None, show: bool = False) -> dict:
     """Settle the segment under the vehicle weight, print a report, save a PNG.
 
@@ -55,8 +55,8 @@ def run_demo(out_dir: str | Path = "twt-results", *, pitch: float | None = 0.19,
     ----------
     out_dir : path
         Folder for ``segment_demo.png``.
-    pitch : float or None
-        Link pitch [m]; None for a band track with ``elements`` elements.
+    band : bool
+        A band track with ``elements`` elements instead of the vehicle file's pitch track.
     soil : str
         Registered soil name.
     vehicle_weight : float or None
@@ -75,14 +75,14 @@ def run_demo(out_dir: str | Path = "twt-results", *, pitch: float | None = 0.19,
 
     from .plotting import plot_segment
 
-    seg, q = build_segment(pitch=pitch, elements=elements, soil=soil)
+    seg, q = build_segment(band=band, elements=elements, soil=soil)
     if vehicle_weight is None:
         from .vehicle import GRAVITY, load_vehicle
         vehicle_weight = load_vehicle("m1a1").total_mass * GRAVITY
     loads = np.full(7, vehicle_weight / 7.0)
     q, sol = settle_wheels(seg, q, loads)
     g = sol.ground
-    kind = f"{seg.mesh.elements}-pitch adaptive" if pitch else f"band, {seg.mesh.elements} elements"
+    kind = f"band, {seg.mesh.elements} elements" if band else f"{seg.mesh.elements}-pitch adaptive"
     print(f"{seg.name}: {kind} track on {seg.soil.name}, {vehicle_weight / 1e3:.0f} kN on 7 wheels")
     print(f"{'wheel':>5} {'X [m]':>8} {'Z [m]':>8} {'F_X [kN]':>9} {'F_Z [kN]':>9} {'M [kN m]':>9}")
     for i, (qi, fi) in enumerate(zip(q, sol.forces), start=1):
@@ -114,7 +114,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``twt demo`` to ``parser``."""
     parser.add_argument("--out", default="twt-results", help="folder for segment_demo.png (default: twt-results)")
     parser.add_argument("--band", type=int, metavar="N",
-                        help="band track with N >= 1 elements instead of the 24-pitch adaptive metal track")
+                        help="band track with N >= 1 elements instead of the vehicle file's pitch track (adaptive mesh)")
     parser.add_argument("--soil", default="LETE sand",
                         help=f"soil, one of: {', '.join(soils.names()) or 'none found'} (default: LETE sand)")
 
@@ -141,7 +141,7 @@ def main(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
     try:
-        run_demo(out, pitch=None if args.band else 0.19, elements=args.band or 150, soil=soil.name)
+        run_demo(out, band=bool(args.band), elements=args.band or 150, soil=soil.name)
     except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained (--debug)
         raise RunFailure(f"settling the 7-wheel segment on {soil.name} under the vehicle's weight failed: "
                          f"{type(exc).__name__}: {exc}") from exc

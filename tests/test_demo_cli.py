@@ -10,7 +10,7 @@ from exudyn_twt.statics import settle_wheels
 
 
 def test_settle_wheels_balances_the_loads_and_the_ground_carries_them():
-    seg, q = build_segment(pitch=0.19)
+    seg, q = build_segment()
     loads = np.linspace(60e3, 100e3, 7)
     q, sol = settle_wheels(seg, q, loads)
     assert np.allclose(sol.forces[:, 1], loads, rtol=1e-8)
@@ -19,7 +19,7 @@ def test_settle_wheels_balances_the_loads_and_the_ground_carries_them():
 
 
 def test_settle_wheels_rejects_bad_loads():
-    seg, q = build_segment(pitch=0.19)
+    seg, q = build_segment()
     with pytest.raises(ValueError, match="loads"):
         settle_wheels(seg, q, np.full(6, 1e4))
     with pytest.raises(ValueError, match="loads"):
