@@ -7,7 +7,8 @@ tracks of 6, 20 and 100 elements are compared with a multi-pitch track of 6 link
 same unstretched length and properties. Writes ``two_wheel_table.csv`` and
 ``two_wheel.png`` (like Fig. 7) and prints the table. See docs/two-wheel.md.
 
-Geometry and properties (chosen here, the paper gives none):
+Geometry and properties (chosen here, the paper gives none; read from
+``models/rigs/two_wheel.toml``):
 
 - roadwheels r = 0.3175 m (M1A1), centres 1.10 m apart; the lower tangent is horizontal, so
   A and B are the wheel bottoms and the A-B chord is 1.10 m;
@@ -40,20 +41,33 @@ from .track import Track, Wheel
 
 LBF = 4.4482216152605  # N per pound-force
 
-RADIUS = 0.3175          # roadwheel radius [m]
-PITCH = 0.19             # link pitch [m]
-LINKS = 6                # links of the multi-pitch track
-LENGTH = LINKS * PITCH   # unstretched A-B length L0 [m]
-SPAN = 1.10              # wheel centre distance = A-B chord [m]
-EA = 2e7                 # axial stiffness [N]
-MASS = 110.0             # mass per unstretched length [kg/m]
-WIDTH = 1.27             # contact width [m]
-K_WHEEL = 2e8            # wheel-track contact stiffness [N/m^2]
-SINKAGE = 0.04           # wheel bottom below the flat ground in (b) [m]
-BUMP = dict(height=0.15, ramp_length=0.15, top_length=0.30)
-HANG_CLEARANCE = 0.35    # wheel bottoms above the flat ground in (a) [m] (bump top + 0.2 m)
-SOIL = "LETE sand"
-BAND_ELEMENTS = (6, 20, 100)
+def _load_rig(name: str = "two_wheel") -> dict:
+    """The rig's data file ``models/rigs/<name>.toml`` (values SI, sources in the file)."""
+    import tomllib
+
+    from ._paths import models_dir
+    path = models_dir() / "rigs" / f"{name}.toml"
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+RIG = _load_rig()
+"""The two-wheel rig's data (``models/rigs/two_wheel.toml``)."""
+
+RADIUS = float(RIG["radius"])                   # roadwheel radius [m]
+PITCH = float(RIG["pitch"])                     # link pitch [m]
+LINKS = int(RIG["links"])                       # links of the multi-pitch track
+LENGTH = LINKS * PITCH                          # unstretched A-B length L0 [m]
+SPAN = float(RIG["span"])                       # wheel centre distance = A-B chord [m]
+EA = float(RIG["EA"])                           # axial stiffness [N]
+MASS = float(RIG["mass_per_length"])            # mass per unstretched length [kg/m]
+WIDTH = float(RIG["width"])                     # contact width [m]
+K_WHEEL = float(RIG["contact_stiffness"])       # wheel-track contact stiffness [N/m^2]
+SINKAGE = float(RIG["sinkage"])                 # wheel bottom below the flat ground in (b) [m]
+BUMP = {k: float(v) for k, v in RIG["bump"].items()}
+HANG_CLEARANCE = float(RIG["hang_clearance"])   # wheel bottoms above the flat ground in (a) [m]
+SOIL = str(RIG["soil"])
+BAND_ELEMENTS = tuple(int(n) for n in RIG["band_elements"])
 
 # Paper, Table I [lbf]: (tension, F_x, F_z)
 PAPER_TABLE = {"band": (0.188e6, 0.153e6, 0.110e6), "multi-pitch": (0.208e6, 0.138e6, 0.442e6)}
