@@ -34,8 +34,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import exudyn_twt as twt  # noqa: E402
 from exudyn_twt import soils  # noqa: E402
 from exudyn_twt.terrain import Terrain  # noqa: E402
+from exudyn_twt.vehicle import load_vehicle  # noqa: E402
 
-RADIUS, SPACING = 0.3175, 0.76
+# the M1A1's roadwheels and station spacing (models/vehicles/m1a1.toml); the track of the
+# benchmark case (EA 2e7 N, 100 kg/m, 5e4 N pretension, 2e8 N/m^2 contact) is this
+# benchmark's own, kept so that its numbers compare with the earlier closing notes
+_M1A1 = load_vehicle("m1a1")
+RADIUS = _M1A1.roadwheel.radius
+SPACING = float(np.diff(np.sort([a.wheel_centre[0] for a in _M1A1.stations_rear_to_front]))[0])
 CLOCK = time.thread_time
 
 
