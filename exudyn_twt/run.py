@@ -714,7 +714,7 @@ class VehicleRun:
                 self._flush_rows()
             if tr >= nxt["npz"]:
                 nxt["npz"] += self.npz_interval
-                self.write_arrays()
+                self.write_arrays(final=False)
         elif not self.rows and tr >= nxt["settle_note"]:
             # settling: the hull speed for the progress line, every 0.1 s
             nxt["settle_note"] = tr + 0.1
@@ -810,25 +810,31 @@ class VehicleRun:
             self._csv[0].close()
             self._csv = None
 
-    def write_arrays(self) -> None:
-        """(Re)write wheels.npz and pressure.npz from the samples so far."""
+    def write_arrays(self, final: bool = True) -> None:
+        """(Re)write wheels.npz and pressure.npz from the samples so far.
+
+        The checkpoints during the run (``final`` False) are written uncompressed: the
+        compression of the growing arrays cost about 3 % of the default run's time; the
+        last write compresses.
+        """
         out = self.out
+        savez = np.savez_compressed if final else np.savez
         w = self.wheels
         if w["t"]:
             # segment_length [m] (unstretched A-B length L of the ground segment) and
             # segment_tension [N] (its mean element tension) let a one-way replay start a
             # fresh segment with this run's amount of track and tension
             # (exudyn_twt.study.one_way_start_length)
-            np.savez_compressed(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
-                                qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
-                                segment_tension=np.asarray(w["tension"]),
-                                segment_EA=float(self.model.ground_segment.track.EA))
+            savez(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
+                  qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
+                  segment_tension=np.asarray(w["tension"]),
+                  segment_EA=float(self.model.ground_segment.track.EA))
         p = self.pressure
         if not p["t"]:
             return
-        np.savez_compressed(out / "pressure.npz", t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
-                            pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
-                            nodes=_nan_padded(p["nodes"], (2,)))
+        savez(out / "pressure.npz", t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
+              pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
+              nodes=_nan_padded(p["nodes"], (2,)))
 
     def samples(self) -> dict[str, np.ndarray]:
         """The timeseries columns in memory (:data:`CSV_COLUMNS`), equal to timeseries.csv."""
