@@ -411,8 +411,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     """
     from . import soils as _soils
     from .courses import get_course
-    from .statics import check_soil_carries
-    from .vehicle import GRAVITY, load_vehicle
+    from .vehicle import load_vehicle
     from .vehicle_model import TRACK_VARIANTS
 
     duration = _positive("--duration", duration)
@@ -475,11 +474,8 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
             raise InputError(f"--soil {soil}: {exc}") from None
     law = soil if soil is not None else getattr(getattr(veh, "soil", None), "law", None)
     if law is not None:
-        centres = np.array([a.wheel_centre for a in veh.stations_rear_to_front])
         try:
-            check_soil_carries(law, veh.total_mass * GRAVITY, veh.track.width,
-                               float(np.hypot(*(centres[-1] - centres[0]))), veh.roadwheel.radius,
-                               f"the {veh.name}")
+            veh.check_soil_carries(law)
         except ValueError as exc:
             raise InputError(f"--soil: {exc}") from None
     out = check_out_folder(out, overwrite)

@@ -260,14 +260,9 @@ def validate_variant(v: Variant) -> Variant:
         raise ValueError(f"variant {n!r}: {exc}") from None
     if v.mode == "coupled":
         # the run's own check (twt run --soil), here so it fails before any variant runs
-        from .statics import check_soil_carries
-        from .vehicle import GRAVITY
         law = _soils.get(v.soil) if v.soil is not None else veh.soil.law
-        centres = np.array([a.wheel_centre for a in veh.stations_rear_to_front])
         try:
-            check_soil_carries(law, veh.total_mass * GRAVITY, veh.track.width,
-                               float(np.hypot(*(centres[-1] - centres[0]))), veh.roadwheel.radius,
-                               f"the {veh.name}")
+            veh.check_soil_carries(law)
         except ValueError as exc:
             raise ValueError(f"variant {n!r}: soil: {exc}") from None
     return dataclasses.replace(v, ea_factor=ea, torque_scale=ts, window=window, overrides=dict(v.overrides))

@@ -969,6 +969,22 @@ class Vehicle:
             radius[f"roller {i + 1}"] = roller.radius
         return sum(p.length for p in pieces) + sum(radius[k] * w for k, w in wraps.items())
 
+    def check_soil_carries(self, soil: Any) -> None:
+        """Refuse a soil the vehicle would sink into beyond its roadwheel radius.
+
+        The whole weight on the ground run (rear to front roadwheel centre, track width)
+        as a Bekker plate (`exudyn_twt.statics.check_soil_carries`).
+
+        Raises
+        ------
+        ValueError
+            Naming the soil, the plate sinkage and the radius.
+        """
+        from .statics import check_soil_carries
+        centres = np.array([a.wheel_centre for a in self.stations_rear_to_front])
+        check_soil_carries(soil, self.total_mass * GRAVITY, self.track.width,
+                           float(np.hypot(*(centres[-1] - centres[0]))), self.roadwheel.radius, f"the {self.name}")
+
     def static_track_tension(self) -> float:
         """Static track tension, both sides [N], from the adjuster preload.
 
