@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -87,24 +86,11 @@ def earlier_results(out: Path) -> list[Path]:
 
 def check_out_folder(out: Any, overwrite: bool = False) -> Path:
     """The output folder, refused (`cli.InputError`) if it is a file, not writable, or holds
-    earlier results and ``overwrite`` is False. Nothing is created."""
-    from .cli import InputError
+    an earlier ``twt dbp``'s results (:func:`earlier_results`) and ``overwrite`` is False.
+    Nothing is created."""
+    from .run import check_out_folder as _check
 
-    if out is None or str(out).strip() == "":
-        raise InputError("--out must name a folder")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    probe = out
-    while not probe.exists() and probe.parent != probe:
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(f"--out {out}: cannot write in {probe}")
-    old = earlier_results(out)
-    if old and not overwrite:
-        raise InputError(f"--out {out} already holds the results of an earlier 'twt dbp' "
-                         f"({', '.join(p.name for p in old)}); choose another folder or pass --overwrite")
-    return out
+    return _check(out, overwrite, earlier=lambda p: earlier_results(Path(p)), what="an earlier 'twt dbp'")
 
 
 def sweep(rigs: Sequence[Any], slips: Sequence[float], *, log=print) -> list[dict]:

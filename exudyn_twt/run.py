@@ -344,7 +344,8 @@ def _positive(name: str, value: Any, unit: str = "s") -> float:
     return x
 
 
-def check_out_folder(out: str | Path, overwrite: bool = False) -> Path:
+def check_out_folder(out: str | Path, overwrite: bool = False, *, earlier=None,
+                     what: str = "an earlier run") -> Path:
     """Check that a run may write its results into ``out``, without touching it.
 
     Parameters
@@ -353,6 +354,12 @@ def check_out_folder(out: str | Path, overwrite: bool = False) -> Path:
         The results folder; it is created by the run if it does not exist.
     overwrite : bool
         Allow replacing an earlier run's results in ``out``.
+    earlier : callable, optional
+        ``earlier(out) -> list of Path``: the files that count as earlier results
+        (default :func:`earlier_results`, those of ``twt run``); other commands pass
+        their own.
+    what : str
+        Whose results they are, for the message.
 
     Returns
     -------
@@ -378,10 +385,10 @@ def check_out_folder(out: str | Path, overwrite: bool = False) -> Path:
         raise InputError(f"--out {out}: {probe} is not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise InputError(f"--out {out}: no permission to write in {probe}")
-    old = earlier_results(out)
+    old = (earlier or earlier_results)(out)
     if old and not overwrite:
         names = ", ".join(p.name for p in old[:3]) + (", ..." if len(old) > 3 else "")
-        raise InputError(f"--out {out} already holds the results of an earlier run ({names}); choose another "
+        raise InputError(f"--out {out} already holds the results of {what} ({names}); choose another "
                          f"folder or pass --overwrite to replace them")
     return out
 
