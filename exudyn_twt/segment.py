@@ -399,6 +399,52 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+def _check_states(q: Any, n_wheels: int, name: str) -> np.ndarray:
+    """Wheel states ``q`` as a finite (n_wheels, 3) float array (X [m], Z [m], phi [rad])."""
+    a = np.asarray(q, dtype=float)
+    if a.shape != (n_wheels, 3):
+        raise ValueError(f"{name} must have shape ({n_wheels}, 3) (X, Z, phi per wheel), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        bad = np.argwhere(~np.isfinite(a))[0]
+        raise ValueError(f"{name}[{bad[0]}, {bad[1]}] is not finite: {a[bad[0], bad[1]]!r}")
+    return a
+
+
+def _check_no_overlap(q_ref: np.ndarray, radii: np.ndarray) -> None:
+    """ValueError if consecutive wheels overlap at ``q_ref`` (centre spacing < r_i + r_{i+1})."""
+    gap = np.hypot(np.diff(q_ref[:, 0]), np.diff(q_ref[:, 1])) - (radii[:-1] + radii[1:])
+    if np.any(gap < 0.0):
+        i = int(np.argmax(gap < 0.0))
+        raise ValueError(f"wheels {i} and {i + 1} overlap in q_ref: centre spacing "
+                         f"{gap[i] + radii[i] + radii[i + 1]:.6g} m < r_{i} + r_{i + 1} = "
+                         f"{radii[i] + radii[i + 1]:.6g} m")
+
+
+def _check_gravity_pretension(owner: str, gravity: Any, pretension: Any) -> tuple[float, float]:
+    """``gravity`` [m/s^2] and ``pretension`` [N] as finite floats, pretension >= 0."""
+    gravity = require_number(owner, "gravity", gravity)
+    pretension = require_number(owner, "pretension", pretension)
+    for nm, val in (("gravity", gravity), ("pretension", pretension)):
+        if not math.isfinite(val):
+            raise ValueError(f"{nm} must be finite, got {val!r}")
+    return gravity, pretension
+
+
+def _reference_length(owner: str, q_ref: np.ndarray, r_first: float, r_last: float, EA: float,
+                      length: Any, pretension: float):
+    """The lower tangent from the first to the last wheel at ``q_ref`` and the unstretched
+    length L_ref [m] there: ``length``, or chord / (1 + pretension / EA) if it is None
+    (theory.md Sec. 3, the paper's Eq. 21-22 measure L from this reference)."""
+    tan = lower_tangent(q_ref[0, :2], r_first, q_ref[-1, :2], r_last)
+    if length is None:
+        L_ref = tan.chord / (1.0 + pretension / EA)
+    else:
+        L_ref = require_number(owner, "length", length)
+        if not math.isfinite(L_ref) or L_ref <= 0.0:
+            raise ValueError(f"length must be a positive number of metres, got {length!r}")
+    return tan, L_ref
+
+
 class TrackSegment:
     """Track segment between the first and the last of N >= 2 roadwheels.
 
@@ -491,12 +537,7 @@ class TrackSegment:
             i = int(np.argmax(dx <= 0.0))
             raise ValueError(f"wheels must be ordered along X from A to B: q_ref X[{i}] = {q_ref[i, 0]!r} "
                              f">= X[{i + 1}] = {q_ref[i + 1, 0]!r}")
-        gap = np.hypot(np.diff(q_ref[:, 0]), np.diff(q_ref[:, 1])) - (self.radii[:-1] + self.radii[1:])
-        if np.any(gap < 0.0):
-            i = int(np.argmax(gap < 0.0))
-            raise ValueError(f"wheels {i} and {i + 1} overlap in q_ref: centre spacing "
-                             f"{gap[i] + self.radii[i] + self.radii[i + 1]:.6g} m < r_{i} + r_{i + 1} = "
-                             f"{self.radii[i] + self.radii[i + 1]:.6g} m")
+        _check_no_overlap(q_ref, self.radii)
         self.q_ref = q_ref
         if isinstance(soil, str):
             from . import soils as _soils
@@ -516,11 +557,7 @@ class TrackSegment:
             onset = getattr(soil, "onset_sinkage", None)
             self._onset = float(onset) if onset else None
             self._levels = np.array([0.0] if self._onset is None else [0.0, self._onset])
-        gravity = require_number("TrackSegment", "gravity", gravity)
-        pretension = require_number("TrackSegment", "pretension", pretension)
-        for nm, val in (("gravity", gravity), ("pretension", pretension)):
-            if not math.isfinite(val):
-                raise ValueError(f"{nm} must be finite, got {val!r}")
+        gravity, pretension = _check_gravity_pretension("TrackSegment", gravity, pretension)
         tolerance = require_number("TrackSegment", "tolerance", tolerance)
         if not (math.isfinite(tolerance) and tolerance > 0.0):
             raise ValueError(f"TrackSegment: tolerance must be a positive relative residual, got {tolerance!r}")
@@ -545,14 +582,9 @@ class TrackSegment:
         self.fast = FAST_PATH if fast is None else bool(fast)
         self.warm_start = bool(warm_start)
 
-        tan = lower_tangent(q_ref[0, :2], self.radii[0], q_ref[-1, :2], self.radii[-1])
+        tan, L_ref = _reference_length("TrackSegment", q_ref, self.radii[0], self.radii[-1], track.EA, length,
+                                       pretension)
         self.beta_ref = tan.beta
-        if length is None:
-            L_ref = tan.chord / (1.0 + pretension / track.EA)
-        else:
-            L_ref = require_number("TrackSegment", "length", length)
-            if not math.isfinite(L_ref) or L_ref <= 0.0:
-                raise ValueError(f"length must be a positive number of metres, got {length!r}")
         self.length_ref = L_ref
         self.sigma_A_ref = 0.0
 
@@ -672,13 +704,7 @@ class TrackSegment:
 
     # ------------------------------------------------------------------ inputs
     def _check_q(self, q: Any, name: str) -> np.ndarray:
-        a = np.asarray(q, dtype=float)
-        if a.shape != (self.n_wheels, 3):
-            raise ValueError(f"{name} must have shape ({self.n_wheels}, 3) (X, Z, phi per wheel), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            bad = np.argwhere(~np.isfinite(a))[0]
-            raise ValueError(f"{name}[{bad[0]}, {bad[1]}] is not finite: {a[bad[0], bad[1]]!r}")
-        return a
+        return _check_states(q, self.n_wheels, name)
 
     @property
     def mesh(self):
@@ -1810,7 +1836,21 @@ class TrackSegment:
                                      labels=labels, same_topology=same_topology, velocities=velocities)
 
 
-class TrackSpan(TrackSegment):
+class _SpanKernelArgs(NamedTuple):
+    """Constants of `_fast.span_kernel` after q (`TrackSpan.solve`; `loop` reads them too)."""
+
+    radii: np.ndarray              # (2,) [m]
+    phi_from_ref: float            # [rad]
+    phi_to_ref: float              # [rad]
+    beta_ref: float                # [rad]
+    length_ref: float              # [m]
+    EA: float                      # [N]
+    compression_ratio: float
+    compression_transition: float
+    half_weight_per_length: float  # [N/m]
+
+
+class TrackSpan:
     """A free span of the track loop: a straight, elastic, tension-only band.
 
     It runs from wheel ``wheel_from`` to wheel ``wheel_to`` along their common external
@@ -1818,8 +1858,10 @@ class TrackSpan(TrackSegment):
     traversed counter-clockwise, i.e. with the ground run going forward), with no slip on
     either wheel, so its unstretched length follows the wheel rotations exactly as for a
     `TrackSegment`. One element, no soil; its weight is lumped half on each wheel. Same
-    API as `TrackSegment` (``solve``/``commit``, forces, Jacobian), so the Exudyn adapter
-    registers it the same way.
+    API as `TrackSegment` (``n_wheels``, ``solve``/``commit``, forces, Jacobian), so the
+    Exudyn adapter registers it the same way; it is not a `TrackSegment` (no internal
+    unknowns, no mesh, no history): it shares the segment's input checks and reference
+    geometry (`_reference_length`) and solves in closed form.
 
     Parameters
     ----------
@@ -1832,16 +1874,49 @@ class TrackSpan(TrackSegment):
     length, pretension, gravity : see `TrackSegment`.
     """
 
+    has_ground = False      # no soil contact: the attributes a `TrackSegment` reader may look at
+    soil = None
+    terrain = None
+
     def __init__(self, wheel_from: Wheel, wheel_to: Wheel, track: Track, q_ref: Any,
                  length: float | None = None, pretension: float = 0.0, gravity: float = 9.81,
                  name: str = "track span"):
+        for i, w in enumerate((wheel_from, wheel_to)):
+            if not isinstance(w, Wheel):
+                raise ValueError(f"wheels[{i}] must be a Wheel, got {type(w).__name__}")
+        if not isinstance(track, Track):
+            raise ValueError(f"track must be a Track, got {type(track).__name__}")
         # one straight element: in compression a real span buckles at a negligible load, so
         # it stays the paper's tension-only string whatever the track's bending stiffness
         band = Track(EA=track.EA, mass_per_length=track.mass_per_length, width=track.width, pitch=None,
                      compression_ratio=STRING_COMPRESSION_RATIO,
                      compression_transition=track.compression_transition, bending_stiffness=0.0)
-        super().__init__([wheel_from, wheel_to], band, q_ref, elements=1, length=length, pretension=pretension,
-                         gravity=gravity, name=name, _ordered_along_x=False)
+        self.wheels = [wheel_from, wheel_to]
+        self.track = band
+        self.name = str(name)
+        self.n_wheels = 2
+        self.radii = np.array([wheel_from.radius, wheel_to.radius])
+        self.k_wheel = np.array([wheel_from.contact_stiffness, wheel_to.contact_stiffness])
+        q_ref = _check_states(q_ref, 2, "q_ref")
+        _check_no_overlap(q_ref, self.radii)
+        self.q_ref = q_ref
+        gravity, pretension = _check_gravity_pretension("TrackSpan", gravity, pretension)
+        if pretension < 0.0:
+            raise ValueError(f"pretension must be >= 0 N, got {pretension!r}")
+        self.gravity = float(gravity)
+        self.fast = FAST_PATH
+        tan, self.length_ref = _reference_length("TrackSpan", q_ref, self.radii[0], self.radii[-1], band.EA,
+                                                 length, pretension)
+        self.beta_ref = tan.beta
+        self.sigma_A_ref = 0.0
+        self._serial = 0          # a span has no history: its solutions never go stale
+        self._span_args = _SpanKernelArgs(self.radii, float(q_ref[0, 2]), float(q_ref[1, 2]), self.beta_ref,
+                                          self.length_ref, band.EA, band.compression_ratio,
+                                          band.compression_transition,
+                                          0.5 * band.mass_per_length * self.gravity)
+
+    def _check_q(self, q: Any, name: str) -> np.ndarray:
+        return _check_states(q, 2, name)
 
     def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True) -> SegmentSolution:
         """Closed-form forces and Jacobian of the span (no internal unknowns).
@@ -1852,16 +1927,9 @@ class TrackSpan(TrackSegment):
         for API compatibility (the closed-form Jacobian costs nothing extra).
         """
         if self.fast and type(q) is np.ndarray and q.shape == (2, 3) and q.dtype == np.float64:
-            tr = self.track
-            args = self.__dict__.get("_span_args")
-            if args is None:
-                args = self._span_args = (self.radii, float(self.q_ref[0, 2]), float(self.q_ref[1, 2]),
-                                          self.beta_ref, self.length_ref, tr.EA, tr.compression_ratio,
-                                          tr.compression_transition, 0.5 * tr.mass_per_length * self.gravity)
-            status, o = _fast.span_kernel(q, *args)
+            status, o = _fast.span_kernel(q, *self._span_args)
             if status == _fast.OK:
-                return _FastSolution.of_output(o, _SPAN_VIEWS, 0, True, 0, 0.0,
-                                               _SpanState(self._committed.serial, o))
+                return _FastSolution.of_output(o, _SPAN_VIEWS, 0, True, 0, 0.0, _SpanState(self._serial, o))
         return self._solve_reference(q)
 
     def _solve_reference(self, q: Any) -> SegmentSolution:
@@ -1910,8 +1978,7 @@ class TrackSpan(TrackSegment):
             F[i, 2] = r * (n[0] * P[1] - n[1] * P[0])
             J[i, :2] = dP
             J[i, 2] = r * (dn[0] * P[1] + n[0] * dP[1] - dn[1] * P[0] - n[1] * dP[0])
-        state = _TrialState(ctx=None, serial=self._committed.serial,
-                            weight_force=2.0 * weight)
+        state = _TrialState(ctx=None, serial=self._serial, weight_force=2.0 * weight)
         return SegmentSolution(forces=F, jacobian=J.reshape(6, 6), damping=np.zeros((6, 6)),
                                nodes=np.stack([tan.A, tan.B]), s=np.array([0.0, L]), length=L,
                                tension=np.array([T]), ground_force=np.zeros(2), ground=GroundSamples.empty(),
@@ -1920,5 +1987,5 @@ class TrackSpan(TrackSegment):
 
     def commit(self, sol: SegmentSolution) -> None:
         """A span has no history: nothing to commit."""
-        if sol._state is None or sol._state.serial != self._committed.serial:
+        if sol._state is None or sol._state.serial != self._serial:
             raise ValueError("commit() needs a solution of this span")

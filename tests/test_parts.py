@@ -1,0 +1,69 @@
+"""The element's parts: `TrackSpan` is its own class (composition, not a half-used
+`TrackSegment` constructor), the split modules are reachable from the public path
+`exudyn_twt.segment`, and the span's results are those recorded before the split."""
+import numpy as np
+import pytest
+
+import exudyn_twt as twt
+from exudyn_twt import loop as loop_module
+
+
+def _span():
+    track = twt.Track(EA=8e7, mass_per_length=190.0, width=1.27, pitch=0.19)
+    q = np.array([[3.1, 0.5, 0.0], [1.0, 0.75, 0.0]])
+    return twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, q, pretension=4e4), q
+
+
+def test_track_span_is_not_a_track_segment():
+    span, _ = _span()
+    assert not issubclass(twt.TrackSpan, twt.TrackSegment)
+    assert not isinstance(span, twt.TrackSegment)
+    # the attributes the loop, the Exudyn adapter and the vehicle model read
+    assert span.n_wheels == 2 and span.track.pitch is None and span.track.bending_stiffness == 0.0
+    assert span.q_ref.shape == (2, 3) and span.has_ground is False and span.fast is True
+    assert span.length_ref == pytest.approx(RECORDED_LENGTH, rel=1e-15)
+    assert loop_module.compiled_span(span) is not None        # the compiled five-span call accepts it
+
+
+# recorded on the inheriting TrackSpan (commit eab8791), printed at 17 significant digits
+RECORDED_LENGTH = 2.1042981780537033
+RECORDED_TENSION = -7876.4874065322265            # the displaced state below is slack
+RECORDED_FORCES = [[7870.852387674801, -2373.4404090099, -2545.594986686073],
+                   [-7870.852387674801, -1777.6667718132182, 935.7588575604569]]
+RECORDED_JACOBIAN_ROW0 = [-35858.1085925474, 1662.2376823173604, 10929.337143715178, 35858.1085925474,
+                          -1662.2376823173604, -4098.501428893192]
+
+
+def test_track_span_results_as_recorded_before_the_split():
+    # bit for bit on this machine; 1e-14 relative leaves room for another CPU's rounding
+    # (FMA contraction) while still catching any change of formula
+    span, q = _span()
+    assert span.length_ref == pytest.approx(RECORDED_LENGTH, rel=1e-15)
+    dq = np.array([[0.01, -0.02, 0.3], [0.0, 0.01, -0.2]])
+    for sol in (span.solve(q + dq), span._solve_reference(q + dq)):
+        assert sol.tension[0] == pytest.approx(RECORDED_TENSION, rel=1e-14)
+        assert np.allclose(sol.forces, RECORDED_FORCES, rtol=1e-14, atol=1e-10)
+        assert np.allclose(sol.jacobian[0], RECORDED_JACOBIAN_ROW0, rtol=1e-14, atol=1e-8)
+        assert not np.any(sol.damping)
+        span.commit(sol)
+
+
+def test_track_span_commit_refuses_a_foreign_solution():
+    span, _ = _span()
+
+    class NoState:
+        _state = None
+
+    with pytest.raises(ValueError, match="solution of this span"):
+        span.commit(NoState())
+
+
+@pytest.mark.parametrize("kw, match", [({"pretension": -1.0}, "pretension"), ({"gravity": "9.81"}, "gravity"),
+                                       ({"length": 0.0}, "length")])
+def test_track_span_bad_input(kw, match):
+    track = twt.Track(EA=8e7, mass_per_length=190.0, width=1.27)
+    q = np.array([[3.1, 0.5, 0.0], [1.0, 0.75, 0.0]])
+    with pytest.raises(ValueError, match=match):
+        twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, q, **kw)
+    with pytest.raises(ValueError, match="overlap"):
+        twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, np.array([[0.0, 0, 0], [0.3, 0, 0]]))
