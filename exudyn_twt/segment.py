@@ -338,6 +338,14 @@ class _Base(NamedTuple):
     same_topology: bool
 
 
+class _GroundLoads(NamedTuple):
+    """Soil loads of one evaluation (`TrackSegment._ground`)."""
+
+    force: np.ndarray                  # (2,) resultant force of the terrain on the segment [N]
+    samples: "GroundSamples | None"    # quadrature points, None without contact
+    points: dict | None                # per-point data of the sensitivities (`_ground_points`)
+
+
 @dataclass
 class FastPathStats:
     """Counters of `TrackSegment.solve`: fast-path solves and fallbacks to the reference path
@@ -891,47 +899,8 @@ class TrackSegment:
         dPdq_j = np.zeros((m, 2, nq))
         dPdqd_j = np.zeros((m, 2, nq))
         g = ev["ground"]
-        if g is not None and g["points"] is not None:
-            pt = g["points"]
-            dPdd += pt["E"][:, 0:4].reshape(-1, 2, 2) / d[:, None, None]
-            ep, x = pt["ep"], pt["xi"]
-            co = ctx.coords
-            alpha = (1.0 - x) * co.a[ep] + x * co.a[ep + 1]
-            betac = (1.0 - x) * co.b[ep] + x * co.b[ep + 1]
-            dt, L = ctx.dt, ctx.L
-            dvt, ratio = pt["dvt"], pt["ratio"]
-            cL = pt["jslope"] * alpha + dt * dvt * (alpha / L - pt["s"] / L ** 2)
-            cS = pt["jslope"] * (1.0 + betac) + dt * dvt * betac / L
-            tt = pt["tt"]
-            wA = dt * (1.0 - ratio)
-            wB = dt * ratio
-            # dj/dq = coefficients (ng, 6) @ basis rows (6, nq): sum the coefficients per
-            # element first, then multiply by the basis
-            coef = np.empty((x.size, 6))
-            coef[:, 0] = cL
-            coef[:, 1] = cS
-            coef[:, 2:4] = wA[:, None] * tt
-            coef[:, 4:6] = wB[:, None] * tt
-            basis = np.empty((6, nq))
-            basis[0] = ctx.dL_dq
-            basis[1] = ctx.dsigma_dq
-            basis[2:4] = ctx.dvA_dq
-            basis[4:6] = ctx.dvB_dq
-            Wfj = pt["W"][:, None] * pt["fj"]
-            nodal = np.empty((x.size, 4))
-            nodal[:, 0:2] = (1.0 - x)[:, None] * Wfj
-            nodal[:, 2:4] = x[:, None] * Wfj
-            C4 = _element_sums(ep, (nodal[:, :, None] * coef[:, None, :]).reshape(x.size, 24), n_el)
-            Ej = C4.reshape(n_el, 4, 6) @ basis
-            dPdq_j[:-1] += Ej[:, 0:2]
-            dPdq_j[1:] += Ej[:, 2:4]
-            if dt:
-                basis_d = np.empty((4, nq))
-                basis_d[0:2] = ctx.dvA_dqdot
-                basis_d[2:4] = ctx.dvB_dqdot
-                Ejd = C4.reshape(n_el, 4, 6)[:, :, 2:6] @ basis_d
-                dPdqd_j[:-1] += Ejd[:, 0:2]
-                dPdqd_j[1:] += Ejd[:, 2:4]
+        if g is not None and g.points is not None:
+            self._ground_sensitivities(g.points, ctx, dPdd, dPdq_j, dPdqd_j)
         ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
 
     def _ground(self, Y, ctx: _Context, shear: ShearField, P, D, U, Lo):
@@ -944,7 +913,7 @@ class TrackSegment:
         (ep, xi, W, slope, sink, dsink, tpos, pid, part_e, part_span, part_slo, part_shi) = \
             _kernels.ground_parts(Y, ctx.d, self._tx, self._tslope, self._tinter, self._levels, *_GAUSS_GROUND)
         if ep.size == 0:
-            return {"force": np.zeros(2), "samples": None, "points": None}
+            return _GroundLoads(force=np.zeros(2), samples=None, points=None)
         Delta = Y[ep + 1] - Y[ep]
         f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink,
                                              None if self._memory is None else Y[ep, 0] + xi * Delta[:, 0])
@@ -966,7 +935,55 @@ class TrackSegment:
         samples = GroundSamples(x=Y[ep, 0] + xi * Delta[:, 0], z=Y[ep, 1] + xi * Delta[:, 1], sinkage=sink,
                                 pressure=pts.pop("p"), shear=pts.pop("tau"), shear_displacement=pts.pop("j"),
                                 weight=W, element=ep)
-        return {"force": force, "samples": samples, "points": pts}
+        return _GroundLoads(force=force, samples=samples, points=pts)
+
+    def _ground_sensitivities(self, pt: dict, ctx: _Context, dPdd: np.ndarray, dPdq_j: np.ndarray,
+                              dPdqd_j: np.ndarray) -> None:
+        """Add the soil loads' derivatives at fixed node positions (theory.md Sec. 5, 7, 10):
+        by the element lengths d to ``dPdd`` and, through the shear displacement j, by q and
+        qdot to ``dPdq_j`` and ``dPdqd_j`` (all in place)."""
+        d = ctx.d
+        n_el = d.size
+        nq = dPdq_j.shape[2]
+        dPdd += pt["E"][:, 0:4].reshape(-1, 2, 2) / d[:, None, None]
+        ep, x = pt["ep"], pt["xi"]
+        co = ctx.coords
+        alpha = (1.0 - x) * co.a[ep] + x * co.a[ep + 1]
+        betac = (1.0 - x) * co.b[ep] + x * co.b[ep + 1]
+        dt, L = ctx.dt, ctx.L
+        dvt, ratio = pt["dvt"], pt["ratio"]
+        cL = pt["jslope"] * alpha + dt * dvt * (alpha / L - pt["s"] / L ** 2)
+        cS = pt["jslope"] * (1.0 + betac) + dt * dvt * betac / L
+        tt = pt["tt"]
+        wA = dt * (1.0 - ratio)
+        wB = dt * ratio
+        # dj/dq = coefficients (ng, 6) @ basis rows (6, nq): sum the coefficients per
+        # element first, then multiply by the basis
+        coef = np.empty((x.size, 6))
+        coef[:, 0] = cL
+        coef[:, 1] = cS
+        coef[:, 2:4] = wA[:, None] * tt
+        coef[:, 4:6] = wB[:, None] * tt
+        basis = np.empty((6, nq))
+        basis[0] = ctx.dL_dq
+        basis[1] = ctx.dsigma_dq
+        basis[2:4] = ctx.dvA_dq
+        basis[4:6] = ctx.dvB_dq
+        Wfj = pt["W"][:, None] * pt["fj"]
+        nodal = np.empty((x.size, 4))
+        nodal[:, 0:2] = (1.0 - x)[:, None] * Wfj
+        nodal[:, 2:4] = x[:, None] * Wfj
+        C4 = _element_sums(ep, (nodal[:, :, None] * coef[:, None, :]).reshape(x.size, 24), n_el)
+        Ej = C4.reshape(n_el, 4, 6) @ basis
+        dPdq_j[:-1] += Ej[:, 0:2]
+        dPdq_j[1:] += Ej[:, 2:4]
+        if dt:
+            basis_d = np.empty((4, nq))
+            basis_d[0:2] = ctx.dvA_dqdot
+            basis_d[2:4] = ctx.dvB_dqdot
+            Ejd = C4.reshape(n_el, 4, 6)[:, :, 2:6] @ basis_d
+            dPdqd_j[:-1] += Ejd[:, 0:2]
+            dPdqd_j[1:] += Ejd[:, 2:4]
 
     _ENTRY_SPEED = 0.1   # m/s: the entry/exit forces fade in as tanh(v / _ENTRY_SPEED)
 
@@ -1721,10 +1738,10 @@ class TrackSegment:
             Dm = Fqd.reshape(3 * N, nq) if jacobian else None
             X = None
         g = ev["ground"]
-        gforce = g["force"] if g is not None else np.zeros(2)
+        gforce = g.force if g is not None else np.zeros(2)
         if self._memory is not None:
             gforce = gforce + self._entry_exit(ctx, F, J, Dm)
-        samples = g["samples"] if (g is not None and g["samples"] is not None) else GroundSamples.empty()
+        samples = g.samples if (g is not None and g.samples is not None) else GroundSamples.empty()
         weight = np.array([0.0, -self.track.mass_per_length * self.gravity * ctx.L])
         if X is not None and nf:
             # contiguous, as the fast path's: one compiled signature of `_fast.solve_kernel`
