@@ -67,3 +67,40 @@ def test_track_span_bad_input(kw, match):
         twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, q, **kw)
     with pytest.raises(ValueError, match="overlap"):
         twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, np.array([[0.0, 0, 0], [0.3, 0, 0]]))
+
+
+def test_public_path_re_exports_the_parts():
+    """Every name `exudyn_twt.segment` held before the split is still there, and is the
+    core module's object (not a copy)."""
+    from exudyn_twt import segment
+    from exudyn_twt.core import compiled, laws, records, span
+    from exudyn_twt.core import segment as core_segment
+    for name in ("TrackSegment", "TrackSpan", "TrackSolveError", "GroundSamples", "SegmentSolution",
+                 "FastPathStats", "FAST_PATH", "_POOL_SIZE", "_node_lengths", "_free_buffer", "_FastSolution",
+                 "_Committed", "_Context", "_KL", "_KL_BEND", "_GAUSS_WHEEL", "_GAUSS_GROUND", "_SPAN_VIEWS"):
+        assert hasattr(segment, name), name
+    assert segment.TrackSegment is core_segment.TrackSegment and segment.TrackSpan is span.TrackSpan
+    assert segment.SegmentSolution is records.SegmentSolution and segment._POOL_SIZE == compiled._POOL_SIZE
+    assert segment._node_lengths is laws._node_lengths
+
+
+def test_physics_core_does_not_import_exudyn():
+    import subprocess
+    import sys
+    code = ("import sys, exudyn_twt.segment, exudyn_twt.core.span, exudyn_twt.loop; "
+            "print('exudyn' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_module_switch_on_the_public_path_reaches_segments_and_spans(monkeypatch):
+    from exudyn_twt import segment
+    monkeypatch.setattr(segment, "FAST_PATH", False)
+    span, q = _span()
+    assert span.fast is False
+    assert loop_module.compiled_span(span) is None              # the loop then solves it one by one
+    sol = span.solve(q)
+    assert np.allclose(sol.tension, [4e4], rtol=1e-12)
+    seg = twt.TrackSegment([twt.Wheel(0.3, 1e8), twt.Wheel(0.3, 1e8)], span.track,
+                           np.array([[0.0, 0.3, 0.0], [1.0, 0.3, 0.0]]))
+    assert seg.fast is False

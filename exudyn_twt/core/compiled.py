@@ -1,0 +1,180 @@
+"""The compiled path of the segment: the whole solve in one call of `exudyn_twt._fast`
+(geometry, predictor, Newton, banded factorisation, condensation, ground samples) on work
+arrays kept per node count, its constants packed once (docs/theory.md Sec. 9b).
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from .. import _fast
+from .laws import _GAUSS_WHEEL
+from .records import (_EMPTY_1D, _EMPTY_2D, _EMPTY_NODES, _EMPTY_Q, SegmentSolution, TrackSolveError, _Base,
+                      _FastSolution, _FastState)
+from .soil import _GAUSS_GROUND
+
+_POOL_SIZE = 4
+
+def _free_buffer(pool: list, size: int) -> np.ndarray:
+    """An output array of the compiled solve: one of ``pool`` that nothing references any more
+    (no solution, view or predictor base: its reference count is the pool's alone), else a
+    new one (kept in the pool while it has room). Reusing them spares the allocator and the
+    page faults of a fresh large array per solve (band 600: about 0.9 MB)."""
+    for buf in pool:
+        if sys.getrefcount(buf) == 3:        # the pool, ``buf`` and getrefcount's argument
+            return buf
+    buf = np.empty(size)
+    if len(pool) < _POOL_SIZE:
+        pool.append(buf)
+    return buf
+
+
+class CompiledSolve:
+    """One-call compiled solve of `TrackSegment` (`_fast.solve_kernel`)."""
+
+    def _setup_fast(self) -> None:
+        """Constants of the compiled path (`_fast.solve_kernel`), packed once."""
+        from ..soils import BekkerSoil
+        self._fast_ok = self.fast and (not self.has_ground or type(self.soil) is BekkerSoil)
+        if not self._fast_ok:
+            return
+        tr = self.track
+        cst = np.zeros(_fast.N_CST)
+        cst[_fast.C_EA] = tr.EA
+        cst[_fast.C_EPS] = tr.compression_ratio
+        cst[_fast.C_WIDTH_TR] = tr.compression_transition
+        cst[_fast.C_WEIGHT] = tr.mass_per_length * self.gravity
+        cst[_fast.C_B] = tr.width
+        cst[_fast.C_BETA_REF] = self.beta_ref
+        cst[_fast.C_LREF] = self.length_ref
+        cst[_fast.C_SIGA_REF] = self.sigma_A_ref
+        cst[_fast.C_TOL] = self.tolerance
+        cst[_fast.C_MU] = tr.mass_per_length
+        cst[_fast.C_GRAV] = self.gravity
+        cst[_fast.C_EI] = tr.bending_stiffness
+        cst[_fast.C_PIN] = tr.pin_stiffness
+        cst[_fast.C_SPACING] = self._committed.shear.spacing
+        icst = np.zeros(_fast.N_ICST, dtype=np.int64)
+        icst[_fast.I_MAXIT] = self.max_iterations
+        icst[_fast.I_BEND] = int(self._bend)
+        icst[_fast.I_PITCH] = int(tr.is_pitch)
+        icst[_fast.I_GROUND] = int(self.has_ground)
+        icst[_fast.I_KL] = self._kl
+        if self.has_ground:
+            soil = self.soil
+            cst[_fast.C_SK] = soil.kc / tr.width + soil.kphi
+            cst[_fast.C_SN] = soil.n
+            cst[_fast.C_SD0] = soil.onset_sinkage
+            cst[_fast.C_COH] = soil.cohesion
+            cst[_fast.C_TANPHI] = math.tan(soil.friction_angle)
+            cst[_fast.C_SK_SHEAR] = soil.shear_modulus
+            terr = (self._tx, self._tslope, self._tinter, self._levels)
+            self._commit_terrain = (np.asarray(self.terrain.x, float), self._tslope,
+                                    np.asarray(self.terrain._x0, float), np.asarray(self.terrain._z0, float))
+        else:
+            cst[_fast.C_SD0] = 1.0
+            cst[_fast.C_SK_SHEAR] = 1.0
+            cst[_fast.C_SN] = 1.0
+            z = np.zeros(1)
+            terr = (np.array([-np.inf, 0.0, np.inf]), np.zeros(2), np.zeros(2), np.zeros(1))
+        cst[_fast.C_PHI1_REF] = self.q_ref[0, 2]
+        cst[_fast.C_PHIN_REF] = self.q_ref[-1, 2]
+        icst[_fast.I_NGW] = _GAUSS_WHEEL[0].size
+        icst[_fast.I_NGG] = _GAUSS_GROUND[0].size
+        icst[_fast.I_NB] = terr[0].size - 2
+        icst[_fast.I_NLEV] = terr[3].size
+        gauss = np.zeros((4, max(_GAUSS_WHEEL[0].size, _GAUSS_GROUND[0].size)))
+        for i, g in enumerate((*_GAUSS_WHEEL, *_GAUSS_GROUND)):
+            gauss[i, :g.size] = g
+        self._fast_const = (cst, icst, np.ascontiguousarray(np.stack([self.radii, self.k_wheel])),
+                            np.concatenate(terr), gauss)
+        self._fast_work: dict = {}     # node count -> work arrays, output size and the fields' places
+        self._weight_per_length = self.track.mass_per_length * self.gravity
+
+    def _solve_fast(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
+                    base: _Base | None) -> SegmentSolution | None:
+        """The whole solve in one compiled call (`_fast.solve_kernel`); None where it falls back."""
+        cm = self._committed
+        mesh = cm.mesh
+        s0, ma, mb = mesh.affine()
+        Y0 = _EMPTY_NODES
+        if base is None:
+            # cold start (no sensitivities yet): the Python guess, then the compiled solve
+            try:
+                ctx = self._context(q, qdot, dt, mesh)
+            except TrackSolveError:
+                return None
+            Y0 = self._initial_nodes(ctx, None)
+            mode = 0
+            bq = bqd = _EMPTY_Q
+            bnodes = _EMPTY_NODES
+            bSq = bSqd = _EMPTY_2D
+            same, labels = True, _EMPTY_1D
+        else:
+            mode = 1
+            bq, bqd, bnodes, bSq, bSqd = base.q, base.qdot, base.nodes, base.du_dq, base.du_dqdot
+            same = base.same_topology
+            labels = base.labels if base.labels is not None else _EMPTY_1D
+        inertia = self.inertia and dt > 0.0 and cm.velocities is not None
+        if inertia:
+            lab_c, nodes_c, vel_c = cm.labels, cm.nodes, cm.velocities
+        else:
+            lab_c, nodes_c, vel_c = _EMPTY_1D, _EMPTY_NODES, _EMPTY_NODES
+        shear = cm.shear
+        cst, icst, wheel, terr, gauss = self._fast_const
+        icst[_fast.I_MAXIT] = self.max_iterations      # public attributes, may be changed between solves
+        cst[_fast.C_TOL] = self.tolerance
+        m = s0.size
+        N = self.n_wheels
+        nq = 3 * N
+        nf = 2 * (m - 2)
+        work = self._fast_work.get(m)
+        if work is None:
+            work = self._fast_work[m] = self._fast_work_arrays(m, max(64, 12 * (m - 1)))
+        for _ in range(8):
+            wf, wi, cap, size, views, pool = work
+            out = _free_buffer(pool, size)     # owned by the solution (no copies of the outputs)
+            status, it, res, npt, tmin = _fast.solve_kernel(
+                q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
+                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap)
+            if status != _fast.FAIL_WORK:
+                break
+            work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
+        if status != _fast.OK:
+            fb = self.stats.fallbacks
+            fb[status] = fb.get(status, 0) + 1
+            return None
+        if jacobian and nf:
+            a, b, shape = views["du_dq"]
+            du_dq = out[a:b].reshape(shape)
+            a, b, shape = views["du_dqdot"]
+            du_dqdot = out[a:b].reshape(shape)
+        elif jacobian:
+            du_dq = du_dqdot = None
+        else:
+            du_dq = base.du_dq if base is not None else None
+            du_dqdot = base.du_dqdot if base is not None else None
+        a = views["context"][0]
+        state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[a:a + 10], self._weight_per_length)
+        sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state)
+        sol._tmin = tmin
+        if du_dq is not None:
+            self._remember_trial(q, qdot, sol.nodes, du_dq, du_dqdot)
+        return sol
+
+    def _fast_work_arrays(self, m: int, cap: int) -> tuple:
+        """Work arrays of `_fast.solve_kernel` for m nodes and ``cap`` ground points, the size
+        of its output array and the fields' places in it (`_fast.out_layout`)."""
+        N = self.n_wheels
+        nfl, nin = _fast.work_size(m, N, cap)
+        lay = [int(v) for v in _fast.out_layout(m, N, cap)]
+        nf = 2 * max(m - 2, 0)
+        names = ("forces", "jacobian", "damping", "nodes", "tension", "wheel_contact_forces", "ground_force", "s",
+                 "context", "samples", "du_dq", "du_dqdot")
+        shapes = ((N, 3), (3 * N, 3 * N), (3 * N, 3 * N), (m, 2), (m - 1,), (N, 2), (2,), (m,), (10,), (8, cap),
+                  (nf, 3 * N), (nf, 3 * N))
+        views = {nm: (lay[i], lay[i + 1], sh) for i, (nm, sh) in enumerate(zip(names, shapes))}
+        views["length"] = lay[8] + 8
+        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views, []

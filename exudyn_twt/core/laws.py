@@ -1,0 +1,156 @@
+"""String, wheel contact, bending and inertia laws of the segment's nodal forces with
+their position derivatives (residual and tangent, `StringWheelLaws._evaluate`) and their
+derivatives at fixed node positions (`StringWheelLaws._sensitivities`).
+
+docs/theory.md Sec. 3 (track law, paper Eq. 1, 2, 4), Sec. 4 (corrected element equations,
+paper Eq. 18-19), Sec. 5 (distributed loads: weight, wheel penalty contact), Sec. 13
+(bending: kink springs), Sec. 15 (inertia). The soil's share is `soil.SoilContact`.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .. import _kernels
+from ..mesh import NodeCoordinates, ShearField
+from .records import TrackSolveError, _Context, _Inertia
+
+_GAUSS_WHEEL = np.polynomial.legendre.leggauss(4)
+
+
+def _node_lengths(d: np.ndarray) -> np.ndarray:
+    """Length each node stands for: the mean of its two elements' ``d`` (rows), half the
+    end element at A and B (also for the rows of d's derivatives)."""
+    out = np.empty((d.shape[0] + 1,) + d.shape[1:])
+    out[0], out[-1] = 0.5 * d[0], 0.5 * d[-1]
+    out[1:-1] = 0.5 * (d[:-1] + d[1:])
+    return out
+
+def _element_sums(index: np.ndarray, values: np.ndarray, n_el: int) -> np.ndarray:
+    """Sum rows of ``values`` that share an element ``index`` (sorted ascending)."""
+    out = np.zeros((n_el, values.shape[1]))
+    if index.size:
+        starts = np.flatnonzero(np.concatenate(([True], index[1:] != index[:-1])))
+        out[index[starts]] = np.add.reduceat(values, starts, axis=0)
+    return out
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+class StringWheelLaws:
+    """Track law, wheel contact, kink springs and node inertia of `TrackSegment`."""
+
+    def _inertia(self, coords: NodeCoordinates, sigma_A: float, dL: np.ndarray, dsig: np.ndarray,
+                 d: np.ndarray, dd_dq: np.ndarray, dt: float) -> _Inertia:
+        """Lumped node masses and the backward-Euler predicted positions of this step."""
+        cm = self._committed
+        mu = self.track.mass_per_length
+        m = d.size + 1
+        lbar, dlbar = _node_lengths(d), _node_lengths(dd_dq)
+        labels = sigma_A + coords.s
+        dlabel = (coords.a[:, None] * dL[None, :] + (1.0 + coords.b)[:, None] * dsig[None, :])
+        lab_c = cm.labels
+        pred = cm.nodes + dt * cm.velocities           # y_c + dt v_c at the committed labels
+        yhat = np.empty((m, 2))
+        slope = np.empty((m, 2))
+        k = np.clip(np.searchsorted(lab_c, labels, side="right") - 1, 0, lab_c.size - 2)
+        span = lab_c[k + 1] - lab_c[k]
+        t = np.clip((labels - lab_c[k]) / span, 0.0, 1.0)       # clamped beyond the committed ends
+        inside = ((labels - lab_c[k]) / span >= 0.0) & ((labels - lab_c[k]) / span <= 1.0)
+        for c in range(2):
+            yhat[:, c] = (1.0 - t) * pred[k, c] + t * pred[k + 1, c]
+            slope[:, c] = np.where(inside, (pred[k + 1, c] - pred[k, c]) / span, 0.0)
+        stiff = mu * lbar / dt ** 2
+        return _Inertia(stiffness=stiff, dstiffness_dq=(mu / dt ** 2) * dlbar, yhat=yhat,
+                        dyhat_dq=slope[:, :, None] * dlabel[:, None, :])
+
+    def _kink_stiffness(self, d: np.ndarray, dd_dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rotational spring per node [N m/rad] and its derivative by q (theory.md Sec. 13).
+
+        Pitch track: the pin stiffness at every node. Band: EI / l_bar with l_bar the mean
+        unstretched length of the node's two elements (half the end element at A and B),
+        the discrete elastica.
+        """
+        tr = self.track
+        m = d.size + 1
+        if tr.is_pitch:
+            return np.full(m, tr.pin_stiffness), np.zeros((m, dd_dq.shape[1]))
+        lbar, dlbar = _node_lengths(d), _node_lengths(dd_dq)
+        EI = tr.bending_stiffness
+        return EI / lbar, (-EI / lbar ** 2)[:, None] * dlbar
+
+    def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField) -> dict:
+        """Nodal forces P (m, 2) with their position derivatives as 2x2 blocks.
+
+        ``D[k] = dP_k/dy_k``, ``U[e] = dP_e/dy_{e+1}``, ``Lo[e] = dP_{e+1}/dy_e``. The
+        intermediate per-point data are kept so that `_sensitivities` can add the
+        derivatives with respect to q and qdot at the converged state without
+        evaluating again.
+        """
+        tr = self.track
+        (P, D, U, Lo, T, Tp, lam, unit, kneg, any_negative, pe, pw, Fa, Fb, Ga, Gb, status) = \
+            _kernels.string_and_wheels(Y, ctx.d, tr.EA, tr.compression_ratio, tr.compression_transition,
+                                       tr.mass_per_length * self.gravity, ctx.centres, self.radii,
+                                       self.k_wheel, *_GAUSS_WHEEL)
+        if status:
+            raise TrackSolveError(f"{self.name}: nodes {status - 1} and {status} coincide (element of zero length)")
+        out: dict[str, Any] = {"T": T, "Tp": Tp, "lam": lam, "e": unit}
+        if any_negative:
+            # Newton uses a tangent without the negative geometric stiffness of compressed
+            # (slack) elements; the condensed Jacobian uses the exact one
+            out["kneg"] = kneg
+        if pe.size:
+            out["wheel"] = (pe, pw, Fa, Fb, Ga, Gb)
+        if self._bend:
+            out["bend"] = _kernels.bending(Y, ctx.kb, ctx.t[0], ctx.t[1], P, D, U, Lo)
+        if ctx.inertia is not None:
+            inr = ctx.inertia
+            P[1:-1] -= inr.stiffness[1:-1, None] * (Y[1:-1] - inr.yhat[1:-1])
+            D[1:-1, 0, 0] -= inr.stiffness[1:-1]
+            D[1:-1, 1, 1] -= inr.stiffness[1:-1]
+        ground = self._ground(Y, ctx, shear, P, D, U, Lo) if self.has_ground else None
+        out.update(P=P, D=D, U=U, Lo=Lo, ground=ground)
+        return out
+
+    def _sensitivities(self, ev: dict, ctx: _Context) -> None:
+        """Add to ``ev`` the derivatives of the nodal and wheel forces with respect to the
+        element lengths d, the wheel centres c and, through the shear displacement, q
+        and qdot (all at fixed node positions)."""
+        d = ctx.d
+        n_el = d.size
+        m = n_el + 1
+        N = self.n_wheels
+        nq = 3 * N
+        dPdd = np.zeros((n_el, 2, 2))    # [e, node a/b, component]
+        dTdd = -ev["Tp"] * ev["lam"] / d
+        dPdd[:, 0, :] += dTdd[:, None] * ev["e"]
+        dPdd[:, 1, :] -= dTdd[:, None] * ev["e"]
+        w = self.track.mass_per_length * self.gravity
+        dPdd[:, :, 1] -= 0.5 * w
+        dPdc = np.zeros((m, 2, N, 2))
+        C = np.zeros((N, 2))
+        dCdY = np.zeros((N, 2, m, 2))
+        dCdc = np.zeros((N, 2, N, 2))
+        dCdd = np.zeros((N, 2, n_el))
+        wheel = ev.get("wheel")
+        if wheel is not None:
+            ei, wi, Fa, Fb, Ga, Gb = wheel
+            de = d[ei][:, None]
+            Fs = Fa + Fb
+            np.add.at(dPdd, (ei, 0), Fa / de)
+            np.add.at(dPdd, (ei, 1), Fb / de)
+            np.add.at(dPdc, (ei, slice(None), wi), -Ga)
+            np.add.at(dPdc, (ei + 1, slice(None), wi), -Gb)
+            np.add.at(C, wi, -Fs)
+            np.add.at(dCdY, (wi, slice(None), ei), -Ga)
+            np.add.at(dCdY, (wi, slice(None), ei + 1), -Gb)
+            np.add.at(dCdc, (wi, slice(None), wi), Ga + Gb)
+            np.add.at(dCdd, (wi, slice(None), ei), -Fs / de)
+        dPdq_j = np.zeros((m, 2, nq))
+        dPdqd_j = np.zeros((m, 2, nq))
+        g = ev["ground"]
+        if g is not None and g.points is not None:
+            self._ground_sensitivities(g.points, ctx, dPdd, dPdq_j, dPdqd_j)
+        ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
