@@ -15,7 +15,9 @@ from .records import (_EMPTY_1D, _EMPTY_2D, _EMPTY_NODES, _EMPTY_Q, SegmentSolut
                       _FastSolution, _FastState)
 from .soil import _GAUSS_GROUND
 
+
 _POOL_SIZE = 4
+
 
 def _free_buffer(pool: list, size: int) -> np.ndarray:
     """An output array of the compiled solve: one of ``pool`` that nothing references any more
@@ -77,7 +79,6 @@ class CompiledSolve:
             cst[_fast.C_SD0] = 1.0
             cst[_fast.C_SK_SHEAR] = 1.0
             cst[_fast.C_SN] = 1.0
-            z = np.zeros(1)
             terr = (np.array([-np.inf, 0.0, np.inf]), np.zeros(2), np.zeros(2), np.zeros(1))
         cst[_fast.C_PHI1_REF] = self.q_ref[0, 2]
         cst[_fast.C_PHIN_REF] = self.q_ref[-1, 2]
@@ -127,8 +128,6 @@ class CompiledSolve:
         icst[_fast.I_MAXIT] = self.max_iterations      # public attributes, may be changed between solves
         cst[_fast.C_TOL] = self.tolerance
         m = s0.size
-        N = self.n_wheels
-        nq = 3 * N
         nf = 2 * (m - 2)
         work = self._fast_work.get(m)
         if work is None:

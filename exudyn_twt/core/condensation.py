@@ -9,6 +9,7 @@ import numpy as np
 from .laws import _cross
 from .records import GroundSamples, SegmentSolution, _Base, _Context, _TrialState
 
+
 class Condensation:
     """Condensed forces, Jacobian and damping of `TrackSegment` (reference path)."""
 
@@ -18,9 +19,9 @@ class Condensation:
         N = self.n_wheels
         nq = 3 * N
         m = Y.shape[0]
-        P = ev["P"]
-        D, U, Lo = ev["D"], ev["U"], ev["Lo"]
-        bend = ev.get("bend")
+        P = ev.P
+        D, U, Lo = ev.D, ev.U, ev.Lo
+        bend = ev.bend
         reach = 2 if bend is not None else 1
         ends = {0: ctx.dA_dq, m - 1: ctx.dB_dq}     # prescribed nodes and dy/dq
 
@@ -64,19 +65,19 @@ class Condensation:
             inr = ctx.inertia
             dPdq[1:-1] += inr.stiffness[1:-1, None, None] * inr.dyhat_dq[1:-1]
             dPdq[1:-1] -= (Y[1:-1] - inr.yhat[1:-1])[:, :, None] * inr.dstiffness_dq[1:-1, None, :]
-        dPdd = ev["dPdd"]
+        dPdd = ev.dPdd
         dPdq[:-1] += dPdd[:, 0, :, None] * ctx.dd_dq[:, None, :]
         dPdq[1:] += dPdd[:, 1, :, None] * ctx.dd_dq[:, None, :]
-        dPdc = ev["dPdc"]
+        dPdc = ev.dPdc
         dPdq.reshape(m, 2, N, 3)[:, :, :, 0:2] += dPdc          # wheel centre columns of q
-        dPdq += ev["dPdq_j"]
-        dPdqd = ev["dPdqd_j"]
-        C = ev["C"]
-        dCdY = ev["dCdY"]
+        dPdq += ev.dPdq_j
+        dPdqd = ev.dPdqd_j
+        C = ev.C
+        dCdY = ev.dCdY
         dCdq = np.zeros((N, 2, nq))
-        dCdq.reshape(N, 2, N, 3)[:, :, :, 0:2] += ev["dCdc"]
+        dCdq.reshape(N, 2, N, 3)[:, :, :, 0:2] += ev.dCdc
         dCdq += dCdY[:, :, 0, :] @ ctx.dA_dq + dCdY[:, :, m - 1, :] @ ctx.dB_dq
-        dCdq += np.einsum("wke,eq->wkq", ev["dCdd"], ctx.dd_dq)
+        dCdq += np.einsum("wke,eq->wkq", ev.dCdd, ctx.dd_dq)
 
         # forces on the wheels and their partial derivatives
         r1, rN = self.radii[0], self.radii[-1]
@@ -134,7 +135,7 @@ class Condensation:
             J = Fq.reshape(3 * N, nq) if jacobian else None
             Dm = Fqd.reshape(3 * N, nq) if jacobian else None
             X = None
-        g = ev["ground"]
+        g = ev.ground
         gforce = g.force if g is not None else np.zeros(2)
         if self._memory is not None:
             gforce = gforce + self._entry_exit(ctx, F, J, Dm)
@@ -150,5 +151,5 @@ class Condensation:
         state = _TrialState(ctx=ctx, serial=self._committed.serial, weight_force=weight,
                             du_dq=du_dq, du_dqdot=du_dqdot)
         return SegmentSolution(forces=F, jacobian=J, damping=Dm, nodes=Y, s=ctx.coords.s.copy(), length=ctx.L,
-                               tension=ev["T"], ground_force=gforce, ground=samples, converged=converged,
+                               tension=ev.T, ground_force=gforce, ground=samples, converged=converged,
                                iterations=it, residual=res, wheel_contact_forces=C, _state=state)

@@ -14,6 +14,7 @@ from .. import _fast
 from ..mesh import ShearField
 from .records import SegmentSolution, _Base, _Committed, _Context
 
+
 class MeshHistory:
     """Predictor, first guess and `commit` of `TrackSegment`."""
 

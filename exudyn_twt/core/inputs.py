@@ -28,6 +28,7 @@ def _check_states(q: Any, n_wheels: int, name: str) -> np.ndarray:
         raise ValueError(f"{name}[{bad[0]}, {bad[1]}] is not finite: {a[bad[0], bad[1]]!r}")
     return a
 
+
 def _check_no_overlap(q_ref: np.ndarray, radii: np.ndarray) -> None:
     """ValueError if consecutive wheels overlap at ``q_ref`` (centre spacing < r_i + r_{i+1})."""
     gap = np.hypot(np.diff(q_ref[:, 0]), np.diff(q_ref[:, 1])) - (radii[:-1] + radii[1:])
@@ -37,6 +38,7 @@ def _check_no_overlap(q_ref: np.ndarray, radii: np.ndarray) -> None:
                          f"{gap[i] + radii[i] + radii[i + 1]:.6g} m < r_{i} + r_{i + 1} = "
                          f"{radii[i] + radii[i + 1]:.6g} m")
 
+
 def _check_gravity_pretension(owner: str, gravity: Any, pretension: Any) -> tuple[float, float]:
     """``gravity`` [m/s^2] and ``pretension`` [N] as finite floats, pretension >= 0."""
     gravity = require_number(owner, "gravity", gravity)
@@ -45,6 +47,7 @@ def _check_gravity_pretension(owner: str, gravity: Any, pretension: Any) -> tupl
         if not math.isfinite(val):
             raise ValueError(f"{nm} must be finite, got {val!r}")
     return gravity, pretension
+
 
 def _reference_length(owner: str, q_ref: np.ndarray, r_first: float, r_last: float, EA: float,
                       length: Any, pretension: float):

@@ -8,13 +8,12 @@ paper Eq. 18-19), Sec. 5 (distributed loads: weight, wheel penalty contact), Sec
 """
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from .. import _kernels
 from ..mesh import NodeCoordinates, ShearField
-from .records import TrackSolveError, _Context, _Inertia
+from .records import TrackSolveError, _Context, _Evaluation, _Inertia
+
 
 _GAUSS_WHEEL = np.polynomial.legendre.leggauss(4)
 
@@ -27,6 +26,7 @@ def _node_lengths(d: np.ndarray) -> np.ndarray:
     out[1:-1] = 0.5 * (d[:-1] + d[1:])
     return out
 
+
 def _element_sums(index: np.ndarray, values: np.ndarray, n_el: int) -> np.ndarray:
     """Sum rows of ``values`` that share an element ``index`` (sorted ascending)."""
     out = np.zeros((n_el, values.shape[1]))
@@ -34,6 +34,7 @@ def _element_sums(index: np.ndarray, values: np.ndarray, n_el: int) -> np.ndarra
         starts = np.flatnonzero(np.concatenate(([True], index[1:] != index[:-1])))
         out[index[starts]] = np.add.reduceat(values, starts, axis=0)
     return out
+
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
@@ -81,7 +82,7 @@ class StringWheelLaws:
         EI = tr.bending_stiffness
         return EI / lbar, (-EI / lbar ** 2)[:, None] * dlbar
 
-    def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField) -> dict:
+    def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField) -> _Evaluation:
         """Nodal forces P (m, 2) with their position derivatives as 2x2 blocks.
 
         ``D[k] = dP_k/dy_k``, ``U[e] = dP_e/dy_{e+1}``, ``Lo[e] = dP_{e+1}/dy_e``. The
@@ -96,25 +97,22 @@ class StringWheelLaws:
                                        self.k_wheel, *_GAUSS_WHEEL)
         if status:
             raise TrackSolveError(f"{self.name}: nodes {status - 1} and {status} coincide (element of zero length)")
-        out: dict[str, Any] = {"T": T, "Tp": Tp, "lam": lam, "e": unit}
-        if any_negative:
-            # Newton uses a tangent without the negative geometric stiffness of compressed
-            # (slack) elements; the condensed Jacobian uses the exact one
-            out["kneg"] = kneg
-        if pe.size:
-            out["wheel"] = (pe, pw, Fa, Fb, Ga, Gb)
+        # Newton uses a tangent without the negative geometric stiffness of compressed
+        # (slack) elements; the condensed Jacobian uses the exact one
+        out = _Evaluation(P=P, D=D, U=U, Lo=Lo, T=T, Tp=Tp, lam=lam, e=unit, kneg=kneg if any_negative else None,
+                          wheel=(pe, pw, Fa, Fb, Ga, Gb) if pe.size else None)
         if self._bend:
-            out["bend"] = _kernels.bending(Y, ctx.kb, ctx.t[0], ctx.t[1], P, D, U, Lo)
+            out.bend = _kernels.bending(Y, ctx.kb, ctx.t[0], ctx.t[1], P, D, U, Lo)
         if ctx.inertia is not None:
             inr = ctx.inertia
             P[1:-1] -= inr.stiffness[1:-1, None] * (Y[1:-1] - inr.yhat[1:-1])
             D[1:-1, 0, 0] -= inr.stiffness[1:-1]
             D[1:-1, 1, 1] -= inr.stiffness[1:-1]
-        ground = self._ground(Y, ctx, shear, P, D, U, Lo) if self.has_ground else None
-        out.update(P=P, D=D, U=U, Lo=Lo, ground=ground)
+        if self.has_ground:
+            out.ground = self._ground(Y, ctx, shear, P, D, U, Lo)
         return out
 
-    def _sensitivities(self, ev: dict, ctx: _Context) -> None:
+    def _sensitivities(self, ev: _Evaluation, ctx: _Context) -> None:
         """Add to ``ev`` the derivatives of the nodal and wheel forces with respect to the
         element lengths d, the wheel centres c and, through the shear displacement, q
         and qdot (all at fixed node positions)."""
@@ -124,9 +122,9 @@ class StringWheelLaws:
         N = self.n_wheels
         nq = 3 * N
         dPdd = np.zeros((n_el, 2, 2))    # [e, node a/b, component]
-        dTdd = -ev["Tp"] * ev["lam"] / d
-        dPdd[:, 0, :] += dTdd[:, None] * ev["e"]
-        dPdd[:, 1, :] -= dTdd[:, None] * ev["e"]
+        dTdd = -ev.Tp * ev.lam / d
+        dPdd[:, 0, :] += dTdd[:, None] * ev.e
+        dPdd[:, 1, :] -= dTdd[:, None] * ev.e
         w = self.track.mass_per_length * self.gravity
         dPdd[:, :, 1] -= 0.5 * w
         dPdc = np.zeros((m, 2, N, 2))
@@ -134,7 +132,7 @@ class StringWheelLaws:
         dCdY = np.zeros((N, 2, m, 2))
         dCdc = np.zeros((N, 2, N, 2))
         dCdd = np.zeros((N, 2, n_el))
-        wheel = ev.get("wheel")
+        wheel = ev.wheel
         if wheel is not None:
             ei, wi, Fa, Fb, Ga, Gb = wheel
             de = d[ei][:, None]
@@ -150,7 +148,8 @@ class StringWheelLaws:
             np.add.at(dCdd, (wi, slice(None), ei), -Fs / de)
         dPdq_j = np.zeros((m, 2, nq))
         dPdqd_j = np.zeros((m, 2, nq))
-        g = ev["ground"]
+        g = ev.ground
         if g is not None and g.points is not None:
             self._ground_sensitivities(g.points, ctx, dPdd, dPdq_j, dPdqd_j)
-        ev.update(dPdd=dPdd, dPdc=dPdc, dPdq_j=dPdq_j, dPdqd_j=dPdqd_j, C=C, dCdY=dCdY, dCdc=dCdc, dCdd=dCdd)
+        ev.dPdd, ev.dPdc, ev.dPdq_j, ev.dPdqd_j = dPdd, dPdc, dPdq_j, dPdqd_j
+        ev.C, ev.dCdY, ev.dCdc, ev.dCdd = C, dCdY, dCdc, dCdd

@@ -12,10 +12,10 @@ from scipy.linalg import lapack
 
 from ..mesh import ShearField
 from .laws import _node_lengths
-from .records import SegmentSolution, TrackSolveError, _Context
+from .records import SegmentSolution, TrackSolveError, _Context, _Evaluation
+
 
 _KL = 3  # band half-width of the interleaved (X, Z) node ordering (string)
-
 _KL_BEND = 5   # with kink springs a node couples to its second neighbours
 
 
@@ -41,10 +41,10 @@ class NewtonSolver:
             self._band_cache[m] = idx
         return idx
 
-    def _stiffness_band(self, ev: dict, newton: bool = False) -> np.ndarray:
+    def _stiffness_band(self, ev: _Evaluation, newton: bool = False) -> np.ndarray:
         """K = -dR/du of the free nodes in LAPACK band storage (with room for the LU)."""
-        D, U, Lo = ev["D"], ev["U"], ev["Lo"]
-        kneg = ev.get("kneg") if newton else None
+        D, U, Lo = ev.D, ev.U, ev.Lo
+        kneg = ev.kneg if newton else None
         if kneg is not None:
             D = D.copy()
             D[:-1] += kneg
@@ -57,7 +57,7 @@ class NewtonSolver:
         ab = np.zeros((3 * kl + 1, n))
         parts = [D[1:-1].ravel(), U[1:-1].ravel(), Lo[1:-1].ravel()]
         if self._bend:
-            U2, Lo2 = ev["bend"][0], ev["bend"][1]
+            U2, Lo2 = ev.bend[0], ev.bend[1]
             parts += [U2[1:-1].ravel(), Lo2[1:-1].ravel()]
         ab[self._band_index(m)] = -np.concatenate(parts)
         return ab
@@ -68,17 +68,17 @@ class NewtonSolver:
             raise np.linalg.LinAlgError(f"singular track stiffness matrix (LAPACK dgbsv info = {info})")
         return x
 
-    def _force_scale(self, ev: dict, ctx: _Context) -> float:
+    def _force_scale(self, ev: _Evaluation, ctx: _Context) -> float:
         w = self.track.mass_per_length * max(abs(self.gravity), 1e-9) * ctx.L
-        return max(float(np.max(np.abs(ev["T"]))), float(np.max(np.abs(ev["P"][[0, -1]]))), w, 1e-9)
+        return max(float(np.max(np.abs(ev.T))), float(np.max(np.abs(ev.P[[0, -1]]))), w, 1e-9)
 
     def _roundoff_floor(self, Y: np.ndarray, ctx: _Context) -> float:
         """Force noise of one element [N]: EA times the rounding of lambda = |y_b - y_a| / d."""
         return 64.0 * np.finfo(float).eps * self.track.EA * float(np.max(np.abs(Y))) / float(ctx.d.min())
 
-    def _residual_norm(self, Y: np.ndarray, ev: dict, ctx: _Context) -> tuple[float, bool]:
+    def _residual_norm(self, Y: np.ndarray, ev: _Evaluation, ctx: _Context) -> tuple[float, bool]:
         """Relative max-norm of the free nodes' force imbalance, and whether it is converged."""
-        R = ev["P"][1:-1]
+        R = ev.P[1:-1]
         scale = self._force_scale(ev, ctx)
         res = float(np.max(np.abs(R))) / scale if R.size else 0.0
         return res, res <= max(self.tolerance, self._roundoff_floor(Y, ctx) / scale)
@@ -89,13 +89,12 @@ class NewtonSolver:
         Returns (Y, evaluation, converged, iterations, relative residual).
         """
         ev = self._evaluate(Y, ctx, shear)
-        m = Y.shape[0]
         it = 0
         res = math.inf
         mu = 0.0
         converged = False
         while True:
-            R = ev["P"][1:-1].ravel()
+            R = ev.P[1:-1].ravel()
             res, converged = self._residual_norm(Y, ev, ctx)
             if converged:
                 break
@@ -126,7 +125,7 @@ class NewtonSolver:
                         step_small = alpha * float(np.max(np.abs(du))) < 1e-7 * ctx.L
                         try:
                             evt = self._evaluate(Yt, ctx, shear)
-                            rt = float(np.linalg.norm(evt["P"][1:-1]))
+                            rt = float(np.linalg.norm(evt.P[1:-1]))
                         except TrackSolveError:
                             rt = math.inf
                         if rt < (1.0 - 1e-4 * alpha) * rn or (step_small and rt <= 10.0 * rn):
@@ -158,7 +157,6 @@ class NewtonSolver:
 
         Returns (Y, evaluation, converged, linear solves, relative residual).
         """
-        m = Y.shape[0]
         kl = self._kl
         lbar = _node_lengths(ctx.d)
         mass = np.repeat(lbar[1:-1] / lbar.mean(), 2)
@@ -169,10 +167,10 @@ class NewtonSolver:
         polish_res = math.inf
         while not converged and solves < self.continuation_steps:
             Yp = Y
-            R0 = float(np.linalg.norm(ev["P"][1:-1]))
+            R0 = float(np.linalg.norm(ev.P[1:-1]))
             Yt, evt, ok = Y, ev, False
             for inner in range(8):                       # Newton on the pseudo-time step
-                G = evt["P"][1:-1].ravel() - c * mass * (Yt[1:-1] - Yp[1:-1]).ravel()
+                G = evt.P[1:-1].ravel() - c * mass * (Yt[1:-1] - Yp[1:-1]).ravel()
                 ab = self._stiffness_band(evt)
                 ab[2 * kl] += c * mass
                 solves += 1

@@ -22,6 +22,8 @@ class TrackSolveError(RuntimeError):
         self.worst_node = worst_node
 
 @dataclass
+
+
 class GroundSamples:
     """Quadrature points of the track-terrain contact (all arrays of equal length).
 
@@ -48,6 +50,8 @@ class GroundSamples:
         return cls(e, e, e, e, e, e, e, np.zeros(0, dtype=np.int64))
 
 @dataclass
+
+
 class SegmentSolution:
     """Result of `TrackSegment.solve`.
 
@@ -85,6 +89,7 @@ class SegmentSolution:
         """Gravity force on the segment (0, -m g L) [N]."""
         return self._state.weight_force
 
+
 class _OutputView:
     """Non-data descriptor of `_FastSolution`: the field is made from the solution's output
     buffer on first access and then stored on the instance (later reads are plain)."""
@@ -98,6 +103,7 @@ class _OutputView:
         value = sol._field(self.name)
         sol.__dict__[self.name] = value
         return value
+
 
 class _FastSolution(SegmentSolution):
     """`SegmentSolution` of the compiled path (`TrackSegment._solve_fast`).
@@ -152,6 +158,7 @@ class _FastSolution(SegmentSolution):
         a, b, shape = views[name]
         return self._out[a:b].reshape(shape)
 
+
 class _SpanState:
     """`_TrialState` of a compiled free-span solution (`TrackSpan.solve`)."""
 
@@ -169,9 +176,12 @@ class _SpanState:
         return self._out[85:87]
 
 # fields of `_fast.span_kernel`'s output array
+
+
 _SPAN_VIEWS = {"forces": (0, 6, (2, 3)), "jacobian": (6, 42, (6, 6)), "damping": (42, 78, (6, 6)),
                "nodes": (78, 82, (2, 2)), "s": (82, 84, (2,)), "length": 83, "tension": (84, 85, (1,)),
                "ground_force": (87, 89, (2,)), "wheel_contact_forces": (89, 93, (2, 2))}
+
 
 class _FastState:
     """`_TrialState` of a fast-path solution; the step context (`_StepContext`, read by
@@ -201,6 +211,8 @@ class _FastState:
         return np.array([0.0, -self._wpl * float(self._cx[8])])
 
 @dataclass
+
+
 class _Context:
     """Everything a solve needs that depends on (q, qdot, dt) but not on the node positions."""
 
@@ -234,6 +246,8 @@ class _Context:
     inertia: Any = None               # _Inertia of this step, None when static
 
 @dataclass
+
+
 class _Inertia:
     """Backward-Euler inertia of the free nodes over one step (theory.md Sec. 15).
 
@@ -248,6 +262,8 @@ class _Inertia:
     dyhat_dq: np.ndarray      # (m, 2, nq)
 
 @dataclass
+
+
 class _Committed:
     q: np.ndarray
     nodes: np.ndarray
@@ -266,6 +282,7 @@ class _Committed:
     velocities: np.ndarray | None = None  # (m, 2) committed node velocities [m/s] (inertia)
     same_topology: bool = True           # the next step's mesh has the committed nodes
 
+
 class _StepContext(NamedTuple):
     """What `commit` needs of a solve's context (the fast path's stand-in for `_Context`; a
     named tuple: built once per commit, cheaper than a dataclass)."""
@@ -281,6 +298,8 @@ class _StepContext(NamedTuple):
     vB: np.ndarray
 
 @dataclass
+
+
 class _TrialState:
     ctx: Any               # _Context (reference path) or _StepContext (fast path)
     serial: int
@@ -288,6 +307,7 @@ class _TrialState:
     du_dq: np.ndarray | None = None
     du_dqdot: np.ndarray | None = None
     fast: bool = False
+
 
 class _Base(NamedTuple):
     """A converged state the predictor starts from: the committed one or the last trial (a
@@ -301,14 +321,74 @@ class _Base(NamedTuple):
     labels: np.ndarray | None  # material labels of the nodes [m] (re-mesh interpolation)
     same_topology: bool
 
+
 class _GroundLoads(NamedTuple):
     """Soil loads of one evaluation (`TrackSegment._ground`)."""
 
     force: np.ndarray                  # (2,) resultant force of the terrain on the segment [N]
     samples: "GroundSamples | None"    # quadrature points, None without contact
-    points: dict | None                # per-point data of the sensitivities (`_ground_points`)
+    points: "_GroundPoints | None"     # per-point data of the sensitivities (`_ground_points`)
+
+
+@dataclass(slots=True)
+
+
+class _Evaluation:
+    """Nodal forces of one iterate with their position derivatives (`_evaluate`), and, added
+    at the converged state, the derivatives at fixed node positions (`_sensitivities`).
+
+    Blocks (2x2): ``D[k] = dP_k/dy_k``, ``U[e] = dP_e/dy_{e+1}``, ``Lo[e] = dP_{e+1}/dy_e``.
+    """
+
+    P: np.ndarray                    # (m, 2) nodal forces [N]
+    D: np.ndarray                    # (m, 2, 2) [N/m]
+    U: np.ndarray                    # (m - 1, 2, 2)
+    Lo: np.ndarray                   # (m - 1, 2, 2)
+    T: np.ndarray                    # (m - 1,) element tensions [N]
+    Tp: np.ndarray                   # (m - 1,) dT/dlambda [N]
+    lam: np.ndarray                  # (m - 1,) stretch
+    e: np.ndarray                    # (m - 1, 2) element unit vectors
+    kneg: np.ndarray | None = None   # negative geometric stiffness of compressed elements (Newton drops it)
+    wheel: tuple | None = None       # wheel-contact point data (element, wheel, Fa, Fb, Ga, Gb)
+    bend: tuple | None = None        # kink springs: (U2, Lo2, psi, grad) of `_kernels.bending`
+    ground: "_GroundLoads | None" = None
+    # derivatives at fixed node positions (`_sensitivities`)
+    dPdd: np.ndarray | None = None   # (n_el, 2, 2) by the element lengths d
+    dPdc: np.ndarray | None = None   # (m, 2, N, 2) by the wheel centres
+    dPdq_j: np.ndarray | None = None  # (m, 2, 3N) by q through the shear displacement j
+    dPdqd_j: np.ndarray | None = None  # (m, 2, 3N) by qdot through j
+    C: np.ndarray | None = None      # (N, 2) radial contact forces on the wheels [N]
+    dCdY: np.ndarray | None = None   # (N, 2, m, 2)
+    dCdc: np.ndarray | None = None   # (N, 2, N, 2)
+    dCdd: np.ndarray | None = None   # (N, 2, n_el)
+
+
+@dataclass(slots=True)
+
+
+class _GroundPoints:
+    """Per-point data of the soil contact (`_ground_points`) that the sensitivities and the
+    ground samples need; ``W`` and ``E`` are added by `_ground` after the assembly."""
+
+    ep: np.ndarray        # element of each point
+    xi: np.ndarray        # local coordinate in [0, 1]
+    s: np.ndarray         # material coordinate [m]
+    jslope: np.ndarray    # dj/ds of the committed shear field
+    dvt: np.ndarray       # rim velocity difference B - A along the terrain tangent [m/s]
+    ratio: np.ndarray     # s / L
+    tt: np.ndarray        # (n, 2) unit terrain tangent
+    fj: np.ndarray        # (n, 2) df/dj [N/m^2]
+    p: np.ndarray         # pressure [Pa]
+    tau: np.ndarray       # shear stress [Pa]
+    j: np.ndarray         # shear displacement [m]
+    gX: np.ndarray | None = None   # (n, 2) df/dX at fixed sinkage (soil memory)
+    W: np.ndarray | None = None    # quadrature weights [m]
+    E: np.ndarray | None = None    # assembly data of `_kernels.ground_assemble`
+
 
 @dataclass
+
+
 class FastPathStats:
     """Counters of `TrackSegment.solve`: fast-path solves and fallbacks to the reference path
     (by reason, see `_fast`)."""
@@ -322,11 +402,8 @@ class FastPathStats:
 
 
 _EMPTY_1D = np.zeros(0)
-
 _EMPTY_NODES = np.zeros((0, 2))
-
 _EMPTY_Q = np.zeros((0, 3))
 
 _EMPTY_2D = np.zeros((0, 0))
-
 _EMPTY_GROUND = GroundSamples.empty()

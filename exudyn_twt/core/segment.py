@@ -336,7 +336,7 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             if converged_c or res_c < res:
                 Y, ev, converged, res = Yc, evc, converged_c, res_c
         if not converged:
-            worst = int(np.argmax(np.abs(ev["P"][1:-1]).max(axis=1))) + 1 if m > 2 else -1
+            worst = int(np.argmax(np.abs(ev.P[1:-1]).max(axis=1))) + 1 if m > 2 else -1
             msg = (f"{self.name}: internal solve did not converge after {it} iterations (Newton, then "
                    f"pseudo-time continuation), relative residual "
                    f"{res:.3e} (tolerance {self.tolerance:.1e}), worst at node {worst} of {m} "

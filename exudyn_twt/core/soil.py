@@ -14,7 +14,8 @@ import numpy as np
 from .. import _kernels
 from ..mesh import ShearField
 from .laws import _element_sums
-from .records import GroundSamples, SegmentSolution, _Context, _GroundLoads
+from .records import GroundSamples, SegmentSolution, _Context, _GroundLoads, _GroundPoints
+
 
 _GAUSS_GROUND = np.polynomial.legendre.leggauss(3)
 
@@ -64,9 +65,9 @@ class SoilContact:
         Delta = Y[ep + 1] - Y[ep]
         f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink,
                                              None if self._memory is None else Y[ep, 0] + xi * Delta[:, 0])
-        djdxi = ctx.d[ep] * (pts["jslope"] + ctx.dt * pts["dvt"] / ctx.L)
+        djdxi = ctx.d[ep] * (pts.jslope + ctx.dt * pts.dvt / ctx.L)
         fxi = fd * dsink[:, None] + fj * djdxi[:, None]
-        gX = pts.pop("gX", None)
+        gX = pts.gX
         if gX is not None:
             fxi += gX * Delta[:, 0:1]            # z_max(X) moves with the point along the element
         force, E = _kernels.ground_assemble(P, D, U, Lo, ep, xi, W, slope, f, fd, fxi, tpos, pid, part_e,
@@ -78,13 +79,13 @@ class SoilContact:
             np.add.at(D, (ep + 1, slice(None), 0), (wb * xi)[:, None] * gX)
             np.add.at(U, (ep, slice(None), 0), (wa * xi)[:, None] * gX)
             np.add.at(Lo, (ep, slice(None), 0), (wb * (1.0 - xi))[:, None] * gX)
-        pts.update(W=W, E=E)
+        pts.W, pts.E = W, E
         samples = GroundSamples(x=Y[ep, 0] + xi * Delta[:, 0], z=Y[ep, 1] + xi * Delta[:, 1], sinkage=sink,
-                                pressure=pts.pop("p"), shear=pts.pop("tau"), shear_displacement=pts.pop("j"),
+                                pressure=pts.p, shear=pts.tau, shear_displacement=pts.j,
                                 weight=W, element=ep)
         return _GroundLoads(force=force, samples=samples, points=pts)
 
-    def _ground_sensitivities(self, pt: dict, ctx: _Context, dPdd: np.ndarray, dPdq_j: np.ndarray,
+    def _ground_sensitivities(self, pt: _GroundPoints, ctx: _Context, dPdd: np.ndarray, dPdq_j: np.ndarray,
                               dPdqd_j: np.ndarray) -> None:
         """Add the soil loads' derivatives at fixed node positions (theory.md Sec. 5, 7, 10):
         by the element lengths d to ``dPdd`` and, through the shear displacement j, by q and
@@ -92,16 +93,16 @@ class SoilContact:
         d = ctx.d
         n_el = d.size
         nq = dPdq_j.shape[2]
-        dPdd += pt["E"][:, 0:4].reshape(-1, 2, 2) / d[:, None, None]
-        ep, x = pt["ep"], pt["xi"]
+        dPdd += pt.E[:, 0:4].reshape(-1, 2, 2) / d[:, None, None]
+        ep, x = pt.ep, pt.xi
         co = ctx.coords
         alpha = (1.0 - x) * co.a[ep] + x * co.a[ep + 1]
         betac = (1.0 - x) * co.b[ep] + x * co.b[ep + 1]
         dt, L = ctx.dt, ctx.L
-        dvt, ratio = pt["dvt"], pt["ratio"]
-        cL = pt["jslope"] * alpha + dt * dvt * (alpha / L - pt["s"] / L ** 2)
-        cS = pt["jslope"] * (1.0 + betac) + dt * dvt * betac / L
-        tt = pt["tt"]
+        dvt, ratio = pt.dvt, pt.ratio
+        cL = pt.jslope * alpha + dt * dvt * (alpha / L - pt.s / L ** 2)
+        cS = pt.jslope * (1.0 + betac) + dt * dvt * betac / L
+        tt = pt.tt
         wA = dt * (1.0 - ratio)
         wB = dt * ratio
         # dj/dq = coefficients (ng, 6) @ basis rows (6, nq): sum the coefficients per
@@ -116,7 +117,7 @@ class SoilContact:
         basis[1] = ctx.dsigma_dq
         basis[2:4] = ctx.dvA_dq
         basis[4:6] = ctx.dvB_dq
-        Wfj = pt["W"][:, None] * pt["fj"]
+        Wfj = pt.W[:, None] * pt.fj
         nodal = np.empty((x.size, 4))
         nodal[:, 0:2] = (1.0 - x)[:, None] * Wfj
         nodal[:, 2:4] = x[:, None] * Wfj
@@ -184,7 +185,7 @@ class SoilContact:
         df/dsinkage and df/dj, plus the point data the sensitivities and samples need.
 
         With soil memory, ``X`` [m] are the points' positions: the pressure follows the
-        repeated-loading law for the frozen z_max(X), and ``pts["gX"]`` is df/dX at fixed
+        repeated-loading law for the frozen z_max(X), and ``pts.gX`` is df/dX at fixed
         sinkage and j."""
         b = self.track.width
         inv = 1.0 / np.sqrt(1.0 + slope * slope)
@@ -215,14 +216,14 @@ class SoilContact:
         tt[:, 0] = inv
         tt[:, 1] = sinv
         fj = (b * tau_j)[:, None] * tt
-        pts = {"ep": ep, "xi": xi, "s": s_g, "jslope": jslope, "dvt": dvt, "ratio": ratio, "tt": tt, "fj": fj,
-               "p": p, "tau": tau, "j": j}
+        pts = _GroundPoints(ep=ep, xi=xi, s=s_g, jslope=jslope, dvt=dvt, ratio=ratio, tt=tt, fj=fj, p=p, tau=tau,
+                            j=j)
         if X is not None:
             px = dp_dzmax * dzmax_dX                 # dp/dX at fixed sinkage
             gX = np.empty((n, 2))
             gX[:, 0] = b * (-sinv + tau_p * inv) * px
             gX[:, 1] = b * (inv + tau_p * sinv) * px
-            pts["gX"] = gX
+            pts.gX = gX
         return f, fd, fj, pts
 
     def _commit_memory(self, sol: SegmentSolution, ctx, shear: ShearField) -> ShearField:
