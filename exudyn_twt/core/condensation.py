@@ -47,24 +47,9 @@ class Condensation:
                 if b is not None:
                     dPdq[j] += b @ dY
         if bend is not None:
-            psi, grad = bend[2], bend[3]
-            kb = ctx.kb
-            if not self.track.is_pitch:          # EI / l_bar follows the element lengths
-                G = -psi[:, None, None] * grad
-                dk = ctx.dkb_dq
-                dPdq[:-1] += G[1:, 0, :, None] * dk[1:, None, :]
-                dPdq += G[:, 1, :, None] * dk[:, None, :]
-                dPdq[1:] += G[:-1, 2, :, None] * dk[:-1, None, :]
-            # the end springs act against the rim tangent, whose angle is beta + pi/2
-            dbeta = ctx.dbeta_dq
-            dPdq[0] += kb[0] * grad[0, 1][:, None] * dbeta[None, :]
-            dPdq[1] += kb[0] * grad[0, 2][:, None] * dbeta[None, :]
-            dPdq[m - 2] -= kb[-1] * grad[-1, 0][:, None] * dbeta[None, :]
-            dPdq[m - 1] -= kb[-1] * grad[-1, 1][:, None] * dbeta[None, :]
+            self._bending_sensitivity(ev, ctx, dPdq)
         if ctx.inertia is not None:
-            inr = ctx.inertia
-            dPdq[1:-1] += inr.stiffness[1:-1, None, None] * inr.dyhat_dq[1:-1]
-            dPdq[1:-1] -= (Y[1:-1] - inr.yhat[1:-1])[:, :, None] * inr.dstiffness_dq[1:-1, None, :]
+            self._inertia_sensitivity(Y, ctx, dPdq)
         dPdd = ev.dPdd
         dPdq[:-1] += dPdd[:, 0, :, None] * ctx.dd_dq[:, None, :]
         dPdq[1:] += dPdd[:, 1, :, None] * ctx.dd_dq[:, None, :]
@@ -102,19 +87,7 @@ class Condensation:
         Fqd[-1, 2] += rN * _cross(n[None, :], dPdqd[-1].T)
         Fu = np.zeros((N, 3, m, 2))
         if bend is not None:
-            # the end springs' reaction torques on the first and last wheel
-            # (wheel, sign of its torque, end node, dpsi/dbeta, dpsi/dy of the end element's nodes)
-            torque_end = ((0, 1.0, 0, -1.0, grad[0, 1:], range(0, 2)),
-                          (N - 1, -1.0, m - 1, 1.0, grad[-1, :2], range(m - 2, m)))
-            for w, sign, i, dpsi_dbeta, gr, nodes in torque_end:
-                kw = sign * kb[i]
-                F[w, 2] += kw * psi[i]
-                Fq[w, 2] += kw * dpsi_dbeta * ctx.dbeta_dq + sign * psi[i] * ctx.dkb_dq[i]
-                for gk, node in zip(gr, nodes):
-                    if node in ends:
-                        Fq[w, 2] += kw * (gk @ ends[node])
-                    else:
-                        Fu[w, 2, node] += kw * gk
+            self._end_spring_torques(ev, ctx, ends, F, Fq, Fu)
         if nf and not jacobian:
             J = Dm = X = None
         elif nf:

@@ -153,3 +153,55 @@ class StringWheelLaws:
             self._ground_sensitivities(g.points, ctx, dPdd, dPdq_j, dPdqd_j)
         ev.dPdd, ev.dPdc, ev.dPdq_j, ev.dPdqd_j = dPdd, dPdc, dPdq_j, dPdqd_j
         ev.C, ev.dCdY, ev.dCdc, ev.dCdd = C, dCdY, dCdc, dCdd
+
+    def _bending_sensitivity(self, ev: _Evaluation, ctx: _Context, dPdq: np.ndarray) -> None:
+        """Add the kink springs' dP/dq at fixed node positions to ``dPdq`` (m, 2, 3N) in place
+        (theory.md Sec. 13): a band's EI / l_bar follows the element lengths, and the end
+        springs act against the rim tangents, which turn with beta."""
+        m = dPdq.shape[0]
+        bend = ev.bend
+        psi, grad = bend[2], bend[3]
+        kb = ctx.kb
+        if not self.track.is_pitch:          # EI / l_bar follows the element lengths
+            G = -psi[:, None, None] * grad
+            dk = ctx.dkb_dq
+            dPdq[:-1] += G[1:, 0, :, None] * dk[1:, None, :]
+            dPdq += G[:, 1, :, None] * dk[:, None, :]
+            dPdq[1:] += G[:-1, 2, :, None] * dk[:-1, None, :]
+        # the end springs act against the rim tangent, whose angle is beta + pi/2
+        dbeta = ctx.dbeta_dq
+        dPdq[0] += kb[0] * grad[0, 1][:, None] * dbeta[None, :]
+        dPdq[1] += kb[0] * grad[0, 2][:, None] * dbeta[None, :]
+        dPdq[m - 2] -= kb[-1] * grad[-1, 0][:, None] * dbeta[None, :]
+        dPdq[m - 1] -= kb[-1] * grad[-1, 1][:, None] * dbeta[None, :]
+
+    def _inertia_sensitivity(self, Y: np.ndarray, ctx: _Context, dPdq: np.ndarray) -> None:
+        """Add the node inertia's dP/dq at fixed node positions (the predicted positions and
+        the lumped masses follow q) to ``dPdq`` in place (theory.md Sec. 15)."""
+        inr = ctx.inertia
+        dPdq[1:-1] += inr.stiffness[1:-1, None, None] * inr.dyhat_dq[1:-1]
+        dPdq[1:-1] -= (Y[1:-1] - inr.yhat[1:-1])[:, :, None] * inr.dstiffness_dq[1:-1, None, :]
+
+    def _end_spring_torques(self, ev: _Evaluation, ctx: _Context, ends: dict, F: np.ndarray, Fq: np.ndarray,
+                            Fu: np.ndarray) -> None:
+        """The end kink springs' reaction torques on the first and last wheel, added to the
+        wheel forces F (N, 3), their q-derivatives Fq (N, 3, 3N) and node-position
+        derivatives Fu (N, 3, m, 2) in place (theory.md Sec. 13). ``ends``: prescribed end
+        node -> its dy/dq."""
+        N = F.shape[0]
+        m = Fu.shape[2]
+        psi, grad = ev.bend[2], ev.bend[3]
+        kb = ctx.kb
+        # the end springs' reaction torques on the first and last wheel
+        # (wheel, sign of its torque, end node, dpsi/dbeta, dpsi/dy of the end element's nodes)
+        torque_end = ((0, 1.0, 0, -1.0, grad[0, 1:], range(0, 2)),
+                      (N - 1, -1.0, m - 1, 1.0, grad[-1, :2], range(m - 2, m)))
+        for w, sign, i, dpsi_dbeta, gr, nodes in torque_end:
+            kw = sign * kb[i]
+            F[w, 2] += kw * psi[i]
+            Fq[w, 2] += kw * dpsi_dbeta * ctx.dbeta_dq + sign * psi[i] * ctx.dkb_dq[i]
+            for gk, node in zip(gr, nodes):
+                if node in ends:
+                    Fq[w, 2] += kw * (gk @ ends[node])
+                else:
+                    Fu[w, 2, node] += kw * gk
