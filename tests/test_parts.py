@@ -22,6 +22,7 @@ def test_track_span_is_not_a_track_segment():
     assert span.n_wheels == 2 and span.track.pitch is None and span.track.bending_stiffness == 0.0
     assert span.q_ref.shape == (2, 3) and span.has_ground is False and span.fast is True
     assert span.length_ref == pytest.approx(RECORDED_LENGTH, rel=1e-15)
+    assert span.mesh.nodes == 2 and span.mesh.elements == 1           # read by exudyn_twt.sensors
     assert loop_module.compiled_span(span) is not None        # the compiled five-span call accepts it
 
 
@@ -104,3 +105,22 @@ def test_module_switch_on_the_public_path_reaches_segments_and_spans(monkeypatch
     seg = twt.TrackSegment([twt.Wheel(0.3, 1e8), twt.Wheel(0.3, 1e8)], span.track,
                            np.array([[0.0, 0.3, 0.0], [1.0, 0.3, 0.0]]))
     assert seg.fast is False
+
+
+def test_each_part_is_in_its_module_and_headed_with_its_theory_section():
+    import importlib
+    owners = {"laws": ("_evaluate", "_sensitivities", "_kink_stiffness", "_inertia", "_bending_sensitivity",
+                       "_end_spring_torques"),
+              "soil": ("_ground", "_ground_points", "_ground_sensitivities", "_advanced_shear", "_commit_memory"),
+              "newton": ("_newton", "_continuation", "_stable", "_stiffness_band"),
+              "condensation": ("_finish",),
+              "history": ("_base", "_initial_nodes", "commit"),
+              "compiled": ("_solve_fast", "_setup_fast"),
+              "segment": ("__init__", "_context", "solve")}
+    for module, methods in owners.items():
+        for name in methods:
+            assert getattr(twt.TrackSegment, name).__module__ == f"exudyn_twt.core.{module}", name
+    for module in ("laws", "soil", "newton", "condensation", "history", "compiled", "segment", "span", "records",
+                   "inputs"):
+        doc = importlib.import_module(f"exudyn_twt.core.{module}").__doc__
+        assert doc and "theory.md Sec." in doc, module

@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import _fast, _kernels
 from ..geometry import lower_tangent, wrap_angle
+from ..mesh import UniformMesh
 from ..track import STRING_COMPRESSION_RATIO, Track, Wheel
 from .inputs import _check_gravity_pretension, _check_no_overlap, _check_states, _reference_length, fast_path_default
 from .records import _SPAN_VIEWS, GroundSamples, SegmentSolution, TrackSolveError, _FastSolution, _SpanState, _TrialState
@@ -89,6 +90,7 @@ class TrackSpan:
         self.beta_ref = tan.beta
         self.sigma_A_ref = 0.0
         self._serial = 0          # a span has no history: its solutions never go stale
+        self.mesh = UniformMesh(1)    # one element (sensors size a loop's track shape by the meshes' nodes)
         self._span_args = _SpanKernelArgs(self.radii, float(q_ref[0, 2]), float(q_ref[1, 2]), self.beta_ref,
                                           self.length_ref, band.EA, band.compression_ratio,
                                           band.compression_transition,
