@@ -47,6 +47,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ._arrays import nan_padded_stack
+
 import exudyn as exu
 import exudyn.graphics as exu_graphics
 from exudyn.itemInterface import ObjectGenericODE2, VObjectGenericODE2
@@ -124,17 +126,7 @@ def _or_nan(a: np.ndarray | None, like: np.ndarray | None) -> np.ndarray:
     return np.full(n, np.nan)
 
 
-def _pad_stack(rows: list[np.ndarray], tail_shape: tuple[int, ...] = ()) -> np.ndarray:
-    """Stack 1D (or (k, *tail)) arrays of varying length k into one NaN-padded array."""
-    if not rows:
-        return np.zeros((0, 0) + tail_shape)
-    kmax = max(int(r.shape[0]) if r.ndim else 0 for r in rows)
-    out = np.full((len(rows), kmax) + tail_shape, np.nan)
-    for i, r in enumerate(rows):
-        k = int(r.shape[0]) if r.ndim else 0
-        if k:
-            out[i, :k] = r.reshape((k,) + tail_shape)
-    return out
+_pad_stack = nan_padded_stack   # the name the recorder (and older scripts) use
 
 
 # ---------------------------------------------------------------------------

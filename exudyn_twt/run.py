@@ -62,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from ._arrays import nan_padded_stack as _nan_padded
 from .cli import InputError, RunFailure
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
@@ -985,17 +986,6 @@ class VehicleRun:
         return self.summary
 
 
-def _nan_padded(rows: list[np.ndarray], tail_shape: tuple[int, ...] = ()) -> np.ndarray:
-    """Stack arrays of varying length k ((k,) or (k, *tail_shape)) into one NaN-padded array."""
-    if not rows:
-        return np.zeros((0, 0) + tail_shape)
-    kmax = max(int(r.shape[0]) if r.ndim else 0 for r in rows)
-    out = np.full((len(rows), kmax) + tail_shape, np.nan)
-    for i, r in enumerate(rows):
-        k = int(r.shape[0]) if r.ndim else 0
-        if k:
-            out[i, :k] = r.reshape((k,) + tail_shape)
-    return out
 
 
 def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, track: str = "adaptive", *,
