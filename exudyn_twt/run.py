@@ -647,6 +647,7 @@ class VehicleRun:
         self._stop_said = False
         self._ref = None
         self._t_wall0: float | None = None
+        self._build_time: float = float("nan")
         self._wall = math.nan
         self._figures_time = 0.0
         self._allocations: int | None = None
@@ -674,6 +675,8 @@ class VehicleRun:
             raise RunFailure(f"building the {veh.name} model ({track} track on {self.soil_name}) failed: "
                              f"{type(exc).__name__}: {exc}") from exc
         self.model = model
+        # the model build, with the settling probe and (on a first run) the kernels' compilation
+        self._build_time = _time.perf_counter() - self._t_wall0
         if self.model_hook is not None:
             self.model_hook(model)
         prev_pre = model.mbs.GetPreStepUserFunction()
@@ -904,6 +907,7 @@ class VehicleRun:
         summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self._wall, self.duration,
                              self.track, self.course, self.step, self.settle_time)
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
+        summary["build_time"] = float(self._build_time)
         if self.soil_memory:
             summary["soil_memory"] = True
         if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
@@ -1203,7 +1207,10 @@ def _write_summary(out: Path, s: dict) -> None:
         f"max sinkage              {1e3 * s['max_sinkage']:.1f} mm",
         f"track tension            {s['tension_min'] / 1e3:.1f} .. {s['tension_max'] / 1e3:.1f} kN "
         f"(static {s['static_tension'] / 1e3:.1f} kN)",
-        f"wall time                {s['wall_time']:.1f} s, real-time factor {s['real_time_factor']:.1f}",
+        f"wall time                {s['wall_time']:.1f} s"
+        + (f" (model build {s['build_time']:.1f} s, on a first run with the kernels' compilation)"
+           if s.get("build_time", float("nan")) == s.get("build_time") else "")
+        + f", real-time factor {s['real_time_factor']:.2f} (wall time / simulated time)",
         f"super-element            {s['element_calls']} solves, {s['element_time']:.1f} s; "
         f"spans {s['span_calls']} solves, {s['span_time']:.1f} s",
         f"internal solves          worst committed residual {s['worst_committed_residual']:.2e} "

@@ -60,6 +60,8 @@ def test_summary_from_memory_equals_the_csv(short_run):
     assert s["tension_min"] == float(np.min(d["tension_min"]))
     on_disk = json.loads((out / "summary.json").read_text())
     assert on_disk["max_speed"] == s["max_speed"] and on_disk["samples"] == s["samples"]
+    # the model build (a first run compiles the kernels there) is part of the wall time
+    assert 0.0 < s["build_time"] < s["wall_time"]
     with np.load(out / "wheels.npz") as w:
         assert w["t"].size == d["t"].size
         assert np.array_equal(w["q"], np.asarray(r.wheels["q"]))
