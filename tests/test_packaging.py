@@ -37,7 +37,13 @@ res = {
     "vehicle": load_vehicle("m1a1").name,
     "course_points": from_csv("profile4_like.csv").n_points,
     "help": cli.main(["run", "--help"]),
+    "help_compare": cli.main(["compare", "--help"]),
+    "help_dbp": cli.main(["dbp", "--help"]),
 }
+from exudyn_twt import two_wheel                 # its rig data file, models/rigs/two_wheel.toml
+from exudyn_twt.core import span                 # the element's parts (a sub-package)
+res["rig_radius"] = two_wheel.RADIUS
+res["core"] = str(Path(span.__file__).resolve())
 print("RESULT " + json.dumps(res))
 """
 
@@ -78,6 +84,8 @@ def test_the_wheel_ships_the_models_and_the_installed_package_finds_them(tmp_pat
     assert res["lete_kphi"] > 0 and "LETE sand" in res["soils"] and len(res["soils"]) >= 6
     assert res["vehicle"] == "M1A1" and res["course_points"] > 100
     assert res["help"] == 0 and "LETE sand" in p.stdout          # the --help lists the installed soils
+    assert res["help_compare"] == 0 and res["help_dbp"] == 0
+    assert res["rig_radius"] > 0 and res["core"].startswith(str(site.resolve()))
 
 
 def test_models_dir_order(tmp_path, monkeypatch):
