@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -161,7 +162,14 @@ def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequ
         ok, why = mpi_available()
         if not ok:
             raise InputError(f"--mpi needs mpi4py and an MPI library (pip install exudyn-twt[mpi] mpich): {why}")
-    res = study.run(out, processes=processes, use_mpi=use_mpi, overwrite=overwrite, progress=progress)
+    try:
+        res = study.run(out, processes=processes, use_mpi=use_mpi, overwrite=overwrite, progress=progress)
+    except KeyboardInterrupt:
+        kept = sorted(p.parent.name for p in Path(out).glob("*/timeseries.csv"))
+        print(f"twt compare: interrupted; no table written"
+              + (f"; the rows computed so far are kept in {out}/<variant>/timeseries.csv ({', '.join(kept)})"
+                 if kept else ""), file=sys.stderr)
+        raise
     out = Path(out)
     transient = study.transient
     rows = []

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -93,9 +94,13 @@ def check_out_folder(out: Any, overwrite: bool = False) -> Path:
     return _check(out, overwrite, earlier=lambda p: earlier_results(Path(p)), what="an earlier 'twt dbp'")
 
 
-def sweep(rigs: Sequence[Any], slips: Sequence[float], *, log=print) -> list[dict]:
-    """Run every rig at every slip; rows of :data:`CSV_COLUMNS` (closed form included)."""
-    rows = []
+def sweep(rigs: Sequence[Any], slips: Sequence[float], *, log=print, rows: list | None = None) -> list[dict]:
+    """Run every rig at every slip; rows of :data:`CSV_COLUMNS` (closed form included).
+
+    ``rows``: a list the rows are appended to as each point is done (so a caller keeps
+    the points computed before an interruption or a failure); default a new list.
+    """
+    rows = [] if rows is None else rows
     for rig in rigs:
         wong = rig.wong(list(slips))
         for k, slip in enumerate(slips):
@@ -240,10 +245,22 @@ def main(args: argparse.Namespace) -> int:
     print(f"twt dbp: {rig.vehicle.name}, {rig.n_wheels} roadwheels, {rig.track_model} track, load "
           f"{rig.load / 1e3:.1f} kN, {len(slips)} slips x {len(rigs)} soil(s)"
           + (", soil memory (reference path, slower)" if rig.soil_memory else ""))
+    rows: list[dict] = []
+
+    def keep_partial(why: str) -> str:
+        if not rows:
+            return ""
+        out.mkdir(parents=True, exist_ok=True)
+        write_csv(out / "dbp.csv", rows)
+        return f"; the {len(rows)} point(s) computed before {why} are in {out / 'dbp.csv'}"
+
     try:
-        rows = sweep(rigs, slips)
+        sweep(rigs, slips, rows=rows)
+    except KeyboardInterrupt:
+        print(f"twt dbp: interrupted{keep_partial('the interruption')}", file=sys.stderr)
+        raise
     except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained (--debug)
-        raise RunFailure(f"the drawbar rig failed: {type(exc).__name__}: {exc}") from exc
+        raise RunFailure(f"the drawbar rig failed: {type(exc).__name__}: {exc}{keep_partial('the failure')}") from exc
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "dbp.csv", rows)
     dense = [k * slips[-1] / 120 for k in range(121)]

@@ -205,3 +205,25 @@ def test_cli_writes_csv_and_refuses_to_overwrite(tmp_path, capsys):
     assert cli.main(argv[:-2] + ["--slips", "0.1", "--out", str(out), "--overwrite"]) == 0
     with open(out / "dbp.csv", newline="") as fh:
         assert len(list(csv.DictReader(fh))) == 2
+
+
+@pytest.mark.parametrize("stop, code", [(KeyboardInterrupt, cli.EXIT_INTERRUPTED),
+                                        (RuntimeError("rig broke"), cli.EXIT_FAILURE)])
+def test_cli_keeps_the_points_computed_before_an_interruption_or_a_failure(tmp_path, capsys, monkeypatch, stop, code):
+    from exudyn_twt import drawbar
+    real = drawbar.DrawbarRig.run
+    calls = []
+
+    def run(self, slip, **kw):
+        calls.append(slip)
+        if len(calls) == 2:
+            raise stop
+        return real(self, slip, **kw)
+
+    monkeypatch.setattr(drawbar.DrawbarRig, "run", run)
+    out = tmp_path / "dbp"
+    assert cli.main(["dbp", "--slips", "0,0.2", "--wheels", "3", "--out", str(out)]) == code
+    with open(out / "dbp.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(r["slip"]) for r in rows] == [0.0]            # the first point, computed before the stop
+    assert "1 point(s) computed before" in capsys.readouterr().err

@@ -368,3 +368,22 @@ def test_package_main_can_be_imported_without_running():
     import importlib
     mod = importlib.import_module("exudyn_twt.__main__")
     assert callable(mod.main)
+
+
+def test_compare_interrupted_says_what_is_kept(tmp_path, capsys, monkeypatch):
+    from exudyn_twt import cli
+    from exudyn_twt import study as study_mod
+
+    def interrupted(self, out, **kw):
+        run_dir = Path(out) / "coupled_adaptive"
+        run_dir.mkdir(parents=True)
+        (run_dir / "timeseries.csv").write_text("t\n0\n")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(study_mod.Study, "run", interrupted)
+    out = tmp_path / "cmp"
+    assert cli.main(["compare", "--mode", "coupled", "--duration", "0.3", "--window", "0", "0.3",
+                     "--out", str(out), "--quiet"]) == cli.EXIT_INTERRUPTED
+    err = capsys.readouterr().err
+    assert "no table written" in err and "coupled_adaptive" in err
+    assert (out / "coupled_adaptive" / "timeseries.csv").read_text() == "t\n0\n"
