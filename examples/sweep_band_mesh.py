@@ -138,8 +138,7 @@ def run_sweep(elements=FULL_ELEMENTS, reference_elements: int = FULL_REFERENCE, 
     for n in elements:
         row = {"case": label, "elements": n, "h": ref_sol.length / n}
         try:
-            fixed = case.segment(track, n).solve(q_fix)
-            q_set, _ = case.settle(case.segment(track, n))
+            fixed, q_set, _ = case.fixed_and_settled(track, n, q_fix)
         except TrackSolveError as exc:
             row["error"] = f"{type(exc).__name__}: {str(exc)[:160]}"
             rows.append(row)

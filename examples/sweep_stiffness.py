@@ -85,8 +85,7 @@ def sweep_one(case, kind: str, factors, band_elements: int = FULL_BAND_ELEMENTS)
         track = _track(case, kind, k)
         row = {"kind": kind, "factor": f, "stiffness": k}
         try:
-            sol = case.segment(track, band_elements).solve(q_fix)
-            q_set, sol_set = case.settle(case.segment(track, band_elements))
+            sol, q_set, sol_set = case.fixed_and_settled(track, band_elements, q_fix)
         except TrackSolveError as exc:
             row["error"] = f"{type(exc).__name__}: {str(exc)[:160]}"
             rows.append(row)

@@ -105,6 +105,15 @@ class GroundCase:
         """Wheel heights at which every wheel carries `load` (X, phi held), and the solution."""
         return settle_wheels(segment, self.q_start, np.full(self.n_wheels, self.load))
 
+    def fixed_and_settled(self, track: Track, elements: int, q_fix: np.ndarray
+                          ) -> tuple[SegmentSolution, np.ndarray, SegmentSolution]:
+        """The solve of a fresh segment at the fixed wheel states ``q_fix``, and a second fresh
+        segment settled under the load: (fixed solution, settled q, settled solution).
+        Raises `TrackSolveError` as the solves do."""
+        fixed = self.segment(track, elements).solve(q_fix)
+        q_set, settled = self.settle(self.segment(track, elements))
+        return fixed, q_set, settled
+
 
 def ground_case(vehicle: Vehicle | str = "m1a1", soil: Any = None) -> GroundCase:
     """The `GroundCase` of ``vehicle`` (name, path or Vehicle) on flat ``soil``
