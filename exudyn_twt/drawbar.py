@@ -242,10 +242,9 @@ class DrawbarRig:
                  track_speed: float = 1.0, soil_memory: bool = False):
         from .vehicle import GRAVITY, load_vehicle
         self.soil_memory = bool(soil_memory)
-        if self.soil_memory and getattr(_soils.get(soil) if isinstance(soil, str) else soil,
-                                        "unload_k0", None) is None:
-            raise ValueError(f"soil_memory: soil {getattr(soil, 'name', soil)!r} has no repeated-loading "
-                             "parameters unload_k0, unload_Au (models/soils/README.md)")
+        if self.soil_memory:
+            from .soil_memory import SoilMemory
+            SoilMemory().stiffness(_soils.get(soil) if isinstance(soil, str) else soil)   # the parameters exist
 
         self.soil = _soils.get(soil) if isinstance(soil, str) else soil
         if not isinstance(self.soil, _soils.BekkerSoil):

@@ -623,9 +623,12 @@ class VehicleRun:
         self.progress = _Progress(inp.duration, inp.settle_time, inp.step, progress)
         soil_law = inp.soil if inp.soil is not None else getattr(getattr(inp.vehicle, "soil", None), "law", None)
         self.soil_name = getattr(soil_law, "name", None) or "the vehicle file's soil"
-        if soil_memory and getattr(soil_law, "unload_k0", None) is None:
-            raise InputError(f"--soil-memory: soil {self.soil_name!r} has no repeated-loading parameters "
-                             f"unload_k0, unload_Au (models/soils/README.md)")
+        if soil_memory:
+            from .soil_memory import SoilMemory
+            try:
+                SoilMemory().stiffness(soil_law)        # the soil's repeated-loading parameters
+            except ValueError as exc:
+                raise InputError(f"--soil-memory: {exc}") from None
         self.model = None
         self.status: str | None = None
         self.error: str | None = None
