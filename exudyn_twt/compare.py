@@ -62,12 +62,8 @@ def _check(mode: str, window: Any, duration: Any, variants: Sequence[str], proce
     from .vehicle_model import TRACK_VARIANTS
     if mode not in MODES:
         raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
-    try:
-        duration = float(duration)
-    except (TypeError, ValueError):
-        raise InputError(f"--duration must be a number, got {duration!r}") from None
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration must be > 0 s, got {duration!r}")
+    from .run import _positive
+    duration = _positive("--duration", duration)
     try:
         a, b = (float(x) for x in window)
     except (TypeError, ValueError):
