@@ -834,7 +834,7 @@ class VehicleRun:
             # segment_length [m] (unstretched A-B length L of the ground segment) and
             # segment_tension [N] (its mean element tension) let a one-way replay start a
             # fresh segment with this run's amount of track and tension
-            # (exudyn_twt.study.one_way_start_length)
+            # (exudyn_twt.vehicle_model.one_way_start_length)
             savez(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
                   qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
                   segment_tension=np.asarray(w["tension"]),

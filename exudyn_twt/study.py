@@ -63,7 +63,7 @@ import numpy as np
 
 __all__ = ["Variant", "Study", "StudyResults", "VariantResult", "MODES", "validate_variant", "run_variant",
            "band_mean_square", "pitch_band_mean_square", "series_metrics", "earlier_study_results",
-           "STUDY_FILES", "STUDY_PATTERNS", "mpi_available", "one_way_start_length"]
+           "STUDY_FILES", "STUDY_PATTERNS", "mpi_available"]
 
 MODES = ("coupled", "one-way")
 """How a variant is run: a full coupled vehicle run, or one-way (recorded wheel motion fed to a segment)."""
@@ -487,30 +487,12 @@ def _refine(t: np.ndarray, a: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarra
     return tf, res.reshape((tf.size,) + a.shape[1:])
 
 
-def one_way_start_length(length: float, tension: float, EA_recorded: float, EA: float) -> float:
-    """Unstretched length [m] of a fresh one-way segment that starts with a recorded run's track.
-
-    The recorded ground segment had the unstretched A-B length ``length`` [m] under the
-    mean tension ``tension`` [N] with axial stiffness ``EA_recorded`` [N]; a segment of
-    stiffness ``EA`` [N] over the same wheels gets the same stretched length and hence,
-    to first order, the same tension: L = length (1 + T / EA_recorded) / (1 + T / EA).
-    (A fresh segment given the adjuster preload on the straight chord instead starts
-    2.5 x too tight: the recorded track sags into the soil round the wheels.)
-    """
-    for nm, x in (("length", length), ("EA_recorded", EA_recorded), ("EA", EA)):
-        if not (math.isfinite(x) and x > 0.0):
-            raise ValueError(f"one_way_start_length: {nm} must be a positive number, got {x!r}")
-    if not math.isfinite(tension):
-        raise ValueError(f"one_way_start_length: tension must be finite, got {tension!r}")
-    return length * (1.0 + tension / EA_recorded) / (1.0 + tension / EA)
-
-
 def _run_one_way(v: Variant, job: Mapping[str, Any], out: dict) -> None:
     from . import soils as _soils
     from .courses import get_course
     from .segment import TrackSegment
     from .track import Wheel
-    from .vehicle_model import make_track, one_way
+    from .vehicle_model import make_track, one_way, one_way_start_length
 
     s = job["settings"]
     path = Path(job["wheel_motion"])

@@ -75,7 +75,7 @@ from .track import Track, Wheel
 from .vehicle import GRAVITY, SpeedController, Vehicle, load_vehicle
 
 __all__ = ["TRACK_VARIANTS", "VehicleModel", "build_vehicle_model", "simulation_settings", "one_way",
-           "OneWayResult", "make_track", "release_settling", "rolling_table"]
+           "OneWayResult", "one_way_start_length", "make_track", "release_settling", "rolling_table"]
 
 TRACK_VARIANTS = ("adaptive", "band", "fixed", "stiff")
 """Track models of the comparison study (paper Figs. 19-21)."""
@@ -493,6 +493,24 @@ class OneWayResult:
     solutions: list | None = None
 
 
+def one_way_start_length(length: float, tension: float, EA_recorded: float, EA: float) -> float:
+    """Unstretched length [m] of a fresh one-way segment that starts with a recorded run's track.
+
+    The recorded ground segment had the unstretched A-B length ``length`` [m] under the
+    mean tension ``tension`` [N] with axial stiffness ``EA_recorded`` [N]; a segment of
+    stiffness ``EA`` [N] over the same wheels gets the same stretched length and hence,
+    to first order, the same tension: L = length (1 + T / EA_recorded) / (1 + T / EA).
+    (A fresh segment given the adjuster preload on the straight chord instead starts
+    2.5 x too tight: the recorded track sags into the soil round the wheels.)
+    """
+    for nm, x in (("length", length), ("EA_recorded", EA_recorded), ("EA", EA)):
+        if not (math.isfinite(x) and x > 0.0):
+            raise ValueError(f"one_way_start_length: {nm} must be a positive number, got {x!r}")
+    if not math.isfinite(tension):
+        raise ValueError(f"one_way_start_length: tension must be finite, got {tension!r}")
+    return length * (1.0 + tension / EA_recorded) / (1.0 + tension / EA)
+
+
 def one_way(segment: TrackSegment, time: Sequence[float], q_table: Any, *, qdot_table: Any = None,
             keep_solutions: bool = False, callback: Callable | None = None) -> OneWayResult:
     """Drive ``segment`` with prescribed wheel motion (one-way coupling, paper Sec. 4.2).
@@ -507,7 +525,11 @@ def one_way(segment: TrackSegment, time: Sequence[float], q_table: Any, *, qdot_
     callback : called as ``callback(i, t, q, sol)`` after each commit
 
     The first row is solved with dt = 0; every later row with dt = t_i - t_{i-1} and
-    committed, as the Exudyn adapter does at accepted steps.
+    committed, as the Exudyn adapter does at accepted steps. To replay a recorded run
+    (``wheels.npz`` of ``twt run``), build the segment at the first row with
+    ``length=one_way_start_length(...)`` from the recorded ``segment_length``,
+    ``segment_tension`` and ``segment_EA`` of that row: with the adjuster preload on
+    the chord instead it starts 2.5 x too tight.
     """
     t = np.asarray(time, float)
     q = np.asarray(q_table, float)

@@ -232,7 +232,7 @@ def test_one_way_replay_reproduces_the_recorded_run(tiny_study):
 
 
 def test_one_way_start_length():
-    from exudyn_twt.study import one_way_start_length
+    from exudyn_twt.vehicle_model import one_way_start_length
     assert one_way_start_length(4.5, 8e4, 8e7, 8e7) == 4.5
     # 10 x EA: the same stretched length 4.5 (1 + 1e-3) under the same tension
     L = one_way_start_length(4.5, 8e4, 8e7, 8e8)
