@@ -1073,12 +1073,32 @@ def _kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, K, nb):
     return scale
 
 
+@njit(cache=True, error_model="numpy")
+def _symmetric_part(K, nb, bw):
+    """(K + K^T) / 2 in place, for the 2x2 block band of `_kband` (block (f, f + o) in K[f, 2 + o])."""
+    for f in range(nb):
+        a = 0.5 * (K[f, 2, 0, 1] + K[f, 2, 1, 0])
+        K[f, 2, 0, 1] = a
+        K[f, 2, 1, 0] = a
+        for o in range(1, bw + 1):
+            g = f + o
+            if g >= nb:
+                break
+            for r in range(2):
+                for c in range(2):
+                    v = 0.5 * (K[f, 2 + o, r, c] + K[g, 2 - o, c, r])
+                    K[f, 2 + o, r, c] = v
+                    K[g, 2 - o, c, r] = v
+
+
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
-def _block_lu(K, nb, bw, scale):
+def _block_lu(K, nb, bw, scale, positive=False):
     """In-place block LU without pivoting (the diagonal blocks are replaced by their inverses,
     the sub-diagonal ones by the multipliers). The pivots checked are those of the scalar LU
-    without pivoting; False if one is small (the reference path pivots). ``scale``: the
-    largest |entry| of K (`_kband`'s), negative to compute it here."""
+    without pivoting; False if one is small (the reference path pivots), or with ``positive``
+    if one is not positive (for a symmetric K: K is not positive definite, Sylvester's
+    criterion, as LAPACK's Cholesky dpbtrf decides). ``scale``: the largest |entry| of K
+    (`_kband`'s), negative to compute it here."""
     if scale < 0.0:
         scale = 0.0
         for f in range(nb):
@@ -1094,10 +1114,10 @@ def _block_lu(K, nb, bw, scale):
         b = K[k, 2, 0, 1]
         c = K[k, 2, 1, 0]
         dd = K[k, 2, 1, 1]
-        if not abs(a) > tiny:
+        if not abs(a) > tiny or (positive and not a > 0.0):
             return False
         u = dd - (c / a) * b
-        if not abs(u) > tiny:
+        if not abs(u) > tiny or (positive and not u > 0.0):
             return False
         det = a * u
         i00 = dd / det
@@ -1817,7 +1837,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     nfl, nin = work_size(m, N, cap)
     lay = out_layout(m, N, cap)
     if wf.size < nfl or wi.size < nin or of.size < lay[12]:
-        return FAIL_WORK, 0, math.inf, cap, math.nan
+        return FAIL_WORK, 0, math.inf, cap, math.nan, -1
     # --- outputs and work arrays (views)
     F = of[lay[0]:lay[0] + 3 * N].reshape((N, 3))
     J = of[lay[1]:lay[1] + 9 * N * N].reshape((nq, nq))
@@ -1886,7 +1906,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     CXo[8] = cx[X_L]
     CXo[9] = cx[X_SIGA]
     if status != 0:
-        return status, 0, math.inf, 0, math.nan
+        return status, 0, math.inf, 0, math.nan, -1
     L = cx[X_L]
     bend = icst[I_BEND] != 0
     bw = 2 if bend else 1
@@ -1916,9 +1936,9 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
               sfirst, bk, bscr, sm)
     st0 = evA[23][0]
     if st0 == -1:
-        return FAIL_WORK, 0, math.inf, evA[23][2], math.nan
+        return FAIL_WORK, 0, math.inf, evA[23][2], math.nan, -1
     if st0 != 0:
-        return FAIL_NEWTON, 0, math.inf, 0, math.nan
+        return FAIL_NEWTON, 0, math.inf, 0, math.nan, -1
     it = 0
     mu = 0.0
     maxit = icst[I_MAXIT]
@@ -1957,7 +1977,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
                     KF[f, 2, 0, 0] += mu
                     KF[f, 2, 1, 1] += mu
             if not _block_lu(KF, nb, bw, kscale if mu == 0.0 else -1.0):
-                return FAIL_PIVOT, it, math.inf, 0, math.nan
+                return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
             for f in range(nb):
                 du2[2 * f, 0] = P[f + 1, 0]
                 du2[2 * f + 1, 0] = P[f + 1, 1]
@@ -1984,7 +2004,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
                               gauss, svals, sfirst, bk, bscr, sm)
                     stt = evt[23][0]
                     if stt == -1:
-                        return FAIL_WORK, it, math.inf, evt[23][2], math.nan
+                        return FAIL_WORK, it, math.inf, evt[23][2], math.nan, -1
                     rt = math.inf if stt != 0 else _free_norm(evt[0])
                     if rt < (1.0 - 1e-4 * alpha) * rn or (step_small and rt <= 10.0 * rn):
                         accepted = True
@@ -2000,9 +2020,21 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         cur = 1 - cur
         mu = 0.0 if mu <= mu_unit else 0.1 * mu
     if not conv:
-        return FAIL_NEWTON, it, res, 0, math.nan
+        return FAIL_NEWTON, it, res, 0, math.nan, -1
     ev = evA if cur == 0 else evB
     Y = YA if cur == 0 else YB
+    # --- stability of a compressed state (Sec. 14): is the symmetric part of K positive definite?
+    definite = -1
+    if bend and nb > 0:
+        compressed = False
+        for e in range(n):
+            if ev[6][e] <= -1e-4 * cst[C_EA]:
+                compressed = True
+                break
+        if compressed:
+            _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], False, bend, KF, nb)
+            _symmetric_part(KF, nb, bw)
+            definite = 1 if _block_lu(KF, nb, bw, -1.0, True) else 0
     # --- condensation (Sec. 10) and ground samples
     st = _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
                    icst, jac, F, J, Dm, Co, Xq, Xd, cw, K)
@@ -2030,7 +2062,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         SMP[5, g] = gf[g, G_J]
         SMP[6, g] = gf[g, G_W]
         SMP[7, g] = e
-    return st, it, res, npt, tmin
+    return st, it, res, npt, tmin, definite
 
 
 @njit(cache=True, error_model="numpy")

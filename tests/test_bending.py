@@ -123,3 +123,34 @@ def test_a_compressed_saddle_is_left_for_the_buckled_minimum():
     # the same buckle as the direct solve, or its mirror image (end torques flip sign)
     assert np.allclose(out.forces[:, :2], buckled.forces[:, :2], rtol=0, atol=1e-6 * np.abs(buckled.forces).max())
     assert np.allclose(np.abs(out.forces[:, 2]), np.abs(buckled.forces[:, 2]), rtol=1e-6)
+
+
+def test_the_compiled_stability_check_agrees_with_lapack():
+    # a compressed state's stability (theory.md Sec. 14) is decided inside the compiled solve
+    # (block LU of the symmetric part, pivots > 0) instead of a Python re-evaluation and
+    # LAPACK's Cholesky: the stiff buckle (EI 4000 N m^2, thrust 2.2e-4 EA) is stable, the
+    # straight 2 %-compressed band Newton reaches from a straight start is a saddle
+    r, length = 0.3, 3.0
+    q0 = np.array([[0.0, r, 0.0], [length, r, 0.0]])
+    q = q0 + np.array([[0.0, 0.0, 0.0], [-0.06, 0.0, 0.0]])
+    track = twt.Track(EA=8e7, mass_per_length=0.0, width=0.5, bending_stiffness=4000.0)
+
+    def make():
+        return twt.TrackSegment([twt.Wheel(r, 1e8)] * 2, track, q0, elements=40, length=length, gravity=0.0)
+
+    def lapack_says(seg, sol):
+        ctx = seg._context(q, np.zeros_like(q), 0.0, seg._committed.mesh)
+        ev = seg._evaluate(np.array(sol.nodes), ctx, seg._committed.shear)
+        return seg._symmetric_part_is_definite(seg._stiffness_band(ev), seg._kl)
+
+    seg = make()
+    buckled = seg.solve(q)
+    assert buckled.tension.min() < -1e-4 * track.EA          # compressed enough to be checked
+    assert buckled._definite == 1 and lapack_says(seg, buckled)
+    assert seg.stats.stability_checks == 1 and seg.stats.saddles_left == 0
+    seg = make()
+    seg._initial_nodes = lambda ctx, base: np.column_stack([np.linspace(ctx.A[0], ctx.B[0], 41),
+                                                            np.linspace(ctx.A[1], ctx.B[1], 41)])
+    straight = seg._solve_fast(q, np.zeros_like(q), 0.0, True, None)
+    assert np.ptp(straight.nodes[:, 1]) == 0.0 and straight.tension.min() < -0.019 * track.EA
+    assert straight._definite == 0 and not lapack_says(seg, straight)

@@ -135,7 +135,7 @@ class CompiledSolve:
         for _ in range(8):
             wf, wi, cap, size, views, pool = work
             out = _free_buffer(pool, size)     # owned by the solution (no copies of the outputs)
-            status, it, res, npt, tmin = _fast.solve_kernel(
+            status, it, res, npt, tmin, definite = _fast.solve_kernel(
                 q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
                 bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap)
             if status != _fast.FAIL_WORK:
@@ -159,6 +159,7 @@ class CompiledSolve:
         state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[a:a + 10], self._weight_per_length)
         sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state)
         sol._tmin = tmin
+        sol._definite = definite
         if du_dq is not None:
             self._remember_trial(q, qdot, sol.nodes, du_dq, du_dqdot)
         return sol
