@@ -38,6 +38,7 @@ folder: that would shadow the library.
 """
 from __future__ import annotations
 
+import inspect
 import math
 import time as _time
 import warnings
@@ -95,6 +96,20 @@ def _get(obj: Any, name: str, default: Any = None) -> Any:
     if isinstance(obj, dict):
         return obj.get(name, default)
     return getattr(obj, name, default)
+
+
+def _takes_jacobian_flag(segment: Any) -> bool:
+    """Whether ``segment.solve`` accepts ``jacobian=False`` (a forces-only solve)."""
+    try:
+        return "jacobian" in inspect.signature(segment.solve).parameters
+    except (TypeError, ValueError, AttributeError):
+        return False
+
+
+def _has_jacobian(sol: Any) -> bool:
+    """Whether ``sol`` carries its Jacobian (a loop's solution assembles it only when read)."""
+    has = getattr(sol, "_has_jacobian", None)
+    return bool(has) if has is not None else _get(sol, "jacobian") is not None
 
 
 def _as_float_array(x: Any, ndim: int = 1) -> np.ndarray:
@@ -462,11 +477,12 @@ class TrackSegmentHandle:
     stats : :class:`ElementStats`
     last_solution : the most recently committed solution
     graphics : :class:`GraphicsOptions` (mutable)
+    lazy_jacobian : see :func:`add_track_segment`
     """
 
     def __init__(self, mbs, segment, wheel_nodes, *, name: str, record_interval: float | None,
                  jacobian: bool, cache_size: int, graphics: GraphicsOptions | None,
-                 reject_unsolved: bool = False):
+                 reject_unsolved: bool = False, lazy_jacobian: bool = False):
         self._mbs = mbs
         self.reject_unsolved = bool(reject_unsolved)
         self.segment = segment
@@ -489,6 +505,8 @@ class TrackSegmentHandle:
         self.last_error: TrackElementError | None = None
         self.object_number = None   # set by add_track_segment
         self._jac_out: np.ndarray | None = None
+        self._ltg: np.ndarray | None = None      # the item's ODE2 coordinate indices in mbs
+        self.lazy_jacobian = bool(lazy_jacobian)
 
     # -- public ---------------------------------------------------------------
     def history(self) -> TrackHistory:
@@ -507,6 +525,7 @@ class TrackSegmentHandle:
         self._cache.clear()
         self._t_accepted = None
         self._trial_t = None
+        self._ltg = None
         self.recorder.clear()
         self.last_solution = None
         self.last_solution_time = None
@@ -524,8 +543,11 @@ class TrackSegmentHandle:
 
     def absolute(self, q, q_t) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) absolute coordinates and velocities from Exudyn's displacement lists."""
-        qa = (np.asarray(q, dtype=float) + self._ref_flat).reshape(self.n_wheels, 3)
-        va = np.asarray(q_t, dtype=float).reshape(self.n_wheels, 3)
+        qa = np.array(q, dtype=float)
+        qa += self._ref_flat
+        qa.shape = (self.n_wheels, 3)
+        va = np.array(q_t, dtype=float)
+        va.shape = (self.n_wheels, 3)
         return qa, va
 
     def current_state(self, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
@@ -546,23 +568,24 @@ class TrackSegmentHandle:
             # first call of a run (initial accelerations) or a new run from an earlier time
             if ta is not None:
                 self._cache.clear()
+            self._ltg = None
             self._refresh_reference()
             self._t_accepted = t
             self._trial_t = None
             return 0.0
         return max(t - ta, 0.0)
 
-    def _solve(self, t: float, q, q_t, dt: float):
+    def _solve(self, t: float, q, q_t, dt: float, jacobian: bool = True):
         key = (tuple(q), tuple(q_t), dt)
         sol = self._cache.get(key)
-        if sol is not None:
+        if sol is not None and (not jacobian or _has_jacobian(sol)):
             self.stats.cache_hits += 1
             self._cache.move_to_end(key)
             return sol
         qa, va = self.absolute(q, q_t)
         t0 = _time.perf_counter()
         try:
-            sol = self.segment.solve(qa, va, dt)
+            sol = self.segment.solve(qa, va, dt) if jacobian else self.segment.solve(qa, va, dt, jacobian=False)
         except Exception as exc:
             err = self._error(t, dt, exc)
             raise err from exc
@@ -621,21 +644,24 @@ class TrackSegmentHandle:
     def _force_uf(self, mbs, t, itemNumber, q, q_t):
         self.stats.force_calls += 1
         dt = self._step_size(t)
-        if t != self._trial_t:
+        first = t != self._trial_t
+        if first:
             self._new_trial(mbs, t)
-        sol = self._trial_solve(t, q, q_t, dt)
+        # Exudyn's modified Newton asks for the Jacobian once per step, at the state of the
+        # step's first force call: only that solve condenses it (a later request solves again)
+        sol = self._trial_solve(t, q, q_t, dt, first or not self.lazy_jacobian)
         if sol is None:
             return np.full(3 * self.n_wheels, np.nan)
         flat = getattr(sol, "flat_forces", None)      # a loop's solution has them flat already
         return flat if flat is not None else np.asarray(sol.forces, dtype=float).ravel()
 
-    def _trial_solve(self, t: float, q, q_t, dt: float):
+    def _trial_solve(self, t: float, q, q_t, dt: float, jacobian: bool = True):
         """`_solve`; with ``reject_unsolved`` a trial state (dt > 0) the segment cannot solve
         gives None: the user function then returns NaN, Exudyn's Newton fails and, with
         adaptive steps, the step is retried smaller (counted in ``stats.unsolved_trials``;
         the error stays in ``last_error``). Never a stand-in solution."""
         try:
-            return self._solve(t, q, q_t, dt)
+            return self._solve(t, q, q_t, dt, jacobian)
         except TrackElementError:
             if not (self.reject_unsolved and dt > 0.0):
                 raise
@@ -665,7 +691,9 @@ class TrackSegmentHandle:
         if ta is None or t < ta - 1e-12 * max(1.0, abs(ta)):
             ta = t
         dt = max(t - ta, 0.0)
-        lst = mbs.systemData.GetObjectLTGODE2(self.object_number)
+        lst = self._ltg
+        if lst is None:         # fixed once assembled; a new run (`_step_size`) reads it again
+            lst = self._ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(self.object_number), dtype=np.int64)
         q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)[lst]
         v = np.asarray(mbs.systemData.GetODE2Coordinates_t(), dtype=float)[lst]
         key = (tuple(q.tolist()), tuple(v.tolist()), dt)
@@ -773,7 +801,8 @@ def _check_nodes(mbs, wheel_nodes) -> None:
 
 def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interval: float | None = None,
                       name: str | None = None, jacobian: bool = True, graphics: bool | GraphicsOptions = True,
-                      cache_size: int = 4, reject_unsolved: bool = False) -> TrackSegmentHandle:
+                      cache_size: int = 4, reject_unsolved: bool = False,
+                      lazy_jacobian: bool = False) -> TrackSegmentHandle:
     """Register a track segment as an Exudyn ``ObjectGenericODE2`` over its wheel nodes.
 
     Parameters
@@ -795,6 +824,14 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
         element returns NaN instead, so that Exudyn's Newton fails and, with
         ``timeIntegration.adaptiveStep``, retries the step smaller (``stats.unsolved_trials``
         counts these; a failure at the accepted state still stops the run)
+    lazy_jacobian : False (default): every solve also condenses the Jacobian. True (needs a
+        ``segment.solve`` that takes ``jacobian``, as TrackSegment and TrackLoop do): only
+        the first force call of a step does; the step's later Newton iterations solve for
+        forces only, and a Jacobian request at a state solved without one solves it again.
+        For Exudyn's modified Newton with one Jacobian per step
+        (``newton.useModifiedNewton`` and ``modifiedNewtonJacUpdatePerStep``), which asks
+        for it at the first iteration's state; under full Newton it costs a solve per
+        Jacobian instead of saving one condensation per iteration.
 
     Returns
     -------
@@ -817,10 +854,12 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
     if name is None:
         name = f"trackSegment{k}"
 
+    if lazy_jacobian and not _takes_jacobian_flag(segment):
+        raise TypeError("add_track_segment: lazy_jacobian=True needs segment.solve(q, qdot, dt, jacobian)")
     gopt = graphics if isinstance(graphics, GraphicsOptions) else GraphicsOptions()
     handle = TrackSegmentHandle(mbs, segment, wheel_nodes, name=name, record_interval=record_interval,
                                 jacobian=jacobian, cache_size=cache_size, graphics=gopt,
-                                reject_unsolved=reject_unsolved)
+                                reject_unsolved=reject_unsolved, lazy_jacobian=lazy_jacobian)
     show = bool(graphics) if not isinstance(graphics, GraphicsOptions) else True
     vis = VObjectGenericODE2(show=show, graphicsDataUserFunction=(handle.graphics_data if show else 0))
     kwargs = dict(name=name, nodeNumbers=wheel_nodes, massMatrix=np.zeros((3 * n, 3 * n)),
@@ -880,7 +919,7 @@ class TrackPieceView:
 
 def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, name: str = "trackLoop",
                    record_interval: float | None = None, graphics: bool | GraphicsOptions = False,
-                   cache_size: int = 4) -> tuple[TrackSegmentHandle, list[TrackPieceView]]:
+                   cache_size: int = 4, lazy_jacobian: bool = False) -> tuple[TrackSegmentHandle, list[TrackPieceView]]:
     """Register several track pieces (segment, spans) as ONE ``ObjectGenericODE2``.
 
     Parameters
@@ -890,7 +929,7 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
         Each piece has ``n_wheels``, ``solve(q, qdot, dt, jacobian)`` and ``commit(sol)``;
         its ``NodeRigidBody2D`` wheel nodes in the piece's order. Nodes shared by pieces
         (a roadwheel at the end of the ground segment and of a span) are one node.
-    name, record_interval, graphics, cache_size : as for :func:`add_track_segment` (the
+    name, record_interval, graphics, cache_size, lazy_jacobian : as for :func:`add_track_segment` (the
         recorder records the first piece's track shape and ground samples, with the loop's
         forces on all its nodes).
 
@@ -912,7 +951,7 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
                 union.append(int(nd))
     loop = TrackLoop([(p, [union.index(int(nd)) for nd in nodes], nm) for p, nodes, nm in pieces], name=name)
     handle = add_track_segment(mbs, loop, union, record_interval=record_interval, name=name, graphics=graphics,
-                               cache_size=cache_size)
+                               cache_size=cache_size, lazy_jacobian=lazy_jacobian)
     return handle, [TrackPieceView(handle, i, nm) for i, (_, _, nm) in enumerate(pieces)]
 
 

@@ -131,9 +131,15 @@ class _SpanGroup:
         self.members = members               # their piece indices in the loop
         self.rows = {k: i for i, k in enumerate(members)}
         self.dofs, self.radii, self.pars = dofs, radii, pars
+        self._pairs = tuple(zip(members, pieces))
+        self.pending_solves = 0              # group calls not yet in the members' PieceStats
+        self.pending_time = 0.0
 
     def intact(self, loop_pieces: list) -> bool:
-        return all(loop_pieces[k][0] is p for k, p in zip(self.members, self.pieces))
+        for k, p in self._pairs:
+            if loop_pieces[k][0] is not p:
+                return False
+        return True
 
 
 def _span_group(loop: "TrackLoop", compiled: list) -> _SpanGroup | None:
@@ -308,7 +314,7 @@ class TrackLoop:
         if used != set(range(self.n_wheels)):
             missing = sorted(set(range(self.n_wheels)) - used)
             raise ValueError(f"{self.name}: wheel indices {missing} belong to no piece")
-        self.stats = [PieceStats() for _ in self.pieces]
+        self._stats = [PieceStats() for _ in self.pieces]
         # how each piece's rows/columns land in the union's (X, Z, phi) vector: slices where
         # its wheels are consecutive (the ground segment), else flat index arrays (a span)
         nq = 3 * self.n_wheels
@@ -325,6 +331,20 @@ class TrackLoop:
                 self._blocks.append((dofs[:, None] * nq + dofs[None, :]).ravel())
         self._group = _span_group(self, [compiled_span(p) for p, _ in self.pieces])
 
+    @property
+    def stats(self) -> list[PieceStats]:
+        """Per piece: solves and the wall time inside them [s] (the compiled spans share
+        their group call's time equally)."""
+        grp = self._group
+        if grp is not None and grp.pending_solves:
+            share = grp.pending_time / len(grp.members)
+            for k in grp.members:
+                st = self._stats[k]
+                st.solves += grp.pending_solves
+                st.solve_time += share
+            grp.pending_solves, grp.pending_time = 0, 0.0
+        return self._stats
+
     def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True) -> LoopSolution:
         """Solve every piece at its wheels' states and sum the results.
 
@@ -339,8 +359,13 @@ class TrackLoop:
         """
         nw = self.n_wheels
         # own copies: a piece may keep its trial state (warm start) beyond this call
-        q = np.array(q, dtype=float).reshape(nw, 3)
-        qdot = np.zeros_like(q) if qdot is None else np.array(qdot, dtype=float).reshape(nw, 3)
+        q = np.array(q, dtype=float)
+        q.shape = (nw, 3)
+        if qdot is None:
+            qdot = np.zeros_like(q)
+        else:
+            qdot = np.array(qdot, dtype=float)
+            qdot.shape = (nw, 3)
         forces = np.zeros(3 * nw)
         n = len(self.pieces)
         items: list = [None] * n
@@ -352,13 +377,11 @@ class TrackLoop:
             raw = np.empty((len(grp.members), 93))
             t0 = _perf()
             bad = grp.kernel(q.reshape(-1), grp.dofs, grp.radii, grp.pars, forces, raw)
-            share = (_perf() - t0) / len(grp.members)
             if bad == -1:
+                grp.pending_solves += 1          # added to the members' stats when read
+                grp.pending_time += _perf() - t0
                 for i, k in enumerate(grp.members):
                     raws[k] = raw[i]
-                    st = self.stats[k]
-                    st.solves += 1
-                    st.solve_time += share
                 done = grp.rows
                 group_raw = raw
             else:
@@ -369,7 +392,7 @@ class TrackLoop:
                 continue
             piece, idx = self.pieces[k]
             rows, wheels = self._rows[k]
-            st = self.stats[k]
+            st = self._stats[k]
             t0 = _perf()
             try:
                 s = piece.solve(q[wheels], qdot[wheels], dt, jacobian=jacobian)

@@ -465,7 +465,8 @@ class TrackWheelTerrain(SubsystemBuilder):
             labels.append(label)
             pieces.append((span, [na_, nb_], "span_" + label.replace(" ", "_").replace("->", "_to_")))
         # the whole loop (ground segment + 5 spans) is one Exudyn item: one force and one
-        # Jacobian callback per Newton iteration instead of six pairs
+        # Jacobian callback per Newton iteration instead of six pairs; the Jacobian condensed
+        # at each step's first iteration only (the run's modified Newton, simulation_settings)
         loop_handle, views = add_track_loop(ctx.mbs, pieces, name="trackLoop", record_interval=record_interval,
-                                            graphics=ctx.graphics)
+                                            graphics=ctx.graphics, lazy_jacobian=True)
         return loop_handle, views[0], list(zip(labels, views[1:]))

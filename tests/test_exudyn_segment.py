@@ -273,3 +273,55 @@ def test_without_reject_unsolved_a_failure_stops_the_run():
     with pytest.raises(exu.ExudynError):
         mbs.SolveDynamic(example.simulation_settings(0.05, 2e-3), solverType=SOLVERS[0])
     assert h.stats.unsolved_trials == 0 and "injected" in str(h.last_error)
+
+
+def test_lazy_jacobian_condenses_once_per_step_under_modified_newton():
+    # with Exudyn's modified Newton (one Jacobian per step, at the first iteration's state)
+    # the adapter's lazy_jacobian condenses only in each step's first solve; the run follows
+    # the eager one to the internal tolerance, and every Jacobian Exudyn received is the
+    # full solve's at its state
+    def rig(lazy):
+        SC, mbs, h, info = example.build_model()
+        h.lazy_jacobian = lazy
+        seg = h.segment
+        calls = {True: 0, False: 0}
+        solve = seg.solve
+
+        def counting(q, qdot=None, dt=0.0, jacobian=True):
+            calls[bool(jacobian)] += 1
+            return solve(q, qdot, dt, jacobian=jacobian)
+
+        seg.solve = counting
+        checked = []
+        jac_uf = h._jacobian_uf
+
+        def checking(mbs_, t, item, q, q_t, f2, f2t):
+            out = jac_uf(mbs_, t, item, q, q_t, f2, f2t)
+            if len(checked) < 5:
+                qa, va = h.absolute(q, q_t)
+                full = solve(qa, va, h._step_size(t))
+                checked.append(np.abs(out + f2 * full.jacobian + f2t * full.damping).max()
+                               / np.abs(f2 * full.jacobian).max())
+            return out
+
+        h._jacobian_uf = checking
+        mbs.SetObjectParameter(h.object_number, "jacobianUserFunction", checking)
+        ss = example.simulation_settings(0.1, 1e-3, None)
+        ss.timeIntegration.newton.useModifiedNewton = True
+        ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
+        ss.timeIntegration.newton.relativeTolerance = 1e-10
+        mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        return h, calls, checked, h.current_state()[0]
+
+    h0, eager, _, q_eager = rig(False)
+    h1, lazy, checked, q_lazy = rig(True)
+    steps = h1.stats.commits - 1
+    assert eager[False] == 0 and eager[True] == h0.stats.solves
+    assert lazy[False] > 0.5 * steps                                 # the later iterations: forces only
+    assert lazy[True] <= steps + 2 + lazy[False] // 20               # about one condensation per step
+    assert abs(h1.stats.force_calls - h0.stats.force_calls) <= 0.05 * h0.stats.force_calls   # Newton alike
+    # not to round-off: the rig starts with a shear grid point exactly at B, whose inclusion
+    # in the first commit (si <= L) flips with the last bit of L; that one point's shear
+    # history moves the wheels by 3e-6 m within 0.1 s, eager or lazy alike
+    assert np.allclose(q_lazy[:, :2], q_eager[:, :2], rtol=0, atol=1e-5)
+    assert len(checked) == 5 and max(checked) < 1e-9

@@ -309,8 +309,9 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         if dists is None:
             q = self._check_q(q, "q")
             qdot = np.zeros_like(q) if qdot is None else self._check_q(qdot, "qdot")
-        dt = require_number("TrackSegment.solve", "dt", dt)
-        if not math.isfinite(dt) or dt < 0.0:
+        if type(dt) is not float:
+            dt = require_number("TrackSegment.solve", "dt", dt)
+        if not (0.0 <= dt < math.inf):
             raise ValueError(f"dt must be a finite non-negative step size in s, got {dt!r}")
         jacobian = bool(jacobian)
         base = self._base(q, dists)
