@@ -16,6 +16,8 @@ How Exudyn 1.13.6 calls the element (checked by the tests of this module):
 - Exudyn calls the Jacobian at the state of the preceding force call, and the last
   force call of an accepted step is at the accepted state.  The adapter caches the
   last few solutions by ``(q, q_t, dt)`` so each distinct state is solved once.
+  With modified Newton and one Jacobian per step, that is the step's first force call:
+  ``lazy_jacobian=True`` condenses the Jacobian there only.
 - The step size ``dt`` passed to ``segment.solve`` is ``t - t_accepted``: the force
   function is called with ``t`` = end time of the trial step, and the adapter's
   post-step hook records the time of every accepted step.  This needs neither
