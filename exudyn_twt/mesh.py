@@ -146,6 +146,14 @@ class ShearField:
         self.first = int(first)
         self.values = np.zeros(0) if values is None else np.asarray(values, float)
 
+    @classmethod
+    def _of(cls, spacing: float, first: int, values: np.ndarray) -> "ShearField":
+        """A field from already checked parts (float spacing, int first, float64 values): the
+        commit's constructor, one per step."""
+        self = cls.__new__(cls)
+        self.spacing, self.first, self.values = spacing, first, values
+        return self
+
     def sample(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Committed j at material labels ``sigma`` [m] and its slope dj/dsigma [-]."""
         nv = self.values.size

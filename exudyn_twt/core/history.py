@@ -170,7 +170,7 @@ class MeshHistory:
             first, jnew = _fast.commit_shear(float(ctx.sigma_A), float(ctx.L), float(ctx.dt), ctx.vA, ctx.vB, sol.s,
                                              sol.nodes, shear.spacing, shear.first, shear.values,
                                              *self._commit_terrain)
-            shear = ShearField(shear.spacing, first, jnew)
+            shear = ShearField._of(shear.spacing, first, jnew)
         elif self.has_ground:
             k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
             _, _, contact, jc = self._advanced_shear(ctx, sol, shear, k)
