@@ -2099,7 +2099,7 @@ def commit_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, tx, tsl
         k = k0 + ii
         sg = k * sp
         si = sg - sigA
-        inside = si <= L
+        inside = si <= L * (1.0 + 1e-9)       # a grid point at B (within round-off) stays on the track
         if not inside:
             continue
         # linear interpolation along the polygon (np.interp, the labels ascend with ii)

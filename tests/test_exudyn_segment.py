@@ -320,8 +320,7 @@ def test_lazy_jacobian_condenses_once_per_step_under_modified_newton():
     assert lazy[False] > 0.5 * steps                                 # the later iterations: forces only
     assert lazy[True] <= steps + 2 + lazy[False] // 20               # about one condensation per step
     assert abs(h1.stats.force_calls - h0.stats.force_calls) <= 0.05 * h0.stats.force_calls   # Newton alike
-    # not to round-off: the rig starts with a shear grid point exactly at B, whose inclusion
-    # in the first commit (si <= L) flips with the last bit of L; that one point's shear
-    # history moves the wheels by 3e-6 m within 0.1 s, eager or lazy alike
-    assert np.allclose(q_lazy[:, :2], q_eager[:, :2], rtol=0, atol=1e-5)
+    # (measured 3e-14; before the commit kept a shear grid point lying at B to round-off,
+    # the rig's first commit could drop its history on the last bit of L: 3e-6 m here)
+    assert np.allclose(q_lazy, q_eager, rtol=0, atol=1e-10)
     assert len(checked) == 5 and max(checked) < 1e-9

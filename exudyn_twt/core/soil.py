@@ -258,8 +258,10 @@ class SoilContact:
         sig = k * shear.spacing
         s = sig - ctx.sigma_A
         # material behind A has left for the first wheel; its grid values still shape j in
-        # the cell that straddles A, so it keeps growing as if at A. Ahead of B: fresh track.
-        inside = s <= ctx.L
+        # the cell that straddles A, so it keeps growing as if at A. Ahead of B: fresh track
+        # (a grid point at B, to 1e-9 L, is on the track: at rest the end of the first
+        # segment length lies on a grid point, and round-off must not decide its history)
+        inside = s <= ctx.L * (1.0 + 1e-9)
         X = np.interp(s, sol.s, sol.nodes[:, 0])
         Z = np.interp(s, sol.s, sol.nodes[:, 1])
         contact = inside & (np.asarray(self.terrain.height(X)) - Z > 0.0)
