@@ -857,7 +857,7 @@ class VehicleRun:
         import exudyn as exu
         import exudyn.solver as exu_solver
 
-        from .vehicle_model import simulation_settings
+        from .vehicle_model import newton_absolute_tolerance, simulation_settings
 
         if self.status is not None:
             raise RuntimeError(f"VehicleRun.solve: this run is already solved (status {self.status!r}); "
@@ -867,7 +867,8 @@ class VehicleRun:
         model, out, prog = self.model, self.out, self.progress
         settle_time, step = self.settle_time, self.step
         self._open_results()
-        ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step)
+        ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step,
+                                 absolute_tolerance=newton_absolute_tolerance(model.ground_segment.track.EA))
         status, error = "ok", None
         # Exudyn warns about "large amount (N) of memory allocations" after a solve in which
         # its C++ side allocated more than 1e5 vectors/matrices, one or more per Newton step:

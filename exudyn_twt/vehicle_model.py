@@ -74,8 +74,9 @@ from .subsystems import BuildContext, add_station_spring, builder_for
 from .track import Track, Wheel
 from .vehicle import GRAVITY, SpeedController, Vehicle, load_vehicle
 
-__all__ = ["TRACK_VARIANTS", "VehicleModel", "build_vehicle_model", "simulation_settings", "one_way",
-           "OneWayResult", "one_way_start_length", "make_track", "release_settling", "rolling_table"]
+__all__ = ["TRACK_VARIANTS", "VehicleModel", "build_vehicle_model", "simulation_settings",
+           "newton_absolute_tolerance", "one_way", "OneWayResult", "one_way_start_length", "make_track",
+           "release_settling", "rolling_table"]
 
 TRACK_VARIANTS = ("adaptive", "band", "fixed", "stiff")
 """Track models of the comparison study (paper Figs. 19-21)."""
@@ -435,8 +436,21 @@ def release_settling(model: VehicleModel) -> None:
     mbs.SetObjectParameter(model.info["settle_rot"], "damping", 0.0)
 
 
+def newton_absolute_tolerance(track_EA: float) -> float:
+    """Absolute residual tolerance [N] of Exudyn's Newton for a track of axial stiffness
+    ``track_EA`` [N]: 1e-4 N up to the M1A1's 8e7 N, growing with EA above.
+
+    The converged track solve carries force noise that grows with the track's stiffness:
+    with the stiff variant (10 x EA) Newton could not get below 1e-4 N and the 30 s run
+    halved 1308 of its steps (1145 with full Newton, 330 with 25 iterations); at 1e-3 N it
+    halves none and costs what the default run costs. The default run keeps 1e-4 N.
+    """
+    return 1e-4 * max(1.0, float(track_EA) / 8e7)
+
+
 def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius: float = 0.6,
-                        verbose: int = 0, adaptive: bool = False, min_step: float = 1e-5) -> Any:
+                        verbose: int = 0, adaptive: bool = False, min_step: float = 1e-5,
+                        absolute_tolerance: float = 1e-4) -> Any:
     """GeneralizedAlpha settings with numerical damping (spectral radius): fixed steps, or
     ``adaptive`` (Exudyn halves a step whose Newton fails, down to ``min_step``).
 
@@ -467,7 +481,7 @@ def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius:
     ss.timeIntegration.newton.useModifiedNewton = True
     ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
     ss.timeIntegration.newton.relativeTolerance = 1e-10
-    ss.timeIntegration.newton.absoluteTolerance = 1e-4
+    ss.timeIntegration.newton.absoluteTolerance = float(absolute_tolerance)   # newton_absolute_tolerance
     ss.timeIntegration.newton.maxIterations = 12
     ss.timeIntegration.generalizedAlpha.spectralRadius = float(spectral_radius)
     ss.timeIntegration.verboseMode = verbose

@@ -83,3 +83,17 @@ def test_fourth_wheel_loads_rank_as_in_the_paper(main_job):
     last = _peak_near(d, f["last"], after=1.0)
     assert last > small > first
     assert small > 0.97 * broad and last > broad
+
+
+def test_the_stiff_track_runs_the_course_without_a_halved_step(tmp_path):
+    # issue 7: `twt run --track stiff` (10 x EA) finishes with zero retries; its Newton gets an
+    # absolute tolerance scaled with EA (1e-3 N): at the default's 1e-4 N, below the stiff
+    # solve's force noise, the run halved 1308 of its 16250 steps
+    from exudyn_twt.vehicle_model import newton_absolute_tolerance
+    s = run(track="stiff", out=tmp_path, gif=False, figures=False, progress=False)
+    js = json.loads((tmp_path / "summary.json").read_text())
+    assert js["status"] == "ok" and js["simulated_time"] == pytest.approx(30.0)
+    assert js["rejected_steps"] == 0
+    assert js["worst_committed_residual"] < 1e-6
+    EA = load_vehicle("m1a1").track.EA
+    assert newton_absolute_tolerance(EA) == 1e-4 and newton_absolute_tolerance(10 * EA) == pytest.approx(1e-3)
