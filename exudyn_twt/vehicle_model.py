@@ -482,7 +482,10 @@ def simulation_settings(end_time: float, step: float = 2e-3, *, spectral_radius:
     ss.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
     ss.timeIntegration.newton.relativeTolerance = 1e-10
     ss.timeIntegration.newton.absoluteTolerance = float(absolute_tolerance)   # newton_absolute_tolerance
-    ss.timeIntegration.newton.maxIterations = 12
+    # Exudyn's default 25 (was 12): the same results wherever 12 sufficed (the default and the
+    # stiff 30 s runs byte for byte), more room before a hard step is halved (with the stiff
+    # track at 1e-4 N: 330 halved steps instead of 1308)
+    ss.timeIntegration.newton.maxIterations = 25
     ss.timeIntegration.generalizedAlpha.spectralRadius = float(spectral_radius)
     ss.timeIntegration.verboseMode = verbose
     ss.solution.file.write = False
