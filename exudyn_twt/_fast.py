@@ -8,8 +8,9 @@ Jacobian and damping matrix (implicit function theorem) with the ground samples 
 sensitivities du/dq, du/dqdot for the next predictor. It returns a status instead of
 raising: anything it cannot do exactly as the reference path (a pivot it would need to
 exchange, a Newton that does not converge, a bad geometry) is left to the reference path
-in `segment.py`, which stays the reference implementation (LAPACK band solve with
-pivoting, pseudo-time continuation, error messages).
+in `exudyn_twt.core` (`core/newton.py`, `core/laws.py`, `core/soil.py`, ...), which stays
+the reference implementation (LAPACK band solve with pivoting, pseudo-time continuation,
+error messages).
 
 Layout of the work: the segment allocates, per node count, one float and one int work
 array (`work_size`) and the output arrays (`out_layout`); the kernel carves them into
@@ -24,8 +25,9 @@ the direct sensitivities are built in those columns only, and only the non-zero 
 sides of the condensation are solved (6 end columns, the X, Z columns of the contacted
 middle wheels, 6 damping columns when dt > 0).
 
-The arithmetic follows `segment.py`; each block is headed by the section of
-docs/theory.md (or the paper's equation) it implements. SI units throughout.
+The arithmetic follows the reference path in `exudyn_twt.core` and `_kernels.py`; each
+block is headed by the section of docs/theory.md (or the paper's equation) it implements.
+SI units throughout.
 No Exudyn import.
 """
 from __future__ import annotations
@@ -291,7 +293,7 @@ def _kinks(lbar, dlbar, bend, is_pitch, EI, pin, kb, dkb):
 
 @njit(cache=True, error_model="numpy")
 def _inertia(s, ma, mb, sigA, ce, lbar, dlbar, dt, mu, lab_c, nodes_c, vel_c, stiff, dstiff, yhat, dyhat):
-    """Backward-Euler node stiffness m_i / dt^2 and predicted positions y_hat (segment._inertia)."""
+    """Backward-Euler node stiffness m_i / dt^2 and predicted positions y_hat (core/laws.py, `_inertia`)."""
     m = s.size
     nc = lab_c.size
     h2 = dt ** 2
@@ -1269,7 +1271,7 @@ def _axpy_fux(G, R, nact, jrow, node, c, val, m):
 def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
               icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
     """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the
-    free nodes (segment._sensitivities and segment._finish), by the implicit function theorem.
+    free nodes (core/laws.py `_sensitivities`, core/condensation.py `_finish`), by the implicit function theorem.
     All q-derivatives of the context live in the six end columns; the wheel contact adds the
     X, Z columns of its wheel. Only the non-zero right-hand sides are solved. Returns a status."""
     (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
@@ -1326,7 +1328,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
         for r in range(2):
             for col in range(nq):
                 Pn[a, r, col] = 0.0
-    # --- direct sensitivities at fixed node positions (segment._sensitivities);
+    # --- direct sensitivities at fixed node positions (core/laws.py, `_sensitivities`);
     # Pe, Pd: dP/dq, dP/dqdot in the end columns; J rows 0-1 of each wheel: dC/dq
     W = cst[C_WEIGHT]
     for e in range(n_el):
@@ -1514,7 +1516,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                     if anyd:
                         Pd[node, r, j] += (c2 * ce[E_DVAD, j] + c3 * ce[E_DVAD + 1, j]
                                            + c4 * ce[E_DVBD, j] + c5 * ce[E_DVBD + 1, j])
-    # prescribed end nodes A, B (segment._finish)
+    # prescribed end nodes A, B (core/condensation.py, `_finish`)
     for kk in range(2):
         k = 0 if kk == 0 else m - 1
         rowd = E_DA if kk == 0 else E_DB
@@ -1721,7 +1723,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
 @njit(cache=True, error_model="numpy")
 def _predict(q, qdot, cx, s, bq, bqd, bnodes, bSq, bSqd, same_top, blabels, Y, dqs, nzq, nzd):
     """u_base + du/dq (q - q_base) + du/dqdot (qdot - qdot_base) into Y; after a re-mesh the new
-    nodes are placed by material label along the predicted polygon (segment._initial_nodes)."""
+    nodes are placed by material label along the predicted polygon (core/history.py, `_initial_nodes`)."""
     mb_ = bnodes.shape[0]
     m = s.size
     N = q.shape[0]
@@ -2085,7 +2087,7 @@ def input_check(q, qdot, q_trial, q_commit):
 # ---------------------------------------------------------------- docs/theory.md Sec. 7 (commit of j)
 @njit(cache=True, error_model="numpy")
 def commit_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, tx, tslope, tx0, tz0):
-    """New shear field at commit (segment.TrackSegment.commit): grid points in ground contact
+    """New shear field at commit (core/history.py, `MeshHistory.commit`): grid points in ground contact
     advance by their slip v_t dt, points off the ground reset to zero. Returns (first, values)."""
     k0 = math.floor(sigA / sp) - 1
     k1 = math.ceil((sigA + L) / sp) + 1
@@ -2146,7 +2148,7 @@ def commit_velocities(nodes, labels, lab_c, nodes_c, dt):
 # ---------------------------------------------------------------- free span: docs/theory.md Sec. 2-3 closed form
 @njit(cache=True, error_model="numpy")
 def span_kernel(q, radii, phi_ref0, phi_ref1, beta_ref, Lref, EA, eps, width_tr, half_w):
-    """Forces and Jacobian of a straight one-element span (segment.TrackSpan.solve).
+    """Forces and Jacobian of a straight one-element span (core/span.py, `TrackSpan.solve`).
 
     Returns (status, out) with out a fresh flat array: F (2, 3) [0:6], J (6, 6) [6:42],
     damping (6, 6) zeros [42:78], nodes (2, 2) [78:82], s = (0, L) [82:84], (T,) [84],
