@@ -162,36 +162,44 @@ class MeshHistory:
         cm = self._committed
         if st is None or st.serial != cm.serial:
             raise ValueError("commit() needs a solution of this segment computed since its last commit")
-        ctx = st.ctx
+        cx = getattr(st, "_cx", None)
+        if cx is not None:
+            # a fast-path solution: the kernel's context vector (A, B, vA, vB, L, sigma_A),
+            # read without building its _StepContext (one commit per step)
+            q, qdot, dt = st._q, st._qdot, float(st._dt)
+            A, B, vA, vB = cx[0:2], cx[2:4], cx[4:6], cx[6:8]
+            L, sigma_A = float(cx[8]), float(cx[9])
+        else:
+            ctx = st.ctx
+            q, qdot, dt, A, B, vA, vB = ctx.q, ctx.qdot, float(ctx.dt), ctx.A, ctx.B, ctx.vA, ctx.vB
+            L, sigma_A = float(ctx.L), float(ctx.sigma_A)
         shear = cm.shear
         if self._memory is not None:
-            shear = self._commit_memory(sol, ctx, shear)
+            shear = self._commit_memory(sol, st.ctx, shear)
         elif self.has_ground and self._fast_ok:
-            first, jnew = _fast.commit_shear(float(ctx.sigma_A), float(ctx.L), float(ctx.dt), ctx.vA, ctx.vB, sol.s,
-                                             sol.nodes, shear.spacing, shear.first, shear.values,
-                                             *self._commit_terrain)
+            first, jnew = _fast.commit_shear(sigma_A, L, dt, vA, vB, sol.s, sol.nodes, shear.spacing, shear.first,
+                                             shear.values, *self._commit_terrain)
             shear = ShearField._of(shear.spacing, first, jnew)
         elif self.has_ground:
-            k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
-            _, _, contact, jc = self._advanced_shear(ctx, sol, shear, k)
+            k = shear.labels_covering(sigma_A, sigma_A + L)
+            _, _, contact, jc = self._advanced_shear(st.ctx, sol, shear, k)
             jnew = np.where(contact, jc, 0.0)
             shear = ShearField(shear.spacing, int(k[0]), jnew)
-        labels = ctx.sigma_A + sol.s
+        labels = sigma_A + sol.s
         velocities = None
         if self.inertia:
             velocities = np.zeros_like(sol.nodes)
-            if ctx.dt > 0.0 and cm.velocities is not None and self._fast_ok:
-                velocities = _fast.commit_velocities(sol.nodes, labels, cm.labels, cm.nodes, float(ctx.dt))
-            elif ctx.dt > 0.0 and cm.velocities is not None:
+            if dt > 0.0 and cm.velocities is not None and self._fast_ok:
+                velocities = _fast.commit_velocities(sol.nodes, labels, cm.labels, cm.nodes, dt)
+            elif dt > 0.0 and cm.velocities is not None:
                 for c in range(2):
-                    velocities[:, c] = (sol.nodes[:, c] - np.interp(labels, cm.labels, cm.nodes[:, c])) / ctx.dt
+                    velocities[:, c] = (sol.nodes[:, c] - np.interp(labels, cm.labels, cm.nodes[:, c])) / dt
         # the track slid this far through A and B in the step: a frozen pin closer than
         # twice that to an end could reach it within the next step, so it leaves now
-        travel = max(abs(ctx.sigma_A - cm.sigma_A), abs(ctx.sigma_A + ctx.L - cm.sigma_A - cm.L))
-        mesh = cm.mesh.remeshed(ctx.L, ctx.sigma_A, margin=2.0 * travel)
+        travel = max(abs(sigma_A - cm.sigma_A), abs(sigma_A + L - cm.sigma_A - cm.L))
+        mesh = cm.mesh.remeshed(L, sigma_A, margin=2.0 * travel)
         same_topology = mesh is cm.mesh or np.array_equal(mesh.pins, cm.mesh.pins)
         self._serial += 1
-        self._committed = _Committed(q=ctx.q.copy(), nodes=sol.nodes.copy(), s=sol.s.copy(), L=ctx.L, A=ctx.A,
-                                     B=ctx.B, sigma_A=ctx.sigma_A, mesh=mesh, shear=shear, serial=self._serial,
-                                     qdot=ctx.qdot.copy(), du_dq=st.du_dq, du_dqdot=st.du_dqdot,
-                                     labels=labels, same_topology=same_topology, velocities=velocities)
+        self._committed = _Committed(q.copy(), sol.nodes.copy(), sol.s.copy(), L, A, B, sigma_A, mesh, shear,
+                                     self._serial, qdot.copy(), st.du_dq, st.du_dqdot, labels, velocities,
+                                     same_topology)
