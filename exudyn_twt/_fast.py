@@ -1387,7 +1387,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                     Cn[i, a, c] = 0.0
         # the points come element by element: each element's sums are kept in registers (the
         # arrays are views of one work buffer) and added to its two nodes when the element ends
-        ecur = -1
+        ecur = -1           # element of the sums held in registers
         p00 = p01 = p02 = p03 = p04 = p05 = 0.0
         p10 = p11 = p12 = p13 = p14 = p15 = 0.0
         q00 = q01 = q02 = q03 = q04 = q05 = 0.0
@@ -1395,31 +1395,6 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
         for g in range(npt):
             e = gi[g]
             if e != ecur:
-                if ecur >= 0:
-                    Cn[ecur, 0, 0] += p00
-                    Cn[ecur, 0, 1] += p01
-                    Cn[ecur, 0, 2] += p02
-                    Cn[ecur, 0, 3] += p03
-                    Cn[ecur, 0, 4] += p04
-                    Cn[ecur, 0, 5] += p05
-                    Cn[ecur, 1, 0] += p10
-                    Cn[ecur, 1, 1] += p11
-                    Cn[ecur, 1, 2] += p12
-                    Cn[ecur, 1, 3] += p13
-                    Cn[ecur, 1, 4] += p14
-                    Cn[ecur, 1, 5] += p15
-                    Cn[ecur + 1, 0, 0] += q00
-                    Cn[ecur + 1, 0, 1] += q01
-                    Cn[ecur + 1, 0, 2] += q02
-                    Cn[ecur + 1, 0, 3] += q03
-                    Cn[ecur + 1, 0, 4] += q04
-                    Cn[ecur + 1, 0, 5] += q05
-                    Cn[ecur + 1, 1, 0] += q10
-                    Cn[ecur + 1, 1, 1] += q11
-                    Cn[ecur + 1, 1, 2] += q12
-                    Cn[ecur + 1, 1, 3] += q13
-                    Cn[ecur + 1, 1, 4] += q14
-                    Cn[ecur + 1, 1, 5] += q15
                 p00 = p01 = p02 = p03 = p04 = p05 = 0.0
                 p10 = p11 = p12 = p13 = p14 = p15 = 0.0
                 q00 = q01 = q02 = q03 = q04 = q05 = 0.0
@@ -1474,31 +1449,31 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             q13 += wv * c3
             q14 += wv * c4
             q15 += wv * c5
-        if ecur >= 0:
-            Cn[ecur, 0, 0] += p00
-            Cn[ecur, 0, 1] += p01
-            Cn[ecur, 0, 2] += p02
-            Cn[ecur, 0, 3] += p03
-            Cn[ecur, 0, 4] += p04
-            Cn[ecur, 0, 5] += p05
-            Cn[ecur, 1, 0] += p10
-            Cn[ecur, 1, 1] += p11
-            Cn[ecur, 1, 2] += p12
-            Cn[ecur, 1, 3] += p13
-            Cn[ecur, 1, 4] += p14
-            Cn[ecur, 1, 5] += p15
-            Cn[ecur + 1, 0, 0] += q00
-            Cn[ecur + 1, 0, 1] += q01
-            Cn[ecur + 1, 0, 2] += q02
-            Cn[ecur + 1, 0, 3] += q03
-            Cn[ecur + 1, 0, 4] += q04
-            Cn[ecur + 1, 0, 5] += q05
-            Cn[ecur + 1, 1, 0] += q10
-            Cn[ecur + 1, 1, 1] += q11
-            Cn[ecur + 1, 1, 2] += q12
-            Cn[ecur + 1, 1, 3] += q13
-            Cn[ecur + 1, 1, 4] += q14
-            Cn[ecur + 1, 1, 5] += q15
+            if g + 1 == npt or gi[g + 1] != e:     # the element's last point: add its sums
+                Cn[ecur, 0, 0] += p00
+                Cn[ecur, 0, 1] += p01
+                Cn[ecur, 0, 2] += p02
+                Cn[ecur, 0, 3] += p03
+                Cn[ecur, 0, 4] += p04
+                Cn[ecur, 0, 5] += p05
+                Cn[ecur, 1, 0] += p10
+                Cn[ecur, 1, 1] += p11
+                Cn[ecur, 1, 2] += p12
+                Cn[ecur, 1, 3] += p13
+                Cn[ecur, 1, 4] += p14
+                Cn[ecur, 1, 5] += p15
+                Cn[ecur + 1, 0, 0] += q00
+                Cn[ecur + 1, 0, 1] += q01
+                Cn[ecur + 1, 0, 2] += q02
+                Cn[ecur + 1, 0, 3] += q03
+                Cn[ecur + 1, 0, 4] += q04
+                Cn[ecur + 1, 0, 5] += q05
+                Cn[ecur + 1, 1, 0] += q10
+                Cn[ecur + 1, 1, 1] += q11
+                Cn[ecur + 1, 1, 2] += q12
+                Cn[ecur + 1, 1, 3] += q13
+                Cn[ecur + 1, 1, 4] += q14
+                Cn[ecur + 1, 1, 5] += q15
         anyd = dt != 0.0
         for node in range(m):
             for r in range(2):

@@ -82,7 +82,8 @@ def _parse_slips(text: str) -> list[float]:
 
 def earlier_results(out: Path) -> list[Path]:
     """Files of an earlier ``twt dbp`` in ``out`` (:data:`RESULT_FILES`)."""
-    return [out / n for n in RESULT_FILES if (out / n).exists()] if out.is_dir() else []
+    from .run import files_in
+    return files_in(out, RESULT_FILES)
 
 
 def check_out_folder(out: Any, overwrite: bool = False) -> Path:

@@ -58,7 +58,7 @@ import time as _time
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 
@@ -66,7 +66,7 @@ from ._arrays import nan_padded_stack as _nan_padded
 from .cli import InputError, RunFailure
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
-           "check_out_folder", "earlier_results", "RESULT_FILES"]
+           "check_out_folder", "earlier_results", "files_in", "RESULT_FILES"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -126,11 +126,18 @@ def earlier_results(out: str | Path) -> list[Path]:
         Existing files named as a run names its outputs (:data:`RESULT_FILES`,
         the snapshots :data:`RESULT_PATTERNS`); other files in the folder do not count.
     """
+    return files_in(out, RESULT_FILES, RESULT_PATTERNS)
+
+
+def files_in(out: str | Path, names: Iterable[str], patterns: Iterable[str] = ()) -> list[Path]:
+    """The files in the folder ``out`` named ``names`` or matching the glob ``patterns``
+    (sorted per pattern; empty if ``out`` is not a folder): what a command's earlier
+    results there are."""
     out = Path(out)
     if not out.is_dir():
         return []
-    found = [out / n for n in RESULT_FILES if (out / n).exists()]
-    for pattern in RESULT_PATTERNS:
+    found = [out / n for n in names if (out / n).exists()]
+    for pattern in patterns:
         found += sorted(out.glob(pattern))
     return found
 

@@ -273,16 +273,27 @@ def _wheels_file(ref: str | Path) -> Path:
     return p / "wheels.npz" if p.is_dir() else p
 
 
+def _finish_figure(fig, ax, xlabel: str, ylabel: str, title: str, path: str | Path, grid: str = "major") -> Path:
+    """Label, grid and legend ``ax``, write ``fig`` to ``path`` (110 dpi) and close it."""
+    import matplotlib.pyplot as plt
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, which=grid)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def earlier_study_results(out: str | Path, names: Iterable[str] = ()) -> list[Path]:
     """Files of an earlier study in ``out``: :data:`STUDY_FILES`, :data:`STUDY_PATTERNS` and
     the run results in the sub-folders ``names`` (empty if there are none)."""
-    from .run import earlier_results
+    from .run import earlier_results, files_in
     out = Path(out)
-    if not out.is_dir():
-        return []
-    found = [out / f for f in STUDY_FILES if (out / f).exists()]
-    for pattern in STUDY_PATTERNS:
-        found += sorted(out.glob(pattern))
+    found = files_in(out, STUDY_FILES, STUDY_PATTERNS)
     for name in names:
         found += earlier_results(out / name)
     return found
@@ -642,16 +653,7 @@ class StudyResults:
             style = dict(color="k", lw=0.9, zorder=3) if n == reference else dict(lw=0.8, alpha=0.85)
             lab = n + ("" if r.ok else f" ({r.status})")
             ax.plot(r.t[sel], r.force[sel] / 1e3, label=lab, **style)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("F_Z, 4th roadwheel [kN]")
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = Path(path)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return path
+        return _finish_figure(fig, ax, "time [s]", "F_Z, 4th roadwheel [kN]", title, path)
 
     def plot_spectra(self, path: str | Path, names: Sequence[str] | None = None, *,
                      window: tuple[float, float] | None = None, relative: float = 0.15,
@@ -679,16 +681,7 @@ class StudyResults:
         if fp:
             ax.axvspan((1 - relative) * fp, (1 + relative) * fp, color="0.85", zorder=0,
                        label=f"v/pitch +-{relative:.0%} ({fp:.1f} Hz)")
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel("amplitude [kN]")
-        ax.set_title(title)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = Path(path)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return path
+        return _finish_figure(fig, ax, "frequency [Hz]", "amplitude [kN]", title, path, grid="both")
 
     def save_series(self, path: str | Path) -> Path:
         """All variants' series into one ``.npz`` (``<name>__t``, ``<name>__force``, ``<name>__speed``)."""

@@ -163,6 +163,15 @@ class BuildContext:
         m1 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=b1, localPosition=[p1_local[0], p1_local[1], 0.0]))
         return mbs.AddObject(RevoluteJoint2D(markerNumbers=[m0, m1]))
 
+    def hull_wheel(self, position_design: Any, mass: float, inertia: float, radius: float,
+                   color: list) -> tuple[int, int]:
+        """(node, body) of a wheel on a revolute joint on the hull at ``position_design``
+        (the vehicle file's design coordinates) [m, kg, kg m^2, m]."""
+        pos = self.place(position_design)
+        n, b = self.rigid(pos, mass, inertia, self.circle_graphics(radius, color))
+        self.revolute(self.objects["hull_body"], self.hull_local(pos), b, [0.0, 0.0])
+        return n, b
+
     def reference_state(self, node: int) -> np.ndarray:
         """Reference coordinates (X, Z, phi) of ``node``."""
         return np.asarray(self.mbs.GetNodeParameter(node, "referenceCoordinates"), float)
@@ -340,10 +349,8 @@ class SprocketBuilder(SubsystemBuilder):
 
     def build(self, ctx: BuildContext) -> None:
         s = self.record
-        pos = ctx.place(s.position)
-        n, b = ctx.rigid(pos, s.mass, s.inertia + ctx.track_inertia_mass * s.radius ** 2,
-                         ctx.circle_graphics(s.radius, [0.4, 0.2, 0.2, 1]))
-        ctx.revolute(ctx.objects["hull_body"], ctx.hull_local(pos), b, [0.0, 0.0])
+        n, b = ctx.hull_wheel(s.position, s.mass, s.inertia + ctx.track_inertia_mass * s.radius ** 2, s.radius,
+                              [0.4, 0.2, 0.2, 1])
         ctx.nodes["sprocket"] = n
         ctx.objects["sprocket_body"] = b
 
@@ -356,9 +363,7 @@ class SupportRollerBuilder(SubsystemBuilder):
 
     def build(self, ctx: BuildContext) -> None:
         r = self.record
-        pos = ctx.place(r.position)
-        n, b = ctx.rigid(pos, r.mass, r.inertia, ctx.circle_graphics(r.radius, [0.3, 0.3, 0.3, 1]))
-        ctx.revolute(ctx.objects["hull_body"], ctx.hull_local(pos), b, [0.0, 0.0])
+        n, _ = ctx.hull_wheel(r.position, r.mass, r.inertia, r.radius, [0.3, 0.3, 0.3, 1])
         ctx.nodes.setdefault("rollers", []).append(n)
 
 

@@ -232,6 +232,10 @@ class NewtonSolver:
         if not self._bend or m < 3 or float(sol.tension.min()) > -1e-4 * self.track.EA:
             return sol
         self.stats.stability_checks += 1
+        # the compiled solve decided it already (1 stable, 0 not; -1: not checked there)
+        definite = getattr(sol, "_definite", -1)
+        if definite == 1:
+            return sol
         if ctx is None:
             ctx = self._context(q, qdot, dt, self._committed.mesh)
         shear = self._committed.shear
@@ -239,7 +243,7 @@ class NewtonSolver:
         ev = self._evaluate(Y, ctx, shear)
         ab = self._stiffness_band(ev)
         kl = self._kl
-        if self._symmetric_part_is_definite(ab, kl):
+        if definite == -1 and self._symmetric_part_is_definite(ab, kl):
             return sol
         mode = self._softest_mode(ab, kl).reshape(-1, 2)
         if mode[:, 1].sum() < 0.0:

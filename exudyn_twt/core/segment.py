@@ -321,9 +321,6 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
                 self.stats.fast += 1
                 if not self._bend or sol._tmin > -1e-4 * self.track.EA:     # `_stable`'s cheap test
                     return sol
-                if sol._definite == 1:     # compressed, and the kernel found it stable
-                    self.stats.stability_checks += 1
-                    return sol
                 return self._stable(sol, q, qdot, dt, jacobian, base)
         self.stats.reference += 1
         cm = self._committed
