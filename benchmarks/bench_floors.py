@@ -43,22 +43,20 @@ from exudyn_twt.terrain import Terrain  # noqa: E402
 CASES = (("pitch 24", 0.19, 24, 30.0), ("band 150", None, 150, 150.0))
 VARIANTS = ("full", "no bending", "ground 2 points", "ground 1 point", "no soil", "no soil, no bending")
 _GAUSS_3 = core_soil._GAUSS_GROUND
+_KERNEL = _fast.solve_kernel
 
 
 class _KernelClock:
-    """Stands in for `_fast` in `exudyn_twt.core.compiled`: the same module, with
-    ``solve_kernel`` timed (thread CPU time summed over the calls)."""
+    """Times `_fast.solve_kernel` (thread CPU time summed over the calls) while installed in
+    its place on the module, where `exudyn_twt.core.compiled` looks it up at each call."""
 
     def __init__(self):
         self.seconds = 0.0
         self.calls = 0
 
-    def __getattr__(self, name):
-        return getattr(_fast, name)
-
-    def solve_kernel(self, *args):
+    def __call__(self, *args):
         t0 = time.thread_time()
-        out = _fast.solve_kernel(*args)
+        out = _KERNEL(*args)
         self.seconds += time.thread_time() - t0
         self.calls += 1
         return out
@@ -92,8 +90,8 @@ def measure(variant: str, pitch, elements: int, steps: int, repeat: int):
     g = _quadrature(variant)
     core_soil._GAUSS_GROUND = compiled._GAUSS_GROUND = g
     clock = _KernelClock()
-    saved_make, saved_fast = bench_segment.make, compiled._fast
-    bench_segment.make, compiled._fast = _make(variant), clock
+    saved_make = bench_segment.make
+    bench_segment.make, _fast.solve_kernel = _make(variant), clock
     try:
         best = None
         for _ in range(repeat):
@@ -105,7 +103,7 @@ def measure(variant: str, pitch, elements: int, steps: int, repeat: int):
         seg, q = bench_segment.make(pitch, elements)
         forces = seg.solve(q).forces[:, :2].copy()
     finally:
-        bench_segment.make, compiled._fast = saved_make, saved_fast
+        bench_segment.make, _fast.solve_kernel = saved_make, _KERNEL
         core_soil._GAUSS_GROUND = compiled._GAUSS_GROUND = _GAUSS_3
     return (*best, forces)
 
