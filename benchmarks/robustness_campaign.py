@@ -32,6 +32,9 @@ Each solve is one of: ``ok`` (returned, finite, force balance holds), ``track_er
 ``sum forces[:, :2] = ground_force + weight_force`` violated by more than 1e-6 of the
 largest force) and ``other`` (any other exception: a bug; the first few are printed with
 their state and a replay command).
+A converged solve with an element heading more than 90 degrees off the A-B chord
+(`max_heading`: the track runs backwards somewhere) is also counted as ``fold``: balanced
+and finite, but not a shape a tensioned track takes.
 
 New keyword options of `Track` and `TrackSegment` go through ``--track-option key=value``
 and ``--segment-option key=value`` (repeatable; values are Python literals, else strings),
@@ -311,6 +314,20 @@ def check_solution(sol, balance_extra: tuple[str, ...] = (), check_balance: bool
     return "ok", err, ""
 
 
+def max_heading(nodes) -> float:
+    """The largest angle [rad] between an element of a solution's node chain and the chord from
+    its first to its last node (0: along the chord, pi: pointing back). Above pi/2 the track
+    runs backwards somewhere, a fold (for example a curl inside a wheel's penalty contact):
+    not a shape a tensioned track takes, so the campaign counts those solves (``fold``) apart
+    from the garbage checks."""
+    Y = np.asarray(nodes, float)
+    chord = Y[-1] - Y[0]
+    e = np.diff(Y, axis=0)
+    cross = chord[0] * e[:, 1] - chord[1] * e[:, 0]
+    dot = e @ chord
+    return float(np.max(np.abs(np.arctan2(cross, dot)))) if e.size else 0.0
+
+
 @dataclass
 class SolveRecord:
     kind: str
@@ -325,6 +342,7 @@ class SolveRecord:
     seconds: float
     balance: float = math.nan
     min_strain: float = math.nan
+    max_heading: float = math.nan
     message: str = ""
 
 
@@ -371,8 +389,12 @@ def run_state(state: State, track_options=None, segment_options=None, balance_ex
             strain = float(np.min(sol.tension)) / state.EA if np.size(sol.tension) else math.nan
         except Exception:
             strain = math.nan
+        try:
+            heading = max_heading(sol.nodes)
+        except Exception:
+            heading = math.nan
         rec = SolveRecord(step=i, outcome=outcome, iterations=int(sol.iterations), seconds=dt_solve, balance=err,
-                          min_strain=strain, message=why, **base)
+                          min_strain=strain, max_heading=heading, message=why, **base)
         records.append(rec)
         if outcome == "ok" and st.commit:
             try:
@@ -415,6 +437,7 @@ def summarise(records: list[SolveRecord]) -> dict:
     bad_states = {(r.kind, r.index) for r in records if r.outcome != "ok"}
     strains = [r.min_strain for r in records if r.outcome == "ok" and math.isfinite(r.min_strain)]
     balance = [r.balance for r in records if r.outcome == "ok" and math.isfinite(r.balance)]
+    headings = [r.max_heading for r in records if r.outcome == "ok" and math.isfinite(r.max_heading)]
     # failure streaks: a failed solve whose predecessor in its state succeeded (or that is the first)
     streaks = sum(1 for a, b in zip([None] + records[:-1], records)
                   if b.outcome != "ok" and (a is None or (a.kind, a.index) != (b.kind, b.index) or a.outcome == "ok"))
@@ -427,6 +450,8 @@ def summarise(records: list[SolveRecord]) -> dict:
         "iterations_p95": float(np.percentile(it, 95)) if it.size else math.nan,
         "min_strain": float(min(strains)) if strains else math.nan,
         "max_balance_error": float(max(balance)) if balance else math.nan,
+        "max_heading": float(max(headings)) if headings else math.nan,
+        "folds": sum(h > 0.5 * math.pi for h in headings),
         "seconds": float(sum(r.seconds for r in records)),
     }
 
@@ -445,7 +470,7 @@ def group_rows(records: list[SolveRecord], kind: str) -> list[tuple[str, dict]]:
 
 def table(records: list[SolveRecord], kinds) -> str:
     head = (f"{'kind':<8}{'group':<19}{'states':>7}{'solves':>7}{'conv %':>8}{'TSE':>6}{'streak':>7}{'garb':>5}"
-            f"{'other':>6}{'it med':>7}{'it p95':>7}{'min eps':>9}{'bal max':>9}{'wall s':>8}")
+            f"{'other':>6}{'it med':>7}{'it p95':>7}{'min eps':>9}{'bal max':>9}{'head':>6}{'fold':>5}{'wall s':>8}")
     lines = [head, "-" * len(head)]
     for kind in kinds:
         for label, s in group_rows(records, kind):
@@ -454,7 +479,8 @@ def table(records: list[SolveRecord], kinds) -> str:
             lines.append(f"{kind if label == 'all' else '':<8}{label:<19}{s['states']:>7}{s['solves']:>7}"
                          f"{100 * s['rate']:>8.1f}{s['track_errors']:>6}{s['failure_streaks']:>7}{s['garbage']:>5}"
                          f"{s['other']:>6}{s['iterations_median']:>7.0f}{s['iterations_p95']:>7.0f}"
-                         f"{s['min_strain']:>9.1e}{s['max_balance_error']:>9.1e}{s['seconds']:>8.1f}")
+                         f"{s['min_strain']:>9.1e}{s['max_balance_error']:>9.1e}{math.degrees(s['max_heading']):>6.0f}"
+                         f"{s['folds']:>5}{s['seconds']:>8.1f}")
         lines.append("")
     return "\n".join(lines)
 
@@ -558,7 +584,7 @@ def main(argv=None) -> int:
                 garbage.append({"kind": kind, "index": r.index, "step": r.step, "reason": r.message})
         s = summarise(recs)
         print(f"  {kind:<8} {s['solves']:>6} solves, {100 * s['rate']:5.1f} % converged, {s['garbage']} garbage, "
-              f"{s['other']} other, {wall[kind]:.1f} s", flush=True)
+              f"{s['other']} other, {s['folds']} folded, {wall[kind]:.1f} s", flush=True)
         records.extend(recs)
     print()
     print(table(records, kinds))
@@ -566,7 +592,9 @@ def main(argv=None) -> int:
           "streak: runs of consecutive failed solves within a state (rolling: a failed step is not committed, so\n"
           "failures may cascade); garb: non-finite or unbalanced result; other: any other exception (a bug);\n"
           "it: Newton iterations of converged solves; min eps: most compressive element strain T/EA; bal max: largest\n"
-          f"relative force-balance error (limit {BALANCE_RTOL:g}); wall s: time spent in solve().")
+          f"relative force-balance error (limit {BALANCE_RTOL:g}); head: largest angle between an element and\n"
+          "the A-B chord [deg]; fold: converged solves with an element heading more than 90 deg off the chord\n"
+          "(the track runs backwards: a fold, counted apart from garbage); wall s: time spent in solve().")
     print(f"total wall time {sum(wall.values()):.1f} s")
     if args.json:
         out = {"seed": args.seed, "count": count, "kinds": kinds, "track_options": repr(track_options),
