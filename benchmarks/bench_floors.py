@@ -34,11 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_segment  # noqa: E402
-import exudyn_twt as twt  # noqa: E402
 import exudyn_twt.core.compiled as compiled  # noqa: E402
 import exudyn_twt.core.soil as core_soil  # noqa: E402
-from exudyn_twt import _fast, soils  # noqa: E402
-from exudyn_twt.terrain import Terrain  # noqa: E402
+from exudyn_twt import _fast  # noqa: E402
 
 CASES = (("pitch 24", 0.19, 24, 30.0), ("band 150", None, 150, 150.0))
 VARIANTS = ("full", "no bending", "ground 2 points", "ground 1 point", "no soil", "no soil, no bending")
@@ -62,21 +60,10 @@ class _KernelClock:
         return out
 
 
-def _make(variant: str):
-    """A `bench_segment.make` with the variant's track and ground."""
-    def make(pitch, elements, fast=True):
-        kw = {}
-        if "no bending" in variant:
-            kw = {"bending_stiffness": 0.0} if pitch is None else {"pin_stiffness": 0.0}
-        track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=pitch, **kw)
-        wheels = [twt.Wheel(bench_segment.RADIUS, 2e8) for _ in range(7)]
-        q = np.column_stack([np.arange(7) * bench_segment.SPACING, np.full(7, bench_segment.RADIUS - 0.012),
-                             np.zeros(7)])
-        ground = {} if "no soil" in variant else {"soil": soils.get("LETE sand"),
-                                                   "terrain": Terrain.trapezoid(2.0, 0.02, 1.0, 1.0)}
-        seg = twt.TrackSegment(wheels, track, q, elements=elements, pretension=5e4, fast=fast, **ground)
-        return seg, q
-    return make
+def _make_options(variant: str, pitch) -> dict:
+    """`bench_segment.make`'s keywords for the variant's track and ground."""
+    bend = ({"bending_stiffness": 0.0} if pitch is None else {"pin_stiffness": 0.0}) if "no bending" in variant else None
+    return {"track_options": bend, "soil": "no soil" not in variant}
 
 
 def _quadrature(variant: str):
@@ -90,28 +77,29 @@ def measure(variant: str, pitch, elements: int, steps: int, repeat: int):
     g = _quadrature(variant)
     core_soil._GAUSS_GROUND = compiled._GAUSS_GROUND = g
     clock = _KernelClock()
-    saved_make = bench_segment.make
-    bench_segment.make, _fast.solve_kernel = _make(variant), clock
+    options = _make_options(variant, pitch)
+    _fast.solve_kernel = clock
     try:
         best = None
         for _ in range(repeat):
             clock.seconds, clock.calls = 0.0, 0
-            r = bench_segment.run(pitch, elements, steps)
+            r = bench_segment.run(pitch, elements, steps, **options)
             inside = clock.seconds / max(clock.calls, 1) * 1e6
             if best is None or r[6] < best[0]:
                 best = (r[6], r[0] - inside, r[2])
-        seg, q = bench_segment.make(pitch, elements)
+        seg, q = bench_segment.make(pitch, elements, **options)
         forces = seg.solve(q).forces[:, :2].copy()
     finally:
-        bench_segment.make, _fast.solve_kernel = saved_make, _KERNEL
+        _fast.solve_kernel = _KERNEL
         core_soil._GAUSS_GROUND = compiled._GAUSS_GROUND = _GAUSS_3
     return (*best, forces)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--repeat", type=int, default=3, help="runs per variant; the fastest median is reported")
+    ap.add_argument("--steps", type=bench_segment.positive_int, default=300)
+    ap.add_argument("--repeat", type=bench_segment.positive_int, default=3,
+                    help="runs per variant; the fastest median is reported")
     args = ap.parse_args(argv)
     print(f"{'case':<10}{'variant':<22}{'median us':>10}{'Python':>8}{'Newton it':>11}"
           f"{'max dF/F':>10}{'target':>8}")

@@ -45,21 +45,30 @@ SPACING = float(np.diff(np.sort([a.wheel_centre[0] for a in _M1A1.stations_rear_
 CLOCK = time.thread_time
 
 
-def make(pitch, elements, fast=True):
-    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=pitch)
+def make(pitch, elements, fast=True, track_options=None, soil=True):
+    """The benchmark's segment and its wheel states; ``track_options``: extra `Track` keywords,
+    ``soil=False``: no ground contact (`bench_floors.py`)."""
+    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=pitch, **(track_options or {}))
     wheels = [twt.Wheel(RADIUS, 2e8) for _ in range(7)]
     q = np.column_stack([np.arange(7) * SPACING, np.full(7, RADIUS - 0.012), np.zeros(7)])
-    terrain = Terrain.trapezoid(2.0, 0.02, 1.0, 1.0)
-    seg = twt.TrackSegment(wheels, track, q, soil=soils.get("LETE sand"), terrain=terrain,
-                           elements=elements, pretension=5e4, fast=fast)
+    ground = {"soil": soils.get("LETE sand"), "terrain": Terrain.trapezoid(2.0, 0.02, 1.0, 1.0)} if soil else {}
+    seg = twt.TrackSegment(wheels, track, q, elements=elements, pretension=5e4, fast=fast, **ground)
     return seg, q
 
 
-def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True):
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
+    return v
+
+
+def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True, **make_options):
     """Returns (us per solve, us per commit, mean Newton iterations, elements, min tension,
     fallbacks to the reference path, median us per solve, median us per commit); the first
-    two are means over the steps."""
-    seg, q = make(pitch, elements, fast)
+    two are means over the steps. ``make_options``: keywords of `make`."""
+    seg, q = make(pitch, elements, fast, **make_options)
     qd = np.zeros_like(q)
     qd[:, 0] = speed
     qd[:, 2] = -speed / (RADIUS * (1.0 - slip))
@@ -116,8 +125,8 @@ def compile_time():
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--repeat", type=int, default=3, help="runs per mesh; the fastest is reported")
+    ap.add_argument("--steps", type=positive_int, default=300)
+    ap.add_argument("--repeat", type=positive_int, default=3, help="runs per mesh; the fastest is reported")
     ap.add_argument("--reference", action="store_true", help="also time the Python reference path")
     ap.add_argument("--compile", action="store_true", help="only report the first-call time of this process")
     ap.add_argument("--wall", action="store_true", help="wall-clock time instead of this thread's CPU time")
