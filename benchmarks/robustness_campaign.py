@@ -545,8 +545,13 @@ def main(argv=None) -> int:
         if k not in KINDS:
             ap.error(f"unknown kind {k!r}; kinds are {', '.join(KINDS)}")
     count = args.count if args.count is not None else (96 if args.quick else 256)
+    if count < 1:
+        ap.error(f"--count must be >= 1, got {count}")
     meshes = [m.strip() for m in args.meshes.split(",")]
-    wheels = [int(w) for w in args.wheels.split(",")]
+    try:
+        wheels = [int(w) for w in args.wheels.split(",")]
+    except ValueError:
+        ap.error(f"--wheels must be comma-separated wheel counts, got {args.wheels!r}")
     soil_sel = [s.strip().lower() for s in args.soils.split(",")]
     variants = {v for v in VARIANTS if v[0] in meshes and v[1] in wheels and v[2].lower() in soil_sel}
     if not variants:
