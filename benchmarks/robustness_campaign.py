@@ -64,12 +64,14 @@ import math
 import sys
 import time
 import traceback
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 import exudyn_twt as twt
+from exudyn_twt.cli import caused_by_interrupt
 from exudyn_twt import soils
 from exudyn_twt.terrain import Terrain
 
@@ -355,6 +357,8 @@ def run_state(state: State, track_options=None, segment_options=None, balance_ex
     try:
         seg = build_segment(state, track_options, segment_options)
     except Exception as exc:        # a valid state must build: a bug
+        if caused_by_interrupt(exc):
+            raise KeyboardInterrupt from exc
         rec = SolveRecord(step=-1, outcome="other", iterations=0, seconds=0.0,
                           message=f"building the segment: {type(exc).__name__}: {exc}", **base)
         if on_other:
@@ -370,6 +374,8 @@ def run_state(state: State, track_options=None, segment_options=None, balance_ex
                                        seconds=time.perf_counter() - t0, message=str(exc), **base))
             continue
         except Exception as exc:
+            if caused_by_interrupt(exc):     # Ctrl-C inside a compiled kernel can come as a SystemError
+                raise KeyboardInterrupt from exc
             records.append(SolveRecord(step=i, outcome="other", iterations=0, seconds=time.perf_counter() - t0,
                                        message=f"{type(exc).__name__}: {exc}", **base))
             if on_other:
@@ -419,8 +425,11 @@ def states_for(kind: str, seed: int, count: int, variants=None, start: int = 0):
 
 
 def run_kind(kind: str, seed: int, count: int, variants=None, track_options=None, segment_options=None,
-             balance_extra=(), on_other=None, progress=None, balance_static_only=False) -> list[SolveRecord]:
-    out: list[SolveRecord] = []
+             balance_extra=(), on_other=None, progress=None, balance_static_only=False,
+             sink: list | None = None) -> list[SolveRecord]:
+    """The records of ``count`` states of ``kind``; appended to ``sink`` state by state if given
+    (so that an interrupted campaign keeps the states it finished)."""
+    out: list[SolveRecord] = [] if sink is None else sink
     for state in states_for(kind, seed, count, variants):
         out.extend(run_state(state, track_options, segment_options, balance_extra, on_other, balance_static_only))
         if progress:
@@ -520,6 +529,7 @@ def main(argv=None) -> int:
     ap.add_argument("--show-garbage", type=int, default=5, help="print the first N garbage results")
     ap.add_argument("--replay", metavar="KIND:INDEX", help="run one state verbosely and exit")
     ap.add_argument("--json", metavar="PATH", help="write the summary (and the failures) as JSON")
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
     args = ap.parse_args(argv)
     track_options = dict(args.track_option)
     segment_options = dict(args.segment_option)
@@ -547,6 +557,8 @@ def main(argv=None) -> int:
     count = args.count if args.count is not None else (96 if args.quick else 256)
     if count < 1:
         ap.error(f"--count must be >= 1, got {count}")
+    if args.json and Path(args.json).exists() and not args.overwrite:
+        ap.error(f"--json {args.json} exists; choose another path or pass --overwrite")
     meshes = [m.strip() for m in args.meshes.split(",")]
     try:
         wheels = [int(w) for w in args.wheels.split(",")]
@@ -575,10 +587,15 @@ def main(argv=None) -> int:
           + (f", segment options {segment_options}" if segment_options else ""), flush=True)
     records: list[SolveRecord] = []
     wall = {}
+    interrupted = False
     for kind in kinds:
         t0 = time.perf_counter()
-        recs = run_kind(kind, args.seed, count, variants, track_options, segment_options, balance_extra, on_other,
-                        balance_static_only=args.balance_static_only)
+        recs: list[SolveRecord] = []
+        try:
+            run_kind(kind, args.seed, count, variants, track_options, segment_options, balance_extra, on_other,
+                     balance_static_only=args.balance_static_only, sink=recs)
+        except KeyboardInterrupt:
+            interrupted = True
         wall[kind] = time.perf_counter() - t0
         for r in recs:
             if r.outcome == "garbage":
@@ -589,8 +606,12 @@ def main(argv=None) -> int:
                 garbage.append({"kind": kind, "index": r.index, "step": r.step, "reason": r.message})
         s = summarise(recs)
         print(f"  {kind:<8} {s['solves']:>6} solves, {100 * s['rate']:5.1f} % converged, {s['garbage']} garbage, "
-              f"{s['other']} other, {s['folds']} folded, {wall[kind]:.1f} s", flush=True)
+              f"{s['other']} other, {s['folds']} folded, {wall[kind]:.1f} s"
+              + (" (interrupted: the states finished so far)" if interrupted else ""), flush=True)
         records.extend(recs)
+        if interrupted:
+            kinds = kinds[:kinds.index(kind) + 1]
+            break
     print()
     print(table(records, kinds))
     print("conv %: solves that returned a finite, balanced solution; TSE: TrackSolveError (or converged=False);\n"
@@ -602,7 +623,7 @@ def main(argv=None) -> int:
           "(the track runs backwards: a fold, counted apart from garbage); wall s: time spent in solve().")
     print(f"total wall time {sum(wall.values()):.1f} s")
     if args.json:
-        out = {"seed": args.seed, "count": count, "kinds": kinds, "track_options": repr(track_options),
+        out = {"seed": args.seed, "count": count, "kinds": kinds, "interrupted": interrupted, "track_options": repr(track_options),
                "segment_options": repr(segment_options), "wall_seconds": wall,
                "summary": {k: {label: s for label, s in group_rows(records, k)} for k in kinds},
                "by_variant": {}, "other": others, "garbage": garbage,
@@ -616,6 +637,9 @@ def main(argv=None) -> int:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1, default=float)
         print(f"wrote {args.json}")
+    if interrupted:
+        print("interrupted (Ctrl-C): the table covers the states finished before it")
+        return 130
     return 1 if (others or garbage) else 0
 
 

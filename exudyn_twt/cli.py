@@ -55,6 +55,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT, f"twt: error: {message} (see '{self.prog} --help')\n")
 
 
+def caused_by_interrupt(exc: BaseException) -> bool:
+    """True if ``exc`` is a ``KeyboardInterrupt`` or was raised because of one (its
+    ``__cause__`` / ``__context__`` chain holds one). Ctrl-C while a compiled kernel runs can
+    reach Python as a ``SystemError`` ("... returned a result with an exception set") chained
+    to the ``KeyboardInterrupt``, not as the interrupt itself."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def one_line(text: str, limit: int = 600) -> str:
     """Collapse ``text`` to one line of at most ``limit`` characters."""
     s = " ".join(str(text).split())
@@ -130,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - one line for the user, the traceback with --debug
         if debug:
             traceback.print_exc()
+        if caused_by_interrupt(exc):
+            print("twt: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         text = one_line(exc) if isinstance(exc, RunFailure) else f"{type(exc).__name__}: {one_line(exc)}"
         hint = "" if debug else " (run with --debug for the traceback)"
         print(f"twt: error: {args.command}: {text}{hint}", file=sys.stderr)

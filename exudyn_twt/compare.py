@@ -41,7 +41,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .cli import InputError, RunFailure
+from .cli import InputError, RunFailure, caused_by_interrupt
 
 __all__ = ["compare", "add_arguments", "main", "FIGURES", "RANGES"]
 
@@ -160,12 +160,16 @@ def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequ
             raise InputError(f"--mpi needs mpi4py and an MPI library (pip install exudyn-twt[mpi] mpich): {why}")
     try:
         res = study.run(out, processes=processes, use_mpi=use_mpi, overwrite=overwrite, progress=progress)
-    except KeyboardInterrupt:
+    except BaseException as exc:
+        if not caused_by_interrupt(exc):   # Ctrl-C inside a compiled kernel may come as a SystemError
+            raise
         kept = sorted(p.parent.name for p in Path(out).glob("*/timeseries.csv"))
         print(f"twt compare: interrupted; no table written"
               + (f"; the rows computed so far are kept in {out}/<variant>/timeseries.csv ({', '.join(kept)})"
                  if kept else ""), file=sys.stderr)
-        raise
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise KeyboardInterrupt from exc
     out = Path(out)
     transient = study.transient
     rows = []

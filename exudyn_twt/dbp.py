@@ -211,7 +211,7 @@ def main(args: argparse.Namespace) -> int:
     RunFailure
         A rig run failed (the soil, slip and cause are named); nothing is written.
     """
-    from .cli import InputError, RunFailure
+    from .cli import InputError, RunFailure, caused_by_interrupt
     from .drawbar import DrawbarRig
 
     names = args.soil or ["LETE sand"]
@@ -257,10 +257,14 @@ def main(args: argparse.Namespace) -> int:
 
     try:
         sweep(rigs, slips, rows=rows)
-    except KeyboardInterrupt:
-        print(f"twt dbp: interrupted{keep_partial('the interruption')}", file=sys.stderr)
-        raise
-    except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained (--debug)
+    except BaseException as exc:      # one line for the user; the cause is chained (--debug)
+        if caused_by_interrupt(exc):       # Ctrl-C inside a compiled kernel may come as a SystemError
+            print(f"twt dbp: interrupted{keep_partial('the interruption')}", file=sys.stderr)
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            raise KeyboardInterrupt from exc
+        if not isinstance(exc, Exception):
+            raise
         raise RunFailure(f"the drawbar rig failed: {type(exc).__name__}: {exc}{keep_partial('the failure')}") from exc
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "dbp.csv", rows)

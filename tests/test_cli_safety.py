@@ -226,3 +226,22 @@ def test_progress_rate_is_sane_from_the_first_redraw_and_keeps_moving():
     assert "[step 1.2e-04 s" in prog.line()
     prog.close()
     assert stream.getvalue().endswith("\n")
+
+
+def test_an_interrupt_that_arrives_as_a_chained_error_counts_as_an_interrupt(tmp_path, capsys, monkeypatch):
+    # Ctrl-C while a numba kernel runs can surface as a SystemError chained to the KeyboardInterrupt
+    from exudyn_twt import vehicle_model as vm
+
+    def interrupted_build(*a, **kw):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("CPUDispatcher(<function solve_kernel>) returned a result with an exception set") \
+                from ki
+
+    monkeypatch.setattr(vm, "build_vehicle_model", interrupted_build)
+    assert cli.caused_by_interrupt(SystemError("x")) is False
+    out = tmp_path / "r"
+    assert cli.main(["run", "--out", str(out), *TINY]) == cli.EXIT_INTERRUPTED
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "twt: interrupted"
+    assert not out.exists()

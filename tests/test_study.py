@@ -370,7 +370,15 @@ def test_package_main_can_be_imported_without_running():
     assert callable(mod.main)
 
 
-def test_compare_interrupted_says_what_is_kept(tmp_path, capsys, monkeypatch):
+def _kernel_interrupt() -> SystemError:
+    """What Ctrl-C inside a numba kernel can raise: a SystemError chained to the interrupt."""
+    exc = SystemError("CPUDispatcher(<function commit_shear>) returned a result with an exception set")
+    exc.__cause__ = KeyboardInterrupt()
+    return exc
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, _kernel_interrupt()])
+def test_compare_interrupted_says_what_is_kept(tmp_path, capsys, monkeypatch, stop):
     from exudyn_twt import cli
     from exudyn_twt import study as study_mod
 
@@ -378,7 +386,7 @@ def test_compare_interrupted_says_what_is_kept(tmp_path, capsys, monkeypatch):
         run_dir = Path(out) / "coupled_adaptive"
         run_dir.mkdir(parents=True)
         (run_dir / "timeseries.csv").write_text("t\n0\n")
-        raise KeyboardInterrupt
+        raise stop
 
     monkeypatch.setattr(study_mod.Study, "run", interrupted)
     out = tmp_path / "cmp"
