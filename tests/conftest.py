@@ -48,3 +48,10 @@ def fd_jacobians(seg, q, qdot, dt, h=1e-7, hv=1e-6):
 @pytest.fixture
 def lete():
     return soils.get("LETE sand")
+
+
+def kernel_interrupt(function: str = "solve_kernel") -> SystemError:
+    """What Ctrl-C inside a numba kernel can raise: a SystemError chained to the interrupt."""
+    exc = SystemError(f"CPUDispatcher(<function {function}>) returned a result with an exception set")
+    exc.__cause__ = KeyboardInterrupt()
+    return exc

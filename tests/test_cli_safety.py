@@ -14,6 +14,7 @@ import pytest
 
 from exudyn_twt import cli
 from exudyn_twt import run as run_module
+from conftest import kernel_interrupt
 
 TINY = ["--duration", "0.02", "--settle-time", "0.02", "--no-gif", "--quiet"]
 
@@ -233,11 +234,7 @@ def test_an_interrupt_that_arrives_as_a_chained_error_counts_as_an_interrupt(tmp
     from exudyn_twt import vehicle_model as vm
 
     def interrupted_build(*a, **kw):
-        try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as ki:
-            raise SystemError("CPUDispatcher(<function solve_kernel>) returned a result with an exception set") \
-                from ki
+        raise kernel_interrupt()
 
     monkeypatch.setattr(vm, "build_vehicle_model", interrupted_build)
     assert cli.caused_by_interrupt(SystemError("x")) is False

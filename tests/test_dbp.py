@@ -12,6 +12,7 @@ from exudyn_twt import closed_forms as cf
 from exudyn_twt import soils
 from exudyn_twt.drawbar import DrawbarRig, wong_thrust_at_points
 from exudyn_twt.dbp import CSV_COLUMNS
+from conftest import kernel_interrupt
 
 
 @pytest.fixture(scope="module")
@@ -207,15 +208,8 @@ def test_cli_writes_csv_and_refuses_to_overwrite(tmp_path, capsys):
         assert len(list(csv.DictReader(fh))) == 2
 
 
-def _kernel_interrupt() -> SystemError:
-    """What Ctrl-C inside a numba kernel can raise: a SystemError chained to the interrupt."""
-    exc = SystemError("CPUDispatcher(<function solve_kernel>) returned a result with an exception set")
-    exc.__cause__ = KeyboardInterrupt()
-    return exc
-
-
 @pytest.mark.parametrize("stop, code", [(KeyboardInterrupt, cli.EXIT_INTERRUPTED),
-                                        (_kernel_interrupt(), cli.EXIT_INTERRUPTED),
+                                        (kernel_interrupt(), cli.EXIT_INTERRUPTED),
                                         (RuntimeError("rig broke"), cli.EXIT_FAILURE)])
 def test_cli_keeps_the_points_computed_before_an_interruption_or_a_failure(tmp_path, capsys, monkeypatch, stop, code):
     from exudyn_twt import drawbar

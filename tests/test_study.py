@@ -22,6 +22,7 @@ from exudyn_twt.study import (
     Study, StudyResults, Variant, VariantResult, band_mean_square, mpi_available, pitch_band_mean_square,
     series_metrics, validate_variant,
 )
+from conftest import kernel_interrupt
 
 ROOT = Path(__file__).resolve().parents[1]
 PITCH = 0.19
@@ -370,14 +371,7 @@ def test_package_main_can_be_imported_without_running():
     assert callable(mod.main)
 
 
-def _kernel_interrupt() -> SystemError:
-    """What Ctrl-C inside a numba kernel can raise: a SystemError chained to the interrupt."""
-    exc = SystemError("CPUDispatcher(<function commit_shear>) returned a result with an exception set")
-    exc.__cause__ = KeyboardInterrupt()
-    return exc
-
-
-@pytest.mark.parametrize("stop", [KeyboardInterrupt, _kernel_interrupt()])
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, kernel_interrupt("commit_shear")])
 def test_compare_interrupted_says_what_is_kept(tmp_path, capsys, monkeypatch, stop):
     from exudyn_twt import cli
     from exudyn_twt import study as study_mod
