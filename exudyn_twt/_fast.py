@@ -65,6 +65,12 @@ N_ICST = 9
 
 FAIL_WORK = 7          # the work arrays are too small for the ground points (grow and call again)
 
+# Integer constants passed to compiled callees. A Python literal argument (0, 2, True) makes numba
+# compile one specialisation of the callee per value (Literal[int](0), Literal[int](2), ...); numpy
+# scalars type as plain int64 / bool, so each callee compiles once (a cold compile spends about
+# 8 s less on the duplicates and on their copies linked into solve_kernel).
+_I0, _I1, _I2, _I4, _I16, _I80 = (np.int64(v) for v in (0, 1, 2, 4, 16, 80))
+
 
 # per-slot ground point record gf[g, :]
 G_XI, G_W, G_SLOPE, G_SINK, G_P, G_TAU, G_J, G_JSLOPE, G_DVT, G_FJ0, G_FJ1 = range(11)
@@ -643,7 +649,7 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
                 a[3] = -bscr[0, 1]
                 a[4] = bscr[0, 0]
                 a[5] = bscr[0, 1]
-                _theta_hessian(loc, 2, bscr[0, 2], bscr[0, 3], bscr[0, 4])
+                _theta_hessian(loc, _I2, bscr[0, 2], bscr[0, 3], bscr[0, 4])
             elif i == m - 1:
                 e = n - 1
                 ps = math.atan2(bscr[e, 5] * tz - bscr[e, 6] * tx, bscr[e, 5] * tx + bscr[e, 6] * tz)
@@ -651,7 +657,7 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
                 a[1] = bscr[e, 1]
                 a[2] = -bscr[e, 0]
                 a[3] = -bscr[e, 1]
-                _theta_hessian(loc, 0, -bscr[e, 2], -bscr[e, 3], -bscr[e, 4])
+                _theta_hessian(loc, _I0, -bscr[e, 2], -bscr[e, 3], -bscr[e, 4])
             else:
                 p = i - 1
                 ps = math.atan2(bscr[p, 5] * bscr[i, 6] - bscr[p, 6] * bscr[i, 5],
@@ -662,8 +668,8 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
                 a[3] = -bscr[p, 1] - bscr[i, 1]
                 a[4] = bscr[i, 0]
                 a[5] = bscr[i, 1]
-                _theta_hessian(loc, 2, bscr[i, 2], bscr[i, 3], bscr[i, 4])
-                _theta_hessian(loc, 0, -bscr[p, 2], -bscr[p, 3], -bscr[p, 4])
+                _theta_hessian(loc, _I2, bscr[i, 2], bscr[i, 3], bscr[i, 4])
+                _theta_hessian(loc, _I0, -bscr[p, 2], -bscr[p, 3], -bscr[p, 4])
             psi[i] = ps
             for b3 in range(3):
                 grad[i, b3, 0] = a[2 * b3]
@@ -1586,7 +1592,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
     # --- right-hand sides: the non-zero columns of [dP/dq, dP/dqdot] of the free nodes
     for c in range(2 * nq):
         cinv[c] = -1
-    nact = 0
+    nact = _I0           # not the literal 0: see _I0
     for j in range(6):
         cmap[nact] = _ecol(j, nq)
         cinv[_ecol(j, nq)] = nact
@@ -1630,8 +1636,8 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                         R[2 * (e - 1) + r, jc] -= Ga[k, r, c]
                     if e + 1 <= m - 2:
                         R[2 * e + r, jc] -= Gb[k, r, c]
-    kscale = _kband(D, U, Lo, U2, Lo2, kneg, False, bend, K, nb)
-    if not _block_lu(K, nb, reach, kscale):
+    kscale = _kband(D, U, Lo, U2, Lo2, kneg, np.bool_(False), bend, K, nb)
+    if not _block_lu(K, nb, reach, kscale, np.bool_(False)):
         return FAIL_CONDENSE
     _block_solve(K, nb, reach, R, nact)
     for row in range(nf):
@@ -1665,12 +1671,12 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             b00, b01, b10, b11, ok = _block(D, U, Lo, U2, Lo2, bend, k, jn)
             if not ok:
                 continue
-            _axpy_fux(G, R, nact, 3 * w, jn, 0, b00, m)
-            _axpy_fux(G, R, nact, 3 * w, jn, 1, b01, m)
-            _axpy_fux(G, R, nact, 3 * w + 1, jn, 0, b10, m)
-            _axpy_fux(G, R, nact, 3 * w + 1, jn, 1, b11, m)
-            _axpy_fux(G, R, nact, 3 * w + 2, jn, 0, rr * (n0 * b10 - n1 * b00), m)
-            _axpy_fux(G, R, nact, 3 * w + 2, jn, 1, rr * (n0 * b11 - n1 * b01), m)
+            _axpy_fux(G, R, nact, 3 * w, jn, _I0, b00, m)
+            _axpy_fux(G, R, nact, 3 * w, jn, _I1, b01, m)
+            _axpy_fux(G, R, nact, 3 * w + 1, jn, _I0, b10, m)
+            _axpy_fux(G, R, nact, 3 * w + 1, jn, _I1, b11, m)
+            _axpy_fux(G, R, nact, 3 * w + 2, jn, _I0, rr * (n0 * b10 - n1 * b00), m)
+            _axpy_fux(G, R, nact, 3 * w + 2, jn, _I1, rr * (n0 * b11 - n1 * b01), m)
     if bend:
         for end in range(2):
             if end == 0:
@@ -1681,8 +1687,8 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
             b0 = 1 if end == 0 else 0
             for g2 in range(2):
                 node = (0 if end == 0 else m - 2) + g2
-                _axpy_fux(G, R, nact, 3 * w + 2, node, 0, kw * grad[i, b0 + g2, 0], m)
-                _axpy_fux(G, R, nact, 3 * w + 2, node, 1, kw * grad[i, b0 + g2, 1], m)
+                _axpy_fux(G, R, nact, 3 * w + 2, node, _I0, kw * grad[i, b0 + g2, 0], m)
+                _axpy_fux(G, R, nact, 3 * w + 2, node, _I1, kw * grad[i, b0 + g2, 1], m)
     for r in range(nq):
         for j in range(nact):
             col = cmap[j]
@@ -1776,13 +1782,13 @@ def _slot(wf, o, wi, oi, m, cp, cap):
     Ga, o = _take(wf, o, 4 * cp)
     Gb, o = _take(wf, o, 4 * cp)
     E, o = _take(wf, o, 4 * n)
-    gforce, o = _take(wf, o, 2)
+    gforce, o = _take(wf, o, _I2)
     gf, o = _take(wf, o, N_GF * cap)
     Ys, o = _take(wf, o, 2 * m)
     pe, oi = _take(wi, oi, cp)
     pw, oi = _take(wi, oi, cp)
     gi, oi = _take(wi, oi, cap)
-    isc, oi = _take(wi, oi, 4)
+    isc, oi = _take(wi, oi, _I4)
     ev = (P.reshape((m, 2)), D.reshape((m, 2, 2)), U.reshape((n, 2, 2)), Lo.reshape((n, 2, 2)),
           U2.reshape((m, 2, 2)), Lo2.reshape((m, 2, 2)), T, Tp, lam, unit.reshape((n, 2)), kneg.reshape((n, 2, 2)),
           psi, grad.reshape((m, 3, 2)), pe, pw, Fa.reshape((cp, 2)), Fb.reshape((cp, 2)), Ga.reshape((cp, 2, 2)),
@@ -1828,9 +1834,9 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     SMP = of[lay[9]:lay[9] + 8 * cap].reshape((8, cap))
     Xq = of[lay[10]:lay[11]].reshape((2 * nb, nq))
     Xd = of[lay[11]:lay[12]].reshape((2 * nb, nq))
-    evA, YA, o, oint = _slot(wf, 0, wi, 0, m, cp, cap)
+    evA, YA, o, oint = _slot(wf, _I0, wi, _I0, m, cp, cap)
     evB, YB, o, oint = _slot(wf, o, wi, oint, m, cp, cap)
-    cx, o = _take(wf, o, 16)
+    cx, o = _take(wf, o, _I16)
     ce, o = _take(wf, o, N_CE * 6)
     ce = ce.reshape((N_CE, 6))
     d, o = _take(wf, o, n)
@@ -1851,7 +1857,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     dyhat = dyhat.reshape((m, 2, 6))
     bscr, o = _take(wf, o, 7 * n)
     bscr = bscr.reshape((n, 7))
-    sm, o = _take(wf, o, 80)
+    sm, o = _take(wf, o, _I80)
     K, o = _take(wf, o, 20 * m)
     K = K.reshape((m, 5, 2, 2))
     KF, o = _take(wf, o, 20 * m)
@@ -1953,12 +1959,12 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
                 for f in range(nb):
                     KF[f, 2, 0, 0] += mu
                     KF[f, 2, 1, 1] += mu
-            if not _block_lu(KF, nb, bw, kscale if mu == 0.0 else -1.0):
+            if not _block_lu(KF, nb, bw, kscale if mu == 0.0 else -1.0, np.bool_(False)):
                 return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
             for f in range(nb):
                 du2[2 * f, 0] = P[f + 1, 0]
                 du2[2 * f + 1, 0] = P[f + 1, 1]
-            _block_solve(KF, nb, bw, du2, 1)
+            _block_solve(KF, nb, bw, du2, _I1)
             finite = True
             dmax = 0.0
             for i in range(nfd):
@@ -2009,9 +2015,9 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
                 compressed = True
                 break
         if compressed:
-            _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], False, bend, KF, nb)
+            _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], np.bool_(False), bend, KF, nb)
             _symmetric_part(KF, nb, bw)
-            definite = 1 if _block_lu(KF, nb, bw, -1.0, True) else 0
+            definite = 1 if _block_lu(KF, nb, bw, -1.0, np.bool_(True)) else 0
     # --- condensation (Sec. 10) and ground samples
     st = _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
                    icst, jac, F, J, Dm, Co, Xq, Xd, cw, K)
