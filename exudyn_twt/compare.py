@@ -159,6 +159,8 @@ def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequ
         if not ok:
             raise InputError(f"--mpi needs mpi4py and an MPI library (pip install exudyn-twt[mpi] mpich): {why}")
     try:
+        from .precompile import ensure_compiled     # once here, not in every study process
+        ensure_compiled(progress=(lambda text: print(f"twt compare: {text}", file=sys.stderr)) if progress else None)
         res = study.run(out, processes=processes, use_mpi=use_mpi, overwrite=overwrite, progress=progress)
     except BaseException as exc:
         if not caused_by_interrupt(exc):   # Ctrl-C inside a compiled kernel may come as a SystemError

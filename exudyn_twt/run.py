@@ -658,6 +658,7 @@ class VehicleRun:
         self._ref = None
         self._t_wall0: float | None = None
         self._build_time: float = float("nan")
+        self._compile = None                       # precompile.CompileReport of the build
         self._wall = math.nan
         self._figures_time = 0.0
         self._allocations: int | None = None
@@ -670,9 +671,11 @@ class VehicleRun:
         inp, veh, track = self.inputs, self.vehicle, self.track
         self._t_wall0 = _time.perf_counter()
         course = self.course
+        if not self.soil_memory:          # soil memory solves on the reference path: compile lazily
+            from .precompile import ensure_compiled
+            self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"))
         self.progress.message(f"twt run: building the {veh.name} model ({track} track, {self.soil_name}, course "
-                              f"{course if isinstance(course, (str, Path)) else 'custom'}; the first run also "
-                              "compiles the kernels) ...")
+                              f"{course if isinstance(course, (str, Path)) else 'custom'}) ...")
         try:
             model = build_vehicle_model(veh, inp.terrain, inp.soil, track_variant=track,
                                         settle_time=self.settle_time,
@@ -919,6 +922,10 @@ class VehicleRun:
                              self.track, self.course, self.step, self.settle_time)
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
         summary["build_time"] = float(self._build_time)
+        # the kernels' compilation (part of the build; 0 when they came from the disk cache)
+        rep = self._compile
+        summary["compile_time"] = float(rep.seconds) if rep is not None and rep.did_compile else 0.0
+        summary["kernels_compiled"] = int(rep.compiled) if rep is not None else 0
         if self.soil_memory:
             summary["soil_memory"] = True
         if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
@@ -1219,7 +1226,9 @@ def _write_summary(out: Path, s: dict) -> None:
         f"track tension            {s['tension_min'] / 1e3:.1f} .. {s['tension_max'] / 1e3:.1f} kN "
         f"(static {s['static_tension'] / 1e3:.1f} kN)",
         f"wall time                {s['wall_time']:.1f} s"
-        + (f" (model build {s['build_time']:.1f} s, on a first run with the kernels' compilation)"
+        + ((f" (model build {s['build_time']:.1f} s" + (
+            f", of which {s['compile_time']:.1f} s compiling the kernels: a first run on this numba cache)"
+            if s.get("compile_time", 0.0) > 0.0 else ")"))
            if s.get("build_time", float("nan")) == s.get("build_time") else "")
         + f", real-time factor {s['real_time_factor']:.2f} (wall time / simulated time)",
         f"super-element            {s['element_calls']} solves, {s['element_time']:.1f} s; "
