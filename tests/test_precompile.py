@@ -73,7 +73,7 @@ def test_cold_run_compiles_on_two_processes_then_nothing(tmp_path):
     assert "compiling the kernels" in (tmp_path / "cold" / "summary.txt").read_text()
     # the worker's kernels came from the cache it wrote: this process did not compile them
     assert "_condense" not in compiled and "solve_kernel" in compiled
-    assert "second process compiles the condensation" in res.stderr
+    assert "second process compiles the predictor and the condensation" in res.stderr
     # a plan that missed a kernel of the run would show here as an extra compilation
     assert set(compiled) <= set(plan_names) - precompile.WORKER_KERNELS
 
