@@ -1,7 +1,10 @@
 """Matplotlib drawings of a track segment: wheels, track, pins, terrain, ground pressure.
 
-The ground pressure is drawn as the paper does (Figs. 7, 13-16): a filled band under
-the terrain surface whose depth is proportional to the pressure.
+:func:`plot_segment` draws the ground pressure as the paper's Fig. 7 does: a filled band
+under the terrain surface whose depth is proportional to the pressure. The vehicle
+snapshots (:func:`plot_vehicle_frame`, the paper's Figs. 13-16) colour the contact
+patches by pressure on one kPa scale instead, so that the pressure cannot be read as
+sinkage.
 """
 from __future__ import annotations
 
@@ -81,17 +84,37 @@ def nice_ceiling(x: float) -> float:
     return float(10.0 * e)
 
 
+def pressure_cmap():
+    """Colour map of the ground pressure in the vehicle snapshots: matplotlib's ``plasma``
+    up to its orange (dark blue: low, orange: high; no pale end that the soil's colour hides)."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap
+    return ListedColormap(colormaps["plasma"](np.linspace(0.0, 0.85, 256)), name="pressure")
+
+
+def pressure_norm(pressure_top: float):
+    """The colour scale of the ground pressure: 0 .. ``pressure_top`` [kPa]."""
+    from matplotlib.colors import Normalize
+    return Normalize(vmin=0.0, vmax=float(pressure_top) if pressure_top > 0 else 1.0)
+
+
 def plot_vehicle_frame(ax, ax_p, frame: dict, terrain, *, xlim: tuple[float, float], pressure_top: float,
-                       band_depth: float = 0.3, label_stations: bool = True,
-                       ylim: tuple[float, float] | None = None) -> None:
-    """Draw one sampled vehicle state: terrain, pressure band, wheels, track with its pins.
+                       label_stations: bool = True, ylim: tuple[float, float] | None = None,
+                       strip_width: float = 6.0):
+    """Draw one sampled vehicle state: terrain, wheels, track with its pins, ground pressure.
+
+    The ground pressure is drawn as colour (:func:`pressure_cmap`, 0 .. ``pressure_top``
+    kPa) on a strip of constant width just below the soil surface under the track, so
+    that it shows where the track presses and how hard, not how deep it sinks; the
+    pressure panel ``ax_p`` gives it in kPa against X on the same scale.
 
     Parameters
     ----------
     ax : matplotlib.axes.Axes
         The geometry panel (X, Z in m, equal aspect).
     ax_p : matplotlib.axes.Axes or None
-        The pressure panel: ground pressure [kPa] against X [m] (shares X with ``ax``).
+        The pressure panel: ground pressure [kPa] against X [m] (shares X with ``ax``),
+        its axis 0 .. ``pressure_top``.
     frame : dict
         A sampled state (``exudyn_twt.run._frame``): ``q`` (N, 3) roadwheel states rear
         to front, ``seg_radii`` (N,), ``nodes`` (m, 2) the ground segment's track nodes
@@ -104,37 +127,52 @@ def plot_vehicle_frame(ax, ax_p, frame: dict, terrain, *, xlim: tuple[float, flo
     xlim : (float, float)
         X range [m].
     pressure_top : float
-        Upper end of the kPa axis; the band under the track is ``band_depth`` [m] deep at
-        this pressure.
-    band_depth : float
-        Depth of the pressure band at ``pressure_top`` [m].
+        Top of the pressure scale [kPa]: the colour scale's darkest colour and the top of
+        the pressure panel. Give every snapshot of a run the same value.
     label_stations : bool
         Write the station numbers (1 = front) into the roadwheels.
     ylim : (float, float), optional
-        Z range [m] of the geometry panel (default: the terrain, the pressure band and
-        every wheel and the hull CoM).
+        Z range [m] of the geometry panel (default: the terrain and every wheel and the
+        hull CoM).
+    strip_width : float
+        Width of the pressure strip [points].
+
+    Returns
+    -------
+    matplotlib.cm.ScalarMappable
+        The pressure colour scale [kPa], for a colour bar.
 
     Without ``ax_p`` the geometry panel gets an equal aspect; with it (X shared) call
     :func:`fit_equal_aspect` once the figure is complete.
     """
-    from matplotlib.patches import Circle, Polygon
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle
+    from matplotlib.transforms import offset_copy
 
     x = np.linspace(xlim[0], xlim[1], 800)
     zt = terrain.height(x)
     gx, gp = np.asarray(frame["gx"], float), np.asarray(frame["gp"], float)
     gs = np.asarray(frame.get("gs", np.zeros_like(gx)), float)
     o = np.argsort(gx)
-    gx, gp, gs = gx[o], gp[o], gs[o]
-    scale = band_depth / (pressure_top * 1e3) if pressure_top > 0 else 0.0
+    gx, gp, gs = gx[o], gp[o] / 1e3, gs[o]               # kPa from here on
+    norm = pressure_norm(pressure_top)
+    cmap = pressure_cmap()
     surface = terrain.height(gx) - gs if gx.size else gx
-    lowest = min(float(np.min(zt)), float(np.min(surface - gp * scale)) if gx.size else np.inf)
-    floor = lowest - 0.15
+    floor = float(np.min(zt)) - 0.15
     ax.fill_between(x, zt, floor - 10.0, color="#efe3c6", lw=0, zorder=0)     # soil to below any Z range
     ax.plot(x, zt, color="saddlebrown", lw=1.2, zorder=1, label="terrain")
-    if gx.size and np.max(gp) > 0:
-        poly = np.vstack([np.column_stack([gx, surface]), np.column_stack([gx[::-1], (surface - gp * scale)[::-1]])])
-        ax.add_patch(Polygon(poly, closed=True, facecolor="orange", edgecolor="none", alpha=0.75, lw=0,
-                             zorder=2, label=f"ground pressure (depth {band_depth:g} m = {pressure_top:g} kPa)"))
+    if gx.size > 1:
+        # one piece per pair of ground points, coloured by their mean pressure; pieces without
+        # contact are left out; the strip hangs below the surface (offset by half its width)
+        mean = 0.5 * (gp[1:] + gp[:-1])
+        pressed = np.maximum(gp[1:], gp[:-1]) > 0
+        pieces = np.stack([np.column_stack([gx[:-1], surface[:-1]]), np.column_stack([gx[1:], surface[1:]])],
+                          axis=1)[pressed]
+        below = offset_copy(ax.transData, fig=ax.figure, y=-0.5 * strip_width, units="points")
+        ax.add_collection(LineCollection(pieces, colors=cmap(norm(mean[pressed])), linewidths=strip_width,
+                                         capstyle="projecting", transform=below, zorder=2,
+                                         label="ground pressure (colour, kPa scale at the right)"))
     q = np.asarray(frame["q"], float)
     n = len(q)
     for i, ((xw, zw, phi), r) in enumerate(zip(q, frame["seg_radii"])):
@@ -159,7 +197,8 @@ def plot_vehicle_frame(ax, ax_p, frame: dict, terrain, *, xlim: tuple[float, flo
         tops = [zw + r for (_, zw, _), r in zip(q, frame["seg_radii"])]
         tops += [zo + r for (_, zo, _), r in zip(np.asarray(frame.get("others", np.zeros((0, 3))), float),
                                                   frame.get("radii", []))]
-        ylim = (floor, max(max(tops), float(hull[1]), float(np.max(zt))) + 0.1)
+        bottoms = [zw - r for (_, zw, _), r in zip(q, frame["seg_radii"])]
+        ylim = (min(floor, min(bottoms) - 0.15), max(max(tops), float(hull[1]), float(np.max(zt))) + 0.1)
     ax.set_ylim(*ylim)
     if ax_p is None:
         ax.set_aspect("equal")
@@ -167,8 +206,11 @@ def plot_vehicle_frame(ax, ax_p, frame: dict, terrain, *, xlim: tuple[float, flo
     ax.grid(True, lw=0.3, alpha=0.5)
     if ax_p is not None:
         if gx.size:
-            ax_p.fill_between(gx, gp / 1e3, 0.0, color="orange", alpha=0.75, lw=0)
-            ax_p.plot(gx, gp / 1e3, color="darkorange", lw=1.0)
+            ax_p.fill_between(gx, gp, 0.0, color="0.85", lw=0)
+            if gx.size > 1:
+                curve = np.stack([np.column_stack([gx[:-1], gp[:-1]]), np.column_stack([gx[1:], gp[1:]])], axis=1)
+                ax_p.add_collection(LineCollection(curve, colors=cmap(norm(0.5 * (gp[1:] + gp[:-1]))),
+                                                   linewidths=1.8))
         for xw in q[:, 0]:
             ax_p.axvline(xw, color="0.6", lw=0.6, ls=":")
         ax_p.set_ylim(0.0, pressure_top)
@@ -178,6 +220,7 @@ def plot_vehicle_frame(ax, ax_p, frame: dict, terrain, *, xlim: tuple[float, flo
         ax_p.grid(True, lw=0.3, alpha=0.5)
     else:
         ax.set_xlabel("X [m]")
+    return ScalarMappable(norm=norm, cmap=cmap)
 
 
 def fit_equal_aspect(fig, ax, ylim: tuple[float, float], passes: int = 3) -> None:

@@ -11,14 +11,14 @@ into the results folder:
 - ``pressure.npz``: ground-pressure samples (rewritten every few seconds and at the end);
 - ``wheels.npz``: the roadwheel states (t, q (n, 7, 3) X, Z, phi rear to front, qdot) at
   every sample, the input of the one-way mode (:func:`exudyn_twt.vehicle_model.one_way`);
-- the ground-pressure snapshots of the paper's Figs. 13-16 (``fig13a_broad_bump_ascending.png``
-  ... ``fig16_front_wheels_broad_bump_summit.png``, :data:`PAPER_SNAPSHOTS`), each drawn when
-  the ground segment's centre first passes its position on the course, and
-  ``snapshot_tXX.XX.png`` at the ``--snapshots`` times;
-- at the end (also after a failure): ``speed.png`` (Fig. 10), ``displacement.png``
-  (Fig. 11), ``wheel4_force.png`` (Fig. 17, the windows of Figs. 13-15 shaded),
-  ``wheel4_spectrum.png`` (Fig. 18, pitch-, bump- and wheel-passage frequencies marked),
-  ``track.gif`` (animation), ``summary.json`` and ``summary.txt``;
+- at the end (also after a failure): the ground-pressure snapshots of the paper's Figs. 13-16
+  (``fig13a_broad_bump_ascending.png`` ... ``fig16_front_wheels_broad_bump_ascending.png``,
+  :data:`PAPER_SNAPSHOTS`), each of the state kept when the ground segment's centre first
+  passed its position on the course, and ``snapshot_tXX.XX.png`` at the ``--snapshots``
+  times, all on one pressure scale (:func:`snapshot_pressure_top`); ``speed.png``
+  (Fig. 10), ``displacement.png`` (Fig. 11), ``wheel4_force.png`` (Fig. 17, the windows of
+  Figs. 13-15 shaded), ``wheel4_spectrum.png`` (Fig. 18, pitch-, bump- and wheel-passage
+  frequencies marked), ``track.gif`` (animation), ``summary.json`` and ``summary.txt``;
 - ``solver.log``: what Exudyn printed during the solve (its report of a failure), if anything.
 
 A failure of the super-element or of Exudyn's solver stops the run with a message
@@ -943,14 +943,10 @@ class VehicleRun:
             raise RuntimeError("VehicleRun.write_figures: solve() first")
         prog, summary, schedule, out = self.progress, self.summary, self.schedule, self.out
         t_out = _time.perf_counter()
-        frames = self.snapshot_frames
-        errors = []
-        for k, (frame, snap) in enumerate(frames):
-            prog.message(f"twt run: drawing snapshot {k + 1} / {len(frames)} ({snap.name}) ...")
-            try:
-                schedule.taken.append(_draw_snapshot(out, self.inputs.terrain, frame, snap))
-            except Exception as exc:  # noqa: BLE001 - a figure must not hide the results
-                errors.append(f"{snap.name}: {type(exc).__name__}: {exc}")
+        taken, errors = draw_snapshots(
+            out, self.inputs.terrain, self.snapshot_frames,
+            progress=lambda k, n, snap: prog.message(f"twt run: drawing snapshot {k + 1} / {n} ({snap.name}) ..."))
+        schedule.taken.extend(taken)
         summary["snapshots"] = schedule.taken
         summary["snapshots_not_taken"] = schedule.not_taken()
         if errors:
@@ -1415,19 +1411,32 @@ def _frame(model, tr, wq, sol) -> dict:
             "pins": seg.track.pitch is not None, "xc": _segment_centre(wq)}
 
 
-def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot) -> dict:
+def snapshot_pressure_top(frames) -> float:
+    """The top of the pressure scale [kPa] shared by every snapshot of a run.
+
+    ``nice_ceiling`` of 1.1 x the largest ground pressure of the sampled states
+    ``frames`` (:func:`_frame` dicts), 100 kPa if none carries pressure.
+    """
+    from .plotting import nice_ceiling
+    peak = max((float(np.max(np.asarray(fr["gp"], float), initial=0.0)) for fr in frames), default=0.0) / 1e3
+    return nice_ceiling(1.1 * peak) if peak > 0 else 100.0
+
+
+def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot, pressure_top: float | None = None) -> dict:
     """Draw one snapshot into ``out/<snap.name>.png``; returns its record for the summary.
 
     Two panels: the vehicle (terrain, roadwheels with station numbers, idler, sprocket,
     rollers, the track loop with the ground segment's pins, the hull CoM) with the
-    ground pressure as a band under the track whose depth is proportional to it, and
-    the ground pressure [kPa] against X. ``snap.zoom``: the front two roadwheels only.
+    ground pressure as colour under the track, and the ground pressure [kPa] against X;
+    the colour bar and the pressure axis run 0 .. ``pressure_top`` [kPa] (the run's
+    :func:`snapshot_pressure_top`, the same for all its snapshots; default: this
+    snapshot's own). ``snap.zoom``: the front two roadwheels only.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plotting import fit_equal_aspect, nice_ceiling, plot_vehicle_frame
+    from .plotting import fit_equal_aspect, plot_vehicle_frame
     q = np.asarray(frame["q"], float)
     r = np.asarray(frame["seg_radii"], float)
     if snap.zoom:
@@ -1439,26 +1448,26 @@ def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot) -> dict:
         xlim = (min(xs) - 0.4, max(xs) + 0.4)
     inside = (np.asarray(frame["gx"]) >= xlim[0]) & (np.asarray(frame["gx"]) <= xlim[1])
     peak = float(np.max(np.asarray(frame["gp"])[inside], initial=0.0)) / 1e3
-    ptop = nice_ceiling(1.1 * peak) if peak > 0 else 100.0
-    depth = 0.15 if snap.zoom else 0.3
+    ptop = snapshot_pressure_top([frame]) if pressure_top is None else float(pressure_top)
     # the geometry panel sized to its content, so the equal aspect leaves no large gaps
     x_grid = np.linspace(*xlim, 200)
     if snap.zoom:       # the front two roadwheels, the track and the terrain under them
         nodes = np.asarray(frame["nodes"], float)
         near = (nodes[:, 0] >= xlim[0]) & (nodes[:, 0] <= xlim[1])
         zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(nodes[near, 1], initial=np.inf)),
-                   float(np.min(q[-2:, 1] - r[-2:]))) - depth - 0.08
+                   float(np.min(q[-2:, 1] - r[-2:]))) - 0.12
         ylim = (zlow, float(np.max(q[-2:, 1] + r[-2:])) + 0.05)
     else:
         zs = [z + rr for (_, z, _), rr in zip(q, r)]
         zs += [z + rr for (_, z, _), rr in zip(frame["others"], frame["radii"])] + [float(frame["hull"][1])]
-        zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(q[:, 1] - r))) - depth - 0.2
+        zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(q[:, 1] - r))) - 0.2
         ylim = (zlow, max(zs) + 0.1)
     width = 8.0 if snap.zoom else 10.0
-    h_geo = min(max(1.6, (width - 0.9) * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])), 6.0)
+    h_geo = min(max(1.6, (width - 1.7) * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])), 6.0)
     fig, (ax, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(width, h_geo + 2.9), layout="constrained",
                                    gridspec_kw={"height_ratios": [h_geo, 1.4]})
-    plot_vehicle_frame(ax, ax_p, frame, terrain, xlim=xlim, pressure_top=ptop, band_depth=depth, ylim=ylim)
+    scale = plot_vehicle_frame(ax, ax_p, frame, terrain, xlim=xlim, pressure_top=ptop, ylim=ylim)
+    fig.colorbar(scale, ax=[ax, ax_p], label="ground pressure [kPa]", fraction=0.03, pad=0.01, aspect=30)
     v = float(frame["speed"])
     trig = f" (trigger {snap.x:.2f} m)" if snap.x is not None else ""
     contact = f"peak ground pressure {peak:.0f} kPa" if peak > 0 else "no ground contact (airborne)"
@@ -1473,7 +1482,27 @@ def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot) -> dict:
     plt.close(fig)
     return {"name": snap.name, "file": path.name, "figure": snap.figure, "t": float(frame["t"]),
             "trigger_x": snap.x, "trigger_t": snap.t, "segment_centre_x": float(frame["xc"]),
-            "hull_x": float(frame["hull"][0]), "speed": v, "peak_pressure_kpa": peak}
+            "hull_x": float(frame["hull"][0]), "speed": v, "peak_pressure_kpa": peak,
+            "pressure_scale_kpa": ptop}
+
+
+def draw_snapshots(out: Path, terrain, frames, progress=None) -> tuple[list[dict], list[str]]:
+    """Draw the snapshots ``frames`` ((frame, :class:`Snapshot`) pairs) of a run, all on one
+    pressure scale (:func:`snapshot_pressure_top` of their states); (records, errors).
+
+    ``progress(k, total, snap)``, if given, is called before each drawing. A snapshot that
+    fails to draw is an error message (``"name: Type: message"``), not an exception.
+    """
+    ptop = snapshot_pressure_top([fr for fr, _ in frames])
+    records, errors = [], []
+    for k, (frame, snap) in enumerate(frames):
+        if progress is not None:
+            progress(k, len(frames), snap)
+        try:
+            records.append(_draw_snapshot(out, terrain, frame, snap, pressure_top=ptop))
+        except Exception as exc:  # noqa: BLE001 - a figure must not hide the results
+            errors.append(f"{snap.name}: {type(exc).__name__}: {exc}")
+    return records, errors
 
 
 def _feature_windows(t: np.ndarray, xc: np.ndarray, features, segment_length: float) -> list[tuple[str, float, float]]:

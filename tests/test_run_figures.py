@@ -36,8 +36,8 @@ def seg_length(veh):
 
 @pytest.fixture()
 def checked_figures(monkeypatch):
-    """Every figure saved while active: its file name, vertical lines, and a check that no
-    text sticks out of the figure (each axes' tight bbox, with its title, labels and tick
+    """Every figure saved while active: its file name, vertical lines (all, and per axes),
+    the Figure itself, and a check that no text sticks out of the figure (each axes' tight bbox, with its title, labels and tick
     labels, and each figure legend inside the figure's bbox)."""
     seen = {}
     original = Figure.savefig
@@ -51,11 +51,13 @@ def checked_figures(monkeypatch):
         for name, bb in parts:
             assert bb.x0 >= box.x0 - 1 and bb.y0 >= box.y0 - 1 and bb.x1 <= box.x1 + 1 and bb.y1 <= box.y1 + 1, \
                 f"{fname}: {name} clipped: {bb} outside {box}"
-        vlines = [float(ln.get_xdata()[0]) for ax in self.axes for ln in ax.lines
-                  if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] == ln.get_xdata()[1]]
-        seen[str(fname).rsplit("/", 1)[-1]] = {"vlines": vlines, "legend": [t.get_text() for ax in self.axes
-                                                                          if ax.get_legend() for t in
-                                                                          ax.get_legend().get_texts()]}
+        axes_vlines = [[float(ln.get_xdata()[0]) for ln in ax.lines
+                        if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] == ln.get_xdata()[1]] for ax in self.axes]
+        seen[str(fname).rsplit("/", 1)[-1]] = {"vlines": [x for v in axes_vlines for x in v],
+                                               "axes_vlines": axes_vlines, "figure": self,
+                                               "legend": [t.get_text() for ax in self.axes
+                                                          if ax.get_legend() for t in
+                                                          ax.get_legend().get_texts()]}
         return out
 
     monkeypatch.setattr(Figure, "savefig", savefig)
