@@ -4,7 +4,7 @@
 under the terrain surface whose depth is proportional to the pressure. The vehicle
 snapshots (:func:`plot_vehicle_frame`, the paper's Figs. 13-16) colour the contact
 patches by pressure on one kPa scale instead, so that the pressure cannot be read as
-sinkage.
+sinkage. Also here: the min/max envelope of a long history (:func:`plot_dense_series`).
 """
 from __future__ import annotations
 
@@ -252,3 +252,59 @@ def fit_equal_aspect(fig, ax, ylim: tuple[float, float], passes: int = 3) -> Non
     c = 0.5 * (lo + hi)
     ax.set_ylim(c - 0.5 * max(yr, need), c + 0.5 * max(yr, need))
     fig.set_layout_engine("none")
+
+
+def legend_below(fig, axes=None, ncols: int | None = None, fontsize: float = 8):
+    """One legend for the figure, outside (below) every axes (the figure must use the
+    constrained layout); its entries are the labelled artists of ``axes`` (default: all),
+    each label once."""
+    seen: dict[str, object] = {}
+    for ax in (fig.axes if axes is None else axes):
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    if not seen:
+        return None
+    return fig.legend(list(seen.values()), list(seen), loc="outside lower center", fontsize=fontsize,
+                      ncols=ncols or min(len(seen), 5), frameon=False)
+
+# ---------------------------------------------------------------------------
+# long histories
+# ---------------------------------------------------------------------------
+
+def plot_dense_series(ax, t, y, *, color: str, bins: int = 400, label: str | None = None, lw: float = 0.7,
+                      zorder: float = 2, alpha: float = 1.0, fill: bool = True) -> dict:
+    """Draw the history ``y(t)`` (``t`` in s) so that it stays readable however many samples it has.
+
+    Up to ``2 * bins`` samples: a line. More: the samples in ``bins`` equal groups (in
+    sample order), each drawn as its range from the group's minimum to its maximum (so
+    every peak and trough stays at its height: a filled band, or with ``fill`` False its
+    two edges as thin lines, to lie over another series' band) and its mean (a line).
+
+    Returns
+    -------
+    dict
+        ``kind`` (``"line"`` or ``"envelope"``), ``bin_time`` (the group's duration [s];
+        0 for a line) and ``artists``.
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    if t.size <= 2 * bins:
+        (line,) = ax.plot(t, y, color=color, lw=lw, zorder=zorder, alpha=alpha, label=label)
+        return {"kind": "line", "bin_time": 0.0, "artists": [line]}
+    starts = np.linspace(0, t.size, bins + 1).astype(int)[:-1]
+    ends = np.append(starts[1:], t.size)
+    lo = np.minimum.reduceat(y, starts)
+    hi = np.maximum.reduceat(y, starts)
+    mean = np.add.reduceat(y, starts) / (ends - starts)
+    tc = 0.5 * (t[starts] + t[ends - 1])
+    bin_time = float((t[-1] - t[0]) / bins)
+    what = f"{1e3 * bin_time:.0f} ms" if bin_time < 1 else f"{bin_time:.2g} s"
+    band_label = None if label is None else f"{label}: min to max per {what}"
+    if fill:
+        band = [ax.fill_between(tc, lo, hi, color=color, alpha=0.3 * alpha, lw=0, zorder=zorder, label=band_label)]
+    else:
+        band = ax.plot(tc, hi, color=color, lw=0.5, alpha=alpha, zorder=zorder, label=band_label)
+        band += ax.plot(tc, lo, color=color, lw=0.5, alpha=alpha, zorder=zorder)
+    (line,) = ax.plot(tc, mean, color=color, lw=lw, alpha=alpha, zorder=zorder + 0.1,
+                      label=None if label is None else f"{label}: mean per {what}")
+    return {"kind": "envelope", "bin_time": bin_time, "artists": [*band, line]}

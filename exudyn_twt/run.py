@@ -16,9 +16,11 @@ into the results folder:
   :data:`PAPER_SNAPSHOTS`), each of the state kept when the ground segment's centre first
   passed its position on the course, and ``snapshot_tXX.XX.png`` at the ``--snapshots``
   times, all on one pressure scale (:func:`snapshot_pressure_top`); ``speed.png``
-  (Fig. 10), ``displacement.png`` (Fig. 11), ``wheel4_force.png`` (Fig. 17, the windows of
-  Figs. 13-15 shaded), ``wheel4_spectrum.png`` (Fig. 18, pitch-, bump- and wheel-passage
-  frequencies marked), ``track.gif`` (animation), ``summary.json`` and ``summary.txt``;
+  (Fig. 10), ``displacement.png`` (Fig. 11), ``wheel4_force.png`` (Fig. 17: a long history
+  as its min/max envelope, the windows of Figs. 13-15 shaded and zoomed in a second row),
+  ``wheel4_spectrum.png`` (Fig. 18: the whole history, and 15-20 s as a second panel;
+  pitch-, bump- and wheel-passage frequencies marked), ``track.gif`` (animation),
+  ``summary.json`` and ``summary.txt``;
 - ``solver.log``: what Exudyn printed during the solve (its report of a failure), if anything.
 
 A failure of the super-element or of Exudyn's solver stops the run with a message
@@ -1595,44 +1597,93 @@ def _figures(out: Path, veh, summary, spectrum_window, features=(), segment_leng
     windows = _feature_windows(t, xc, features, segment_length)
     summary["figure_windows"] = {lab: [t0, t1] for lab, t0, t1 in windows}
     fz = d["Fz_station4"]
-    fig, ax = plt.subplots(figsize=(8, 4.2), layout="constrained")
-    colours = {"Fig. 13": "tab:green", "Fig. 14": "tab:purple", "Fig. 15": "tab:red"}
-    for lab, t0, t1 in windows:
-        ax.axvspan(t0, t1, color=colours.get(lab, "0.8"), alpha=0.15, lw=0)
-        ax.text(0.5 * (t0 + t1), 0.985, lab, transform=ax.get_xaxis_transform(), ha="center", va="top",
-                fontsize=8.5, color=colours.get(lab, "k"), clip_on=True)
-    ax.plot(t, fz / 1e3, lw=0.7, color="tab:blue")
-    for rec in snapshots or []:
+    _force_figure(out / "wheel4_force.png", t, fz, windows, snapshots or [])
+    _spectrum_figure(out / "wheel4_spectrum.png", t, fz, d["speed"], spectrum_window, veh, features, summary)
+
+
+WINDOW_COLOURS = {"Fig. 13": "tab:green", "Fig. 14": "tab:purple", "Fig. 15": "tab:red"}
+"""Colour of each :data:`FIGURE_WINDOWS` window (shading, zoom panel, snapshot lines) in Fig. 17."""
+
+
+def _mark_snapshots(ax, snapshots: list[dict], letters: bool = True) -> None:
+    """Dashed lines at the times of the Figs. 13-15 snapshots, with their letter (a, b, c)."""
+    for rec in snapshots:
         fig_id = rec.get("figure") or ""
         if fig_id[:2] in ("13", "14", "15"):
-            c = colours[f"Fig. {fig_id[:2]}"]
-            ax.axvline(rec["t"], ymax=0.9, color=c, lw=0.7, ls="--")
-            if fig_id[2:]:
+            c = WINDOW_COLOURS[f"Fig. {fig_id[:2]}"]
+            ax.axvline(rec["t"], ymax=0.9, color=c, lw=0.8, ls="--", zorder=4)
+            if fig_id[2:] and letters:
                 ax.text(rec["t"], 0.9, fig_id[2:], transform=ax.get_xaxis_transform(), ha="center", va="bottom",
                         fontsize=7.5, color=c, clip_on=True)
-    ax.set_xlim(t[0], t[-1])
+
+
+def _force_figure(path: Path, t: np.ndarray, fz: np.ndarray, windows: list[tuple[str, float, float]],
+                  snapshots: list[dict]) -> None:
+    """Fig. 17: the 4th-wheel force ``fz`` [N] over the run ``t`` [s]; a long history as its
+    min/max envelope (:func:`~exudyn_twt.plotting.plot_dense_series`); the passages
+    ``windows`` shaded, each also zoomed in a panel of the second row; dashed: the
+    snapshots' times."""
+    import matplotlib.pyplot as plt
+
+    from .plotting import legend_below, plot_dense_series
+    figure_of = dict(FIGURE_WINDOWS)
+    fig = plt.figure(figsize=(10, 7.0 if windows else 4.6), layout="constrained")
+    grid = fig.add_gridspec(2 if windows else 1, max(1, len(windows)), height_ratios=[1.3, 1] if windows else [1])
+    ax = fig.add_subplot(grid[0, :])
     lo, hi = float(np.min(fz)) / 1e3, float(np.max(fz)) / 1e3
-    ax.set_ylim(min(0.0, lo), hi + 0.15 * (hi - min(0.0, lo)) + 1e-9)
+    ylim = (min(0.0, lo), hi + 0.15 * (hi - min(0.0, lo)) + 1e-9)
+    for lab, t0, t1 in windows:
+        ax.axvspan(t0, t1, color=WINDOW_COLOURS.get(lab, "0.8"), alpha=0.15, lw=0)
+        ax.text(0.5 * (t0 + t1), 0.985, lab, transform=ax.get_xaxis_transform(), ha="center", va="top",
+                fontsize=8.5, color=WINDOW_COLOURS.get(lab, "k"), clip_on=True)
+    plot_dense_series(ax, t, fz / 1e3, color="tab:blue", bins=450, label="F_Z")
+    _mark_snapshots(ax, snapshots)
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(*ylim)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("vertical force on 4th roadwheel [kN]")
-    ax.set_title("4th-roadwheel vertical force (cf. paper Fig. 17); shaded: the passages of Figs. 13-15, "
-                 "dashed: their snapshots", fontsize=9)
+    title = "4th-roadwheel vertical force (cf. paper Fig. 17)"
+    if windows:
+        figs = ", ".join(lab.removeprefix("Fig. ") for lab, _, _ in windows)
+        title += f"; shaded: the passages of Fig{'s' if len(windows) > 1 else ''}. {figs}, zoomed below"
+        if any((rec.get("figure") or "")[:2] in ("13", "14", "15") for rec in snapshots):
+            title += "; dashed: their snapshots"
+    ax.set_title(title, fontsize=9)
     ax.grid(True, lw=0.4)
-    fig.savefig(out / "wheel4_force.png", dpi=110)
+    for j, (lab, t0, t1) in enumerate(windows):
+        axz = fig.add_subplot(grid[1, j])
+        sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+        axz.axvspan(t0, t1, color=WINDOW_COLOURS.get(lab, "0.8"), alpha=0.08, lw=0)
+        drawn = plot_dense_series(axz, t[sel], fz[sel] / 1e3, color="tab:blue", bins=300)
+        _mark_snapshots(axz, [r for r in snapshots if t0 <= r["t"] <= t1])
+        axz.set_xlim(t0, t1)
+        axz.set_ylim(*ylim)
+        how = (f"\nband: min to max per {1e3 * drawn['bin_time']:.0f} ms, line: mean" if drawn["kind"] == "envelope"
+               else "\nevery sample")
+        axz.set_title(f"{lab}: {figure_of.get(lab, '')}, {t0:.1f}-{t1:.1f} s{how}", fontsize=8.5,
+                      color=WINDOW_COLOURS.get(lab, "k"))
+        axz.set_xlabel("time [s]")
+        if j == 0:
+            axz.set_ylabel("F_Z, 4th roadwheel [kN]")
+        axz.grid(True, lw=0.4)
+    legend_below(fig, [ax])
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
-    # Fig. 18: spectrum with the pitch, bump and wheel passage frequencies
-    if spectrum_window is None:
-        spectrum_window = (15.0, 20.0) if t[-1] >= 20.0 else (0.5 * t[-1], t[-1])
-    sel = (t >= spectrum_window[0]) & (t <= spectrum_window[1])
+
+def _spectrum_panel(ax, t: np.ndarray, fz: np.ndarray, speed: np.ndarray, window: tuple[float, float], veh,
+                    features, what: str) -> dict:
+    """One panel of Fig. 18: the amplitude spectrum of ``fz`` [N] within ``window`` [s] with the
+    pitch-, bump- and wheel-passage frequencies at the mean speed there; its record."""
+    mph = 1.0 / 0.44704
+    sel = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     f, A = spectrum(t[sel], fz[sel])
-    vbar = float(np.mean(d["speed"][sel])) if np.any(sel) else 0.0
+    vbar = float(np.mean(speed[sel])) if np.any(sel) else 0.0
     wheel_spacing = abs(veh.stations[0].wheel_centre[0] - veh.stations[1].wheel_centre[0])
     bumps = [ft for ft in features if ft.shape == "cosine train" and ft.spacing > 0]
     lines = spectrum_lines(vbar, veh.track.pitch, wheel_spacing, bumps[0].spacing if bumps else None)
     lengths = {"pitch passage": ("pitch", veh.track.pitch), "wheel passage": ("wheel spacing", wheel_spacing),
                "bump passage": ("bump spacing", bumps[0].spacing if bumps else None)}
-    fig, ax = plt.subplots(figsize=(8, 4.4), layout="constrained")
     if f.size:
         ax.semilogy(f[1:], A[1:] / 1e3 + 1e-9, lw=0.8, color="tab:blue", label="|F_Z,4| amplitude")
     styles = {"pitch passage": ("tab:red", "--"), "bump passage": ("tab:purple", "-."),
@@ -1647,28 +1698,57 @@ def _figures(out: Path, veh, summary, spectrum_window, features=(), segment_leng
                       "amplitude_near": float(np.max(A[near])) if np.any(near) else float("nan")}
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("amplitude [kN]")
-    ax.set_title(f"4th-roadwheel force spectrum, t = {spectrum_window[0]:.1f}-{spectrum_window[1]:.1f} s, "
-                 f"mean v = {vbar:.2f} m/s ({vbar * mph:.1f} mph) (cf. paper Fig. 18)", fontsize=9)
+    ax.set_title(f"{what}, t = {window[0]:.1f}-{window[1]:.1f} s, mean v = {vbar:.2f} m/s ({vbar * mph:.1f} mph)",
+                 fontsize=9)
     if f.size:
         top = max([100.0] + [1.3 * fr for _, fr in lines])
         ax.set_xlim(0, min(f[-1], top))
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
+        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.grid(True, lw=0.4)
-    fig.savefig(out / "wheel4_spectrum.png", dpi=110)
-    plt.close(fig)
-    summary["spectrum_window"] = list(spectrum_window)
-    summary["spectrum_mean_speed"] = vbar
-    summary["spectrum_lines"] = marks
+    rec = {"window": [float(window[0]), float(window[1])], "mean_speed": vbar, "lines": marks}
     if f.size > 2:
         above = f > 2.0
         if np.any(above):
             k = int(np.argmax(np.where(above, A, -1.0)))
-            summary["spectrum_peak"] = {"frequency": float(f[k]), "amplitude": float(A[k])}
+            rec["peak"] = {"frequency": float(f[k]), "amplitude": float(A[k])}
     if f.size and vbar > 0:
         fp = vbar / veh.track.pitch
         band = (f > 0.85 * fp) & (f < 1.15 * fp)
-        summary["spectrum_energy_near_pitch_frequency"] = float(np.sum(A[band] ** 2))
+        rec["energy_near_pitch_frequency"] = float(np.sum(A[band] ** 2))
+    return rec
+
+
+def _spectrum_figure(path: Path, t: np.ndarray, fz: np.ndarray, speed: np.ndarray, spectrum_window, veh, features,
+                     summary: dict) -> None:
+    """Fig. 18: the spectrum of the whole 4th-wheel force history (as the paper), and as a
+    second panel that within ``spectrum_window`` [s] (default 15-20 s) where the run reaches
+    it. ``summary``: ``spectrum_whole_history`` (the first panel's record) and
+    ``spectrum_window``, ``spectrum_mean_speed``, ``spectrum_lines``, ``spectrum_peak``,
+    ``spectrum_energy_near_pitch_frequency`` of the second panel (of the first without it)."""
+    import matplotlib.pyplot as plt
+
+    window = (15.0, 20.0) if spectrum_window is None else tuple(float(x) for x in spectrum_window)
+    window = (max(window[0], float(t[0])), min(window[1], float(t[-1])))
+    detail = (window[1] > window[0] and np.count_nonzero((t >= window[0]) & (t <= window[1])) >= 8
+              and (window[0] > t[0] or window[1] < t[-1]))
+    fig, axes = plt.subplots(2 if detail else 1, 1, figsize=(11, 7.6 if detail else 4.4), layout="constrained",
+                             squeeze=False)
+    whole = _spectrum_panel(axes[0, 0], t, fz, speed, (float(t[0]) + 0.0, float(t[-1])), veh, features,
+                            "4th-roadwheel force spectrum of the whole history (cf. paper Fig. 18)")
+    rec = whole
+    if detail:
+        rec = _spectrum_panel(axes[1, 0], t, fz, speed, window, veh, features, "the same over a window only")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    summary["spectrum_whole_history"] = whole
+    summary["spectrum_window"] = rec["window"]
+    summary["spectrum_mean_speed"] = rec["mean_speed"]
+    summary["spectrum_lines"] = rec["lines"]
+    if "peak" in rec:
+        summary["spectrum_peak"] = rec["peak"]
+    if "energy_near_pitch_frequency" in rec:
+        summary["spectrum_energy_near_pitch_frequency"] = rec["energy_near_pitch_frequency"]
 
 
 def _gif(out: Path, model, frames: list[dict], progress=None) -> None:

@@ -1,7 +1,11 @@
 """Figures a reader can read (issue 15), checked through the matplotlib objects of
-synthetic data: one pressure scale, in kPa, for every snapshot of a run, the pressure
-drawn as colour and not as depth."""
+synthetic data: the 4th-wheel force of a long run as a min/max envelope with the
+Figs. 13-15 windows zoomed (Fig. 17); the spectrum of the whole history (Fig. 18); no
+promise of Figs. 13-15 on a course without their features; one pressure scale, in kPa,
+for every snapshot of a run, the pressure drawn as colour and not as depth."""
 from __future__ import annotations
+
+import re
 
 import matplotlib
 import numpy as np
@@ -9,13 +13,15 @@ import pytest
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PolyCollection
 
 from exudyn_twt import run as R
 from exudyn_twt.courses import get_course, profile4_like_features
-from exudyn_twt.plotting import plot_vehicle_frame
+from exudyn_twt.plotting import plot_dense_series, plot_vehicle_frame
 from exudyn_twt.vehicle import load_vehicle
-from test_run_figures import _fabricated_frame, checked_figures  # noqa: F401 - checked_figures: a fixture
+from test_run_figures import A, DT, _fabricated_frame, checked_figures  # noqa: F401 - checked_figures: a fixture
+
+PROMISE = re.compile(r"Figs?\. ?1[3-5]")       # "Fig. 13", "Figs. 13-15", ...
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +33,112 @@ def veh():
 def seg_length(veh):
     c = np.array([a.wheel_centre for a in veh.stations])
     return float(np.hypot(*(c[0] - c[-1])))
+
+
+def _samples(veh, duration: float):
+    """In-memory timeseries columns (keyed as VehicleRun.samples() keys them, by position in
+    CSV_COLUMNS) of a vehicle at constant acceleration with a 4th-wheel force carrying the
+    pitch passage; and the ground segment centre X per row."""
+    t = np.arange(0.0, duration + 1e-9, DT)
+    x = 0.5 * A * t * t
+    fz = 9e4 + 4e4 * np.sin(2 * np.pi * x / veh.track.pitch) + 5e3 * np.sin(2 * np.pi * 0.7 * t)
+    cols = R.CSV_COLUMNS
+    d = {c: np.zeros(t.size) for c in cols}
+    # t, hull_x, hull_z, pitch, speed, wheel4_z, then the stations' Fz (station 4 at 6 + 3)
+    d[cols[0]], d[cols[1]], d[cols[2]], d[cols[4]], d[cols[5]], d[cols[9]] = t, x, 1.1 + 0 * t, A * t, 0.3 + 0 * t, fz
+    return d, x, fz
+
+
+def _texts(fig) -> list[str]:
+    out = [fig.get_suptitle()] if hasattr(fig, "get_suptitle") else []
+    for ax in fig.axes:
+        out += [ax.get_title(), *(t.get_text() for t in ax.texts)]
+    return out
+
+
+# ---------------------------------------------------------------------------
+# item 12: Fig. 17
+# ---------------------------------------------------------------------------
+
+def test_dense_series_keeps_every_peak_and_a_short_one_stays_a_line():
+    fig, ax = plt.subplots()
+    t = np.arange(0.0, 30.0, DT)
+    y = np.sin(2 * np.pi * 31.0 * t) * (1 + t)
+    long = plot_dense_series(ax, t, y, color="tab:blue", bins=450, label="F")
+    assert long["kind"] == "envelope" and long["bin_time"] == pytest.approx(30.0 / 450, rel=1e-3)
+    band = next(c for c in ax.collections if isinstance(c, PolyCollection))
+    v = np.concatenate([p.vertices for p in band.get_paths()])
+    assert v[:, 1].max() == pytest.approx(y.max()) and v[:, 1].min() == pytest.approx(y.min())
+    assert all(len(ln.get_xdata()) <= 450 for ln in ax.lines)
+    short = plot_dense_series(ax, t[:500], y[:500], color="k", bins=450)
+    assert short["kind"] == "line" and len(short["artists"][0].get_xdata()) == 500
+    plt.close(fig)
+
+
+def test_force_figure_of_a_long_run_is_an_envelope_with_the_windows_zoomed(tmp_path, veh, seg_length,
+                                                                           checked_figures):
+    d, x, fz = _samples(veh, 30.0)
+    snaps = [{"name": "fig13b_broad_bump_summit", "figure": "13b", "t": 12.2},
+             {"name": "fig14_small_bumps", "figure": "14", "t": 17.6}]
+    summary = {}
+    R._figures(tmp_path, veh, summary, None, profile4_like_features(), seg_length, snaps, data=d,
+               centre_x=x)
+    fig = checked_figures["wheel4_force.png"]["figure"]
+    main, *zooms = fig.axes
+    # the whole run: a band from the per-bin minimum to maximum (no 7500-point line), every peak kept
+    bands = [c for c in main.collections if isinstance(c, PolyCollection)]
+    assert bands and all(len(ln.get_xdata()) < 1000 for ln in main.lines)
+    top = max(np.concatenate([p.vertices for p in c.get_paths()])[:, 1].max() for c in bands)
+    assert top == pytest.approx(fz.max() / 1e3)
+    # a second row: one zoom per window, over the window, on the main panel's force scale
+    windows = summary["figure_windows"]
+    assert [ax.get_title().split(":")[0] for ax in zooms] == list(windows) == ["Fig. 13", "Fig. 14", "Fig. 15"]
+    for ax, (t0, t1) in zip(zooms, windows.values()):
+        assert ax.get_xlim() == pytest.approx((t0, t1))
+        assert ax.get_ylim() == pytest.approx(main.get_ylim())
+    assert checked_figures["wheel4_force.png"]["axes_vlines"][1:3] == [[12.2], [17.6]]     # the snapshots
+    assert "Figs. 13, 14, 15" in main.get_title()
+
+
+def test_force_figure_promises_only_the_windows_the_run_reached(tmp_path, veh, seg_length, checked_figures):
+    d, x, _ = _samples(veh, 14.0)                 # into the broad bump's passage only
+    summary = {}
+    R._figures(tmp_path, veh, summary, None, profile4_like_features(), seg_length, [], data=d, centre_x=x)
+    fig = checked_figures["wheel4_force.png"]["figure"]
+    assert list(summary["figure_windows"]) == ["Fig. 13"] and len(fig.axes) == 2
+    title = fig.axes[0].get_title()
+    assert "Fig. 13" in title and "14" not in title and "15" not in title and "snapshots" not in title
+
+
+# ---------------------------------------------------------------------------
+# item 15: Fig. 18; titles on a course without the paper's features
+# ---------------------------------------------------------------------------
+
+def test_spectrum_is_of_the_whole_history_with_the_window_as_a_second_panel(tmp_path, veh, seg_length,
+                                                                            checked_figures):
+    d, x, fz = _samples(veh, 30.0)
+    summary = {}
+    R._figures(tmp_path, veh, summary, None, profile4_like_features(), seg_length, [], data=d, centre_x=x)
+    whole, window = checked_figures["wheel4_spectrum.png"]["figure"].axes
+    n = fz.size
+    # the lowest frequency drawn is the whole history's resolution 1 / (n dt), the window's 1 / 5 s
+    f_whole = next(ln for ln in whole.lines if len(ln.get_xdata()) > 2).get_xdata()
+    f_window = next(ln for ln in window.lines if len(ln.get_xdata()) > 2).get_xdata()
+    assert f_whole[0] == pytest.approx(1.0 / (n * DT)) and f_window[0] == pytest.approx(1.0 / 5.0, rel=1e-2)
+    assert "whole history" in whole.get_title() and "15.0-20.0 s" in window.get_title()
+    assert summary["spectrum_whole_history"]["window"] == [0.0, pytest.approx(30.0)]
+    assert summary["spectrum_window"] == [15.0, 20.0]
+
+
+def test_a_flat_course_figure_promises_no_figs_13_to_15(tmp_path, veh, checked_figures):
+    d, x, _ = _samples(veh, 22.0)                 # reaches 15-20 s: two spectrum panels
+    summary = {}
+    R._figures(tmp_path, veh, summary, None, [], None, [], data=d, centre_x=x)
+    for name in ("wheel4_force.png", "wheel4_spectrum.png"):
+        fig = checked_figures[name]["figure"]
+        assert not [s for s in _texts(fig) if PROMISE.search(s)], name
+    assert len(checked_figures["wheel4_force.png"]["figure"].axes) == 1          # no zoom row
+    assert "bump passage" not in summary["spectrum_lines"]
 
 
 # ---------------------------------------------------------------------------

@@ -203,15 +203,15 @@ def test_force_and_spectrum_figures_mark_the_windows_and_frequencies(tmp_path, v
         t0 = math.sqrt(2 * (f.start - seg_length / 2) / A)
         t1 = min(math.sqrt(2 * (f.end + seg_length / 2) / A), t[-1])
         assert summary["figure_windows"][label] == pytest.approx([t0, t1], abs=DT + 1e-9), label
-    assert sorted(checked_figures["wheel4_force.png"]["vlines"]) == [12.2, 17.6]
-    # Fig. 18: v / pitch, v / bump spacing, v / wheel spacing with v the mean speed in 15-20 s
+    assert sorted(checked_figures["wheel4_force.png"]["axes_vlines"][0]) == [12.2, 17.6]    # the whole run
+    # Fig. 18, second panel: v / pitch, v / bump spacing, v / wheel spacing with v the mean speed in 15-20 s
     vbar = float(np.mean(v[(t >= 15.0) & (t <= 20.0)]))
     assert summary["spectrum_mean_speed"] == pytest.approx(vbar)
     expect = {"pitch passage": vbar / veh.track.pitch, "bump passage": vbar / by["small bumps"].spacing,
               "wheel passage": vbar / abs(veh.stations[0].wheel_centre[0] - veh.stations[1].wheel_centre[0])}
     for lab, fr in expect.items():
         assert summary["spectrum_lines"][lab]["frequency"] == pytest.approx(fr)
-    assert sorted(checked_figures["wheel4_spectrum.png"]["vlines"]) == pytest.approx(sorted(expect.values()))
+    assert sorted(checked_figures["wheel4_spectrum.png"]["axes_vlines"][1]) == pytest.approx(sorted(expect.values()))
     legend = " ".join(checked_figures["wheel4_spectrum.png"]["legend"])
     for lab, fr in expect.items():
         assert f"{lab}" in legend and f"{fr:.1f} Hz" in legend
@@ -223,12 +223,12 @@ def test_force_and_spectrum_figures_mark_the_windows_and_frequencies(tmp_path, v
 
 
 def test_figures_of_a_short_run_without_features(tmp_path, veh, checked_figures):
-    """A run that ends early (3 s): no windows, the spectrum over the second half, no bump line."""
+    """A run that ends early (3 s): no windows, the spectrum of the whole history only, no bump line."""
     _write_samples(tmp_path, veh, duration=3.0)
     summary = {}
     R._figures(tmp_path, veh, summary, None, [], None, [])
     assert summary["figure_windows"] == {}
-    assert summary["spectrum_window"] == [1.5, pytest.approx(3.0)]
+    assert summary["spectrum_window"] == [0.0, pytest.approx(3.0)]
     assert set(summary["spectrum_lines"]) == {"pitch passage", "wheel passage"}
     assert len(checked_figures["wheel4_spectrum.png"]["vlines"]) == 2
 
