@@ -20,9 +20,12 @@ Outputs in ``--out`` (a folder that holds an earlier study's results is refused 
 ``--overwrite``):
 
 - ``fig19_band.png``, ``fig20_fixed.png``, ``fig21_stiff.png``: each model's 4th-roadwheel
-  force against the adaptive reference (one panel per mode and range);
+  force against the adaptive reference (one panel per mode and range; a long series as its
+  min/max envelope);
 - ``spectra_window.png``, ``spectra_course.png``: the models' spectra overlaid, the band
   within 15 % of the pitch-passage frequency v / pitch shaded;
+- in all of them each model in its one colour (:data:`exudyn_twt.plotting.MODEL_COLOURS`),
+  the reference drawn on top, the legend below the panels;
 - ``table.csv`` / ``table.json`` (also printed): per mode, range and model the peak, RMS
   and fluctuation RMS of the 4th-wheel force, its mean square within 15 % of v / pitch
   (:func:`exudyn_twt.study.pitch_band_mean_square`, 1 s blocks following the speed),
@@ -194,68 +197,78 @@ def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequ
 
 
 def _figures(out: Path, res, modes, tracks, win, duration, transient) -> list[Path]:
+    """Figs. 19-21 (each model against the adaptive reference) and the spectra; every model
+    in its one colour (:func:`exudyn_twt.plotting.model_colours`), the reference drawn last
+    (on top), the legend below the panels."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .plotting import legend_below, model_colours, plot_dense_series, series_style
     from .run import spectrum
     files = []
+    colours = model_colours(tracks)
     ranges = {"window": (win[0] + transient, win[1]), "course": (transient, duration)}
     titles = {"window": f"small-bump window, {ranges['window'][0]:g}-{win[1]:g} s",
               "course": f"whole course, {transient:g}-{duration:g} s"}
+
+    def label(tr, r):
+        return (f"{tr} (reference)" if tr == REFERENCE else tr) + ("" if r.ok else f" ({r.status})")
+
     for tr in tracks:
         if tr == REFERENCE:
             continue
         fname = FIGURES.get(tr, f"fig_{tr}.png")
-        fig, axes = plt.subplots(len(modes), 2, figsize=(13, 3.2 * len(modes)), squeeze=False)
+        fig, axes = plt.subplots(len(modes), 2, figsize=(13, 3.2 * len(modes) + 0.6), squeeze=False,
+                                 layout="constrained")
         for i, m in enumerate(modes):
             for j, rng in enumerate(RANGES):
                 ax = axes[i, j]
-                for name, style in ((_name(m, rng, REFERENCE), dict(color="k", lw=0.8, label="adaptive (reference)")),
-                                    (_name(m, rng, tr), dict(color="C3", lw=0.8, alpha=0.8, label=tr))):
-                    r = res[name]
+                for model in (tr, REFERENCE):            # the reference last: on top
+                    r = res[_name(m, rng, model)]
                     sel = (r.t >= ranges[rng][0] - 1e-9) & (r.t <= ranges[rng][1] + 1e-9)
-                    lab = style.pop("label") + ("" if r.ok else f" ({r.status})")
-                    ax.plot(r.t[sel], r.force[sel] / 1e3, label=lab, **style)
+                    # a long series as its min/max envelope: the reference's edges over the model's band
+                    plot_dense_series(ax, r.t[sel], r.force[sel] / 1e3, label=label(model, r), bins=700,
+                                      fill=model != REFERENCE, **series_style(colours[model], model == REFERENCE))
                 ax.set_title(f"{m}, {titles[rng]}", fontsize=9)
                 ax.set_xlabel("time [s]")
                 ax.set_ylabel("F_Z 4th roadwheel [kN]")
                 ax.grid(alpha=0.3)
-                ax.legend(fontsize=8)
         num = {"band": "Fig. 19", "fixed": "Fig. 20", "stiff": "Fig. 21"}.get(tr, tr)
         fig.suptitle(f"{num}: {tr} track against the adaptive pitch track")
-        fig.tight_layout()
+        legend_below(fig, ncols=3)
         fig.savefig(out / fname, dpi=100)
         plt.close(fig)
         files.append(out / fname)
     for rng in RANGES:
-        fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 4), squeeze=False)
+        fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 4.4), squeeze=False,
+                                 layout="constrained")
         for j, m in enumerate(modes):
             ax = axes[0, j]
             fp = None
-            for k, tr in enumerate(tracks):
+            for tr in [t for t in tracks if t != REFERENCE] + [REFERENCE]:      # the reference last: on top
                 r = res[_name(m, rng, tr)]
                 sel = (r.t >= ranges[rng][0] - 1e-9) & (r.t <= ranges[rng][1] + 1e-9)
                 if np.count_nonzero(sel) < 8:
                     continue
                 f, A = spectrum(r.t[sel], r.force[sel])
                 keep = (f > 0) & (f <= 80.0)
-                ax.semilogy(f[keep], np.maximum(A[keep], 1.0) / 1e3, lw=0.8,
-                            color="k" if tr == REFERENCE else f"C{k}", label=tr)
-                if fp is None:
+                ax.semilogy(f[keep], np.maximum(A[keep], 1.0) / 1e3, label=label(tr, r),
+                            **series_style(colours[tr], tr == REFERENCE))
+                if tr == REFERENCE or fp is None:
                     fp = abs(float(np.mean(r.speed[sel]))) / res.pitch
+            shade = ""
             if fp:
-                ax.axvspan(0.85 * fp, 1.15 * fp, color="0.85", zorder=0,
-                           label=f"v/pitch +-15 % at the mean speed ({fp:.1f} Hz)")
-            ax.set_title(f"{m}, {titles[rng]}", fontsize=9)
+                ax.axvspan(0.85 * fp, 1.15 * fp, color="0.85", zorder=0)
+                shade = f"\nshaded: v/pitch +-15 % at the reference's mean speed ({fp:.1f} Hz)"
+            ax.set_title(f"{m}, {titles[rng]}{shade}", fontsize=9)
             ax.set_xlabel("frequency [Hz]")
             ax.set_ylabel("amplitude [kN]")
             ax.grid(alpha=0.3, which="both")
-            ax.legend(fontsize=8)
         fig.suptitle("spectra of the 4th-roadwheel force" + (" (the speed varies over the course: the table "
                                                              "follows it in 1 s blocks)" if rng == "course" else ""),
                      fontsize=10)
-        fig.tight_layout()
+        legend_below(fig)
         fig.savefig(out / f"spectra_{rng}.png", dpi=100)
         plt.close(fig)
         files.append(out / f"spectra_{rng}.png")

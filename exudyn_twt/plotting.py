@@ -4,7 +4,9 @@
 under the terrain surface whose depth is proportional to the pressure. The vehicle
 snapshots (:func:`plot_vehicle_frame`, the paper's Figs. 13-16) colour the contact
 patches by pressure on one kPa scale instead, so that the pressure cannot be read as
-sinkage. Also here: the min/max envelope of a long history (:func:`plot_dense_series`).
+sinkage. Also here: the one colour of each track model in every comparison plot
+(:func:`model_colours`) and the min/max envelope of a long history
+(:func:`plot_dense_series`).
 """
 from __future__ import annotations
 
@@ -308,3 +310,41 @@ def plot_dense_series(ax, t, y, *, color: str, bins: int = 400, label: str | Non
     (line,) = ax.plot(tc, mean, color=color, lw=lw, alpha=alpha, zorder=zorder + 0.1,
                       label=None if label is None else f"{label}: mean per {what}")
     return {"kind": "envelope", "bin_time": bin_time, "artists": [*band, line]}
+
+
+# ---------------------------------------------------------------------------
+# comparison plots: one colour per model, the reference on top
+# ---------------------------------------------------------------------------
+
+MODEL_COLOURS = {"adaptive": "black", "band": "tab:blue", "fixed": "tab:orange", "stiff": "tab:green"}
+"""The colour of each track model (``exudyn_twt.vehicle_model.TRACK_VARIANTS``) in every
+comparison figure and spectrum (``twt compare``, :class:`exudyn_twt.study.StudyResults`)."""
+OTHER_COLOURS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray")
+"""The colours of other names (study variants), in their order."""
+REFERENCE_ZORDER = 5
+"""Drawing order of the reference series: above every other series of the plot."""
+
+
+def model_colours(names) -> dict[str, str]:
+    """One colour per name: a track model's own (:data:`MODEL_COLOURS`), other names the
+    :data:`OTHER_COLOURS` in their order (cycled). The same ``names`` in the same order give
+    the same colours in every plot."""
+    out: dict[str, str] = {}
+    k = 0
+    for n in names:
+        if n in out:
+            continue
+        if n in MODEL_COLOURS:
+            out[n] = MODEL_COLOURS[n]
+        else:
+            out[n] = OTHER_COLOURS[k % len(OTHER_COLOURS)]
+            k += 1
+    return out
+
+
+def series_style(colour: str, reference: bool) -> dict:
+    """Line style of one series of a comparison plot: the reference thin and on top
+    (:data:`REFERENCE_ZORDER`), the others wider and beneath it, so both stay visible."""
+    if reference:
+        return {"color": colour, "lw": 0.75, "zorder": REFERENCE_ZORDER}
+    return {"color": colour, "lw": 1.3, "alpha": 0.8, "zorder": REFERENCE_ZORDER - 2}

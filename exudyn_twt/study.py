@@ -274,14 +274,16 @@ def _wheels_file(ref: str | Path) -> Path:
 
 
 def _finish_figure(fig, ax, xlabel: str, ylabel: str, title: str, path: str | Path, grid: str = "major") -> Path:
-    """Label, grid and legend ``ax``, write ``fig`` to ``path`` (110 dpi) and close it."""
+    """Label and grid ``ax``, put the legend below it (outside the data), write ``fig``
+    (constrained layout) to ``path`` (110 dpi) and close it."""
     import matplotlib.pyplot as plt
+
+    from .plotting import legend_below
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3, which=grid)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    legend_below(fig, [ax], ncols=4)
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -641,42 +643,60 @@ class StudyResults:
     def plot_forces(self, path: str | Path, names: Sequence[str] | None = None, *,
                     window: tuple[float, float] | None = None, reference: str | None = None,
                     title: str = "4th-roadwheel vertical force") -> Path:
-        """Overlay the 4th-wheel force of ``names`` (the ``reference`` in black) and save a PNG."""
+        """Overlay the 4th-wheel force of ``names`` and save a PNG: each variant in its colour
+        (:meth:`colours`, the same in :meth:`plot_spectra`), the ``reference`` drawn on top; a
+        long series as its min/max envelope (:func:`exudyn_twt.plotting.plot_dense_series`)."""
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        names = list(self.results) if names is None else list(names)
-        fig, ax = plt.subplots(figsize=(9, 4))
+
+        from .plotting import plot_dense_series, series_style
+        names = _reference_last(list(self.results) if names is None else list(names), reference)
+        colours = self.colours()
+        fig, ax = plt.subplots(figsize=(9, 4.4), layout="constrained")
         for n in names:
             r = self.results[n]
             sel = _in(r.t, window)
-            style = dict(color="k", lw=0.9, zorder=3) if n == reference else dict(lw=0.8, alpha=0.85)
-            lab = n + ("" if r.ok else f" ({r.status})")
-            ax.plot(r.t[sel], r.force[sel] / 1e3, label=lab, **style)
+            lab = n + (" (reference)" if n == reference else "") + ("" if r.ok else f" ({r.status})")
+            plot_dense_series(ax, r.t[sel], r.force[sel] / 1e3, label=lab, bins=700, fill=n != reference,
+                              **series_style(colours[n], n == reference))
         return _finish_figure(fig, ax, "time [s]", "F_Z, 4th roadwheel [kN]", title, path)
+
+    def colours(self) -> dict[str, str]:
+        """The colour of each variant in :meth:`plot_forces` and :meth:`plot_spectra`
+        (:func:`exudyn_twt.plotting.model_colours` of the variant names in the study's order)."""
+        from .plotting import model_colours
+        return model_colours(self.results)
 
     def plot_spectra(self, path: str | Path, names: Sequence[str] | None = None, *,
                      window: tuple[float, float] | None = None, relative: float = 0.15,
-                     title: str = "spectrum of the 4th-roadwheel force", f_max: float = 80.0) -> Path:
-        """Overlay the amplitude spectra (Hann, mean removed) of ``names`` within ``window``;
-        the band within ``relative`` of v / pitch at the mean speed of the first variant is shaded."""
+                     title: str = "spectrum of the 4th-roadwheel force", f_max: float = 80.0,
+                     reference: str | None = None) -> Path:
+        """Overlay the amplitude spectra (Hann, mean removed) of ``names`` within ``window``,
+        each variant in its colour (:meth:`colours`), the ``reference`` on top; the band
+        within ``relative`` of v / pitch at the mean speed of the reference (default: the
+        first variant) is shaded."""
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
+        from .plotting import series_style
         from .run import spectrum
         names = list(self.results) if names is None else list(names)
-        fig, ax = plt.subplots(figsize=(9, 4))
+        first = reference if reference in names else (names[0] if names else None)
+        colours = self.colours()
+        fig, ax = plt.subplots(figsize=(9, 4.4), layout="constrained")
         fp = None
-        for n in names:
+        for n in _reference_last(names, reference):
             r = self.results[n]
             sel = _in(r.t, window)
             if np.count_nonzero(sel) < 8:
                 continue
             f, A = spectrum(r.t[sel], r.force[sel])
             keep = f <= f_max
-            ax.semilogy(f[keep], np.maximum(A[keep], 1e-3) / 1e3, lw=0.8, label=n)
-            if fp is None:
+            ax.semilogy(f[keep], np.maximum(A[keep], 1e-3) / 1e3, label=n + (" (reference)" if n == reference else ""),
+                        **series_style(colours[n], n == reference))
+            if n == first:
                 fp = abs(float(np.mean(r.speed[sel]))) / self.pitch
         if fp:
             ax.axvspan((1 - relative) * fp, (1 + relative) * fp, color="0.85", zorder=0,
@@ -699,6 +719,11 @@ class StudyResults:
                                  "wall_time": r.wall_time, "cpu_time": r.cpu_time, "samples": int(r.t.size), "pid": r.pid, "host": r.host,
                                  "mpi_rank": r.mpi_rank,
                                  "folder": r.folder, "info": r.info} for n, r in self.results.items()}}
+
+
+def _reference_last(names: list[str], reference: str | None) -> list[str]:
+    """``names`` with ``reference`` moved to the end (drawn last, on top)."""
+    return [n for n in names if n != reference] + [n for n in names if n == reference]
 
 
 def _in(t: np.ndarray, window: tuple[float, float] | None) -> np.ndarray:

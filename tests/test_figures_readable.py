@@ -1,8 +1,10 @@
-"""Figures a reader can read (issue 15), checked through the matplotlib objects of
-synthetic data: the 4th-wheel force of a long run as a min/max envelope with the
+"""Figures a reader can read (issue 15, items 12-15), checked through the matplotlib objects
+of synthetic data: the 4th-wheel force of a long run as a min/max envelope with the
 Figs. 13-15 windows zoomed (Fig. 17); the spectrum of the whole history (Fig. 18); no
 promise of Figs. 13-15 on a course without their features; one pressure scale, in kPa,
-for every snapshot of a run, the pressure drawn as colour and not as depth."""
+for every snapshot of a run, the pressure drawn as colour and not as depth; one colour per
+model in every comparison figure and spectrum, the reference on top, legends outside the
+data."""
 from __future__ import annotations
 
 import re
@@ -13,11 +15,16 @@ import pytest
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.colors import to_hex
+from matplotlib.lines import Line2D
 
+from exudyn_twt import compare as C
 from exudyn_twt import run as R
 from exudyn_twt.courses import get_course, profile4_like_features
-from exudyn_twt.plotting import plot_dense_series, plot_vehicle_frame
+from exudyn_twt.plotting import MODEL_COLOURS, REFERENCE_ZORDER, model_colours, plot_dense_series, plot_vehicle_frame
+from exudyn_twt.study import StudyResults, Variant, VariantResult
 from exudyn_twt.vehicle import load_vehicle
 from test_run_figures import A, DT, _fabricated_frame, checked_figures  # noqa: F401 - checked_figures: a fixture
 
@@ -54,6 +61,23 @@ def _texts(fig) -> list[str]:
     for ax in fig.axes:
         out += [ax.get_title(), *(t.get_text() for t in ax.texts)]
     return out
+
+
+def _overlaps(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def _legends_clear_of_the_data(fig) -> None:
+    """Every legend lies outside every axes."""
+    canvas = FigureCanvasAgg(fig)                  # the figure was closed after saving
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert legends
+    for leg in legends:
+        box = leg.get_window_extent(renderer)
+        for ax in fig.axes:
+            assert not _overlaps(box, ax.get_window_extent(renderer)), f"legend over the data of {ax.get_title()!r}"
 
 
 # ---------------------------------------------------------------------------
@@ -185,3 +209,77 @@ def test_pressure_is_drawn_as_colour_not_as_depth(veh):
     for a, b in zip(shapes1, shapes2):
         np.testing.assert_allclose(a, b)
     assert colours1 and not np.allclose(colours1[0], colours2[0])
+
+
+# ---------------------------------------------------------------------------
+# item 14: comparison plots
+# ---------------------------------------------------------------------------
+
+def _result(name, track, mode, t, force):
+    return VariantResult(Variant(name, track=track, mode=mode), "ok", None, 1.0, t, force, np.full(t.size, 6.0),
+                         {}, 0, "here")
+
+
+@pytest.fixture(scope="module")
+def study_results():
+    """Synthetic series of the four track models, both modes, window and course (as twt compare names them)."""
+    t = np.arange(0.0, 30.0, DT)
+    res = {}
+    for k, tr in enumerate(("adaptive", "band", "fixed", "stiff")):
+        force = 9e4 + (2e4 - 3e3 * k) * np.sin(2 * np.pi * 31.6 * t) + 1e3 * k
+        for m in ("one-way", "coupled"):
+            for rng in C.RANGES:
+                name = C._name(m, rng, tr)
+                res[name] = _result(name, tr, "coupled" if m == "coupled" else "one-way", t, force)
+    return StudyResults(res, 0.19)
+
+
+def _series(fig):
+    """(model, colour, zorder) of every drawn series artist of the figure's data axes."""
+    out = []
+    for ax in fig.axes:
+        for art in [*ax.lines, *ax.collections]:
+            lab = art.get_label()
+            if lab.startswith("_"):
+                continue
+            model = lab.split(":")[0].split(" (")[0]
+            colour = art.get_color() if isinstance(art, Line2D) else art.get_facecolor()[0]
+            out.append((model, to_hex(colour), art.get_zorder(), ax))
+    return out
+
+
+def test_compare_figures_one_colour_per_model_reference_on_top(tmp_path, study_results, checked_figures):
+    tracks = ["adaptive", "band", "fixed", "stiff"]
+    files = C._figures(tmp_path, study_results, ("one-way", "coupled"), tracks, (15.0, 20.0), 30.0, 0.2)
+    assert {p.name for p in files} == {*C.FIGURES.values(), "spectra_window.png", "spectra_course.png"}
+    seen: dict[str, set] = {}
+    for p in files:
+        fig = checked_figures[p.name]["figure"]
+        series = _series(fig)
+        for model, colour, _, _ in series:
+            seen.setdefault(model, set()).add(colour)
+        for ax in {id(s[3]): s[3] for s in series}.values():
+            mine = [s for s in series if s[3] is ax]
+            ref = [z for m, _, z, _ in mine if m == "adaptive"]
+            other = [z for m, _, z, _ in mine if m != "adaptive"]
+            assert ref and other and min(ref) > max(other), p.name           # the reference on top
+        _legends_clear_of_the_data(fig)
+    assert {m: c for m, (c,) in ((m, tuple(cs)) for m, cs in seen.items())} == \
+        {m: to_hex(MODEL_COLOURS[m]) for m in tracks}                          # one colour each, everywhere
+
+
+def test_study_plots_give_a_variant_one_colour_and_the_reference_the_top(tmp_path, checked_figures):
+    t = np.arange(0.0, 4.0, DT)
+    res = StudyResults({n: _result(n, "adaptive", "coupled", t, 1e5 + k * 1e4 * np.sin(2 * np.pi * 30 * t))
+                        for k, n in enumerate(("ref", "soft", "band"))}, 0.19)
+    res.plot_forces(tmp_path / "forces.png", reference="ref")
+    res.plot_spectra(tmp_path / "spectra.png", reference="ref")
+    colours = model_colours(["ref", "soft", "band"])
+    assert colours["band"] == MODEL_COLOURS["band"] and len(set(colours.values())) == 3
+    for name in ("forces.png", "spectra.png"):
+        fig = checked_figures[name]["figure"]
+        series = _series(fig)
+        assert {(m, c) for m, c, _, _ in series} == {(m, to_hex(c)) for m, c in colours.items()}
+        assert [z for m, _, z, _ in series if m == "ref"] == [REFERENCE_ZORDER]
+        assert max(z for m, _, z, _ in series if m != "ref") < REFERENCE_ZORDER
+        _legends_clear_of_the_data(fig)
