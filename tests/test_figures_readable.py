@@ -25,21 +25,10 @@ from exudyn_twt import run as R
 from exudyn_twt.courses import get_course, profile4_like_features
 from exudyn_twt.plotting import MODEL_COLOURS, REFERENCE_ZORDER, model_colours, plot_dense_series, plot_vehicle_frame
 from exudyn_twt.study import StudyResults, Variant, VariantResult
-from exudyn_twt.vehicle import load_vehicle
-from test_run_figures import A, DT, _fabricated_frame, checked_figures  # noqa: F401 - checked_figures: a fixture
+# fixtures of the figures' tests: checked_figures (every saved figure), veh (the M1A1), seg_length [m]
+from test_run_figures import A, DT, _fabricated_frame, checked_figures, seg_length, veh  # noqa: F401
 
 PROMISE = re.compile(r"Figs?\. ?1[3-5]")       # "Fig. 13", "Figs. 13-15", ...
-
-
-@pytest.fixture(scope="module")
-def veh():
-    return load_vehicle("m1a1")
-
-
-@pytest.fixture(scope="module")
-def seg_length(veh):
-    c = np.array([a.wheel_centre for a in veh.stations])
-    return float(np.hypot(*(c[0] - c[-1])))
 
 
 def _samples(veh, duration: float):
