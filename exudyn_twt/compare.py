@@ -265,7 +265,7 @@ def _figures(out: Path, res, modes, tracks, win, duration, transient) -> list[Pa
             ax.set_xlabel("frequency [Hz]")
             ax.set_ylabel("amplitude [kN]")
             ax.grid(alpha=0.3, which="both")
-        fig.suptitle("spectra of the 4th-roadwheel force" + (" (the speed varies over the course: the table "
+        fig.suptitle("spectra of the 4th-roadwheel force" + ("\n(the speed varies over the course: the table "
                                                              "follows it in 1 s blocks)" if rng == "course" else ""),
                      fontsize=10)
         legend_below(fig)

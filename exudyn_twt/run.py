@@ -1645,7 +1645,8 @@ def _force_figure(path: Path, t: np.ndarray, fz: np.ndarray, windows: list[tuple
     title = "4th-roadwheel vertical force (cf. paper Fig. 17)"
     if windows:
         figs = ", ".join(lab.removeprefix("Fig. ") for lab, _, _ in windows)
-        title += f"; shaded: the passages of Fig{'s' if len(windows) > 1 else ''}. {figs}, zoomed below"
+        title += (f"; shaded: the passages of Figs. {figs}" if len(windows) > 1 else
+                  f"; shaded: the passage of Fig. {figs}") + ", zoomed below"
         if any((rec.get("figure") or "")[:2] in ("13", "14", "15") for rec in snapshots):
             title += "; dashed: their snapshots"
     ax.set_title(title, fontsize=9)

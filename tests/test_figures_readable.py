@@ -120,7 +120,7 @@ def test_force_figure_promises_only_the_windows_the_run_reached(tmp_path, veh, s
     fig = checked_figures["wheel4_force.png"]["figure"]
     assert list(summary["figure_windows"]) == ["Fig. 13"] and len(fig.axes) == 2
     title = fig.axes[0].get_title()
-    assert "Fig. 13" in title and "14" not in title and "15" not in title and "snapshots" not in title
+    assert "the passage of Fig. 13" in title and "14" not in title and "15" not in title and "snapshots" not in title
 
 
 # ---------------------------------------------------------------------------
@@ -255,6 +255,8 @@ def test_compare_figures_one_colour_per_model_reference_on_top(tmp_path, study_r
         _legends_clear_of_the_data(fig)
     assert {m: c for m, (c,) in ((m, tuple(cs)) for m, cs in seen.items())} == \
         {m: to_hex(MODEL_COLOURS[m]) for m in tracks}                          # one colour each, everywhere
+    # one mode: narrower figures, nothing clipped (checked_figures)
+    C._figures(tmp_path, study_results, ("coupled",), tracks, (15.0, 20.0), 30.0, 0.2)
 
 
 def test_study_plots_give_a_variant_one_colour_and_the_reference_the_top(tmp_path, checked_figures):

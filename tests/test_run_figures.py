@@ -37,8 +37,9 @@ def seg_length(veh):
 @pytest.fixture()
 def checked_figures(monkeypatch):
     """Every figure saved while active: its file name, vertical lines (all, and per axes),
-    the Figure itself, and a check that no text sticks out of the figure (each axes' tight bbox, with its title, labels and tick
-    labels, and each figure legend inside the figure's bbox)."""
+    the Figure itself, and a check that no text sticks out of the figure (each axes' tight
+    bbox, with its title, labels and tick labels, each figure legend and the suptitle inside
+    the figure's bbox)."""
     seen = {}
     original = Figure.savefig
 
@@ -48,6 +49,8 @@ def checked_figures(monkeypatch):
         box = self.bbox
         parts = [(f"axes {i}", ax.get_tightbbox(renderer)) for i, ax in enumerate(self.axes)]
         parts += [(f"legend {i}", leg.get_window_extent(renderer)) for i, leg in enumerate(self.legends)]
+        if self._suptitle is not None:
+            parts.append(("suptitle", self._suptitle.get_window_extent(renderer)))
         for name, bb in parts:
             assert bb.x0 >= box.x0 - 1 and bb.y0 >= box.y0 - 1 and bb.x1 <= box.x1 + 1 and bb.y1 <= box.y1 + 1, \
                 f"{fname}: {name} clipped: {bb} outside {box}"
