@@ -36,9 +36,10 @@ def seg_length(veh):
 
 @pytest.fixture()
 def checked_figures(monkeypatch):
-    """Every figure saved while active: its file name, vertical lines, and a check that no
-    text sticks out of the figure (each axes' tight bbox, with its title, labels and tick
-    labels, and each figure legend inside the figure's bbox)."""
+    """Every figure saved while active: its file name, vertical lines (all, and per axes),
+    the Figure itself, and a check that no text sticks out of the figure (each axes' tight
+    bbox, with its title, labels and tick labels, each figure legend and the suptitle inside
+    the figure's bbox)."""
     seen = {}
     original = Figure.savefig
 
@@ -48,14 +49,18 @@ def checked_figures(monkeypatch):
         box = self.bbox
         parts = [(f"axes {i}", ax.get_tightbbox(renderer)) for i, ax in enumerate(self.axes)]
         parts += [(f"legend {i}", leg.get_window_extent(renderer)) for i, leg in enumerate(self.legends)]
+        if self._suptitle is not None:
+            parts.append(("suptitle", self._suptitle.get_window_extent(renderer)))
         for name, bb in parts:
             assert bb.x0 >= box.x0 - 1 and bb.y0 >= box.y0 - 1 and bb.x1 <= box.x1 + 1 and bb.y1 <= box.y1 + 1, \
                 f"{fname}: {name} clipped: {bb} outside {box}"
-        vlines = [float(ln.get_xdata()[0]) for ax in self.axes for ln in ax.lines
-                  if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] == ln.get_xdata()[1]]
-        seen[str(fname).rsplit("/", 1)[-1]] = {"vlines": vlines, "legend": [t.get_text() for ax in self.axes
-                                                                          if ax.get_legend() for t in
-                                                                          ax.get_legend().get_texts()]}
+        axes_vlines = [[float(ln.get_xdata()[0]) for ln in ax.lines
+                        if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] == ln.get_xdata()[1]] for ax in self.axes]
+        seen[str(fname).rsplit("/", 1)[-1]] = {"vlines": [x for v in axes_vlines for x in v],
+                                               "axes_vlines": axes_vlines, "figure": self,
+                                               "legend": [t.get_text() for ax in self.axes
+                                                          if ax.get_legend() for t in
+                                                          ax.get_legend().get_texts()]}
         return out
 
     monkeypatch.setattr(Figure, "savefig", savefig)
@@ -201,15 +206,15 @@ def test_force_and_spectrum_figures_mark_the_windows_and_frequencies(tmp_path, v
         t0 = math.sqrt(2 * (f.start - seg_length / 2) / A)
         t1 = min(math.sqrt(2 * (f.end + seg_length / 2) / A), t[-1])
         assert summary["figure_windows"][label] == pytest.approx([t0, t1], abs=DT + 1e-9), label
-    assert sorted(checked_figures["wheel4_force.png"]["vlines"]) == [12.2, 17.6]
-    # Fig. 18: v / pitch, v / bump spacing, v / wheel spacing with v the mean speed in 15-20 s
+    assert sorted(checked_figures["wheel4_force.png"]["axes_vlines"][0]) == [12.2, 17.6]    # the whole run
+    # Fig. 18, second panel: v / pitch, v / bump spacing, v / wheel spacing with v the mean speed in 15-20 s
     vbar = float(np.mean(v[(t >= 15.0) & (t <= 20.0)]))
     assert summary["spectrum_mean_speed"] == pytest.approx(vbar)
     expect = {"pitch passage": vbar / veh.track.pitch, "bump passage": vbar / by["small bumps"].spacing,
               "wheel passage": vbar / abs(veh.stations[0].wheel_centre[0] - veh.stations[1].wheel_centre[0])}
     for lab, fr in expect.items():
         assert summary["spectrum_lines"][lab]["frequency"] == pytest.approx(fr)
-    assert sorted(checked_figures["wheel4_spectrum.png"]["vlines"]) == pytest.approx(sorted(expect.values()))
+    assert sorted(checked_figures["wheel4_spectrum.png"]["axes_vlines"][1]) == pytest.approx(sorted(expect.values()))
     legend = " ".join(checked_figures["wheel4_spectrum.png"]["legend"])
     for lab, fr in expect.items():
         assert f"{lab}" in legend and f"{fr:.1f} Hz" in legend
@@ -221,12 +226,12 @@ def test_force_and_spectrum_figures_mark_the_windows_and_frequencies(tmp_path, v
 
 
 def test_figures_of_a_short_run_without_features(tmp_path, veh, checked_figures):
-    """A run that ends early (3 s): no windows, the spectrum over the second half, no bump line."""
+    """A run that ends early (3 s): no windows, the spectrum of the whole history only, no bump line."""
     _write_samples(tmp_path, veh, duration=3.0)
     summary = {}
     R._figures(tmp_path, veh, summary, None, [], None, [])
     assert summary["figure_windows"] == {}
-    assert summary["spectrum_window"] == [1.5, pytest.approx(3.0)]
+    assert summary["spectrum_window"] == [0.0, pytest.approx(3.0)]
     assert set(summary["spectrum_lines"]) == {"pitch passage", "wheel passage"}
     assert len(checked_figures["wheel4_spectrum.png"]["vlines"]) == 2
 
