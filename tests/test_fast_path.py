@@ -220,8 +220,18 @@ def test_a_failed_fast_newton_falls_back_to_the_continuation():
     q = seven_wheel_states()
     a = fast.solve(q)
     b = ref.solve(q)
-    assert a.converged and fast.stats.fallbacks.get(_fast.FAIL_NEWTON) == 1
+    assert a.converged and fast.stats.fallbacks == {"newton": 1}
     compare(a, b)
+
+
+def test_every_fallback_status_has_a_name():
+    # segment.stats.fallbacks is keyed by names, one per status code of the compiled solve
+    # that hands over to the reference path (FAIL_WORK only grows the work arrays)
+    from exudyn_twt.core.compiled import FALLBACK_REASONS
+    codes = {getattr(_fast, k) for k in dir(_fast) if k.startswith("FAIL_") and k != "FAIL_WORK"}
+    assert set(FALLBACK_REASONS) == codes
+    assert len(set(FALLBACK_REASONS.values())) == len(codes)
+    assert all(isinstance(v, str) and v.isidentifier() for v in FALLBACK_REASONS.values())
 
 
 def test_fast_path_can_be_switched_off_for_the_module(monkeypatch):

@@ -18,6 +18,17 @@ from .soil import _GAUSS_GROUND
 
 _POOL_SIZE = 4
 
+#: Why a compiled solve handed over to the reference path: `_fast.solve_kernel`'s status code ->
+#: the key it is counted under in ``segment.stats.fallbacks``.
+FALLBACK_REASONS: dict[int, str] = {
+    _fast.FAIL_GEOMETRY: "geometry",     # the end wheels too close for an external tangent
+    _fast.FAIL_LENGTH: "length",         # unstretched length L <= 0
+    _fast.FAIL_ELEMENT: "element",       # an element of (near) zero unstretched length
+    _fast.FAIL_NEWTON: "newton",         # the compiled Newton did not converge (the reference path continues)
+    _fast.FAIL_PIVOT: "pivot",           # the band LU without pivoting met a small pivot
+    _fast.FAIL_CONDENSE: "condense",     # the condensation's LU failed
+}
+
 
 def _free_buffer(pool: list, size: int) -> np.ndarray:
     """An output array of the compiled solve: one of ``pool`` that nothing references any more
@@ -142,8 +153,9 @@ class CompiledSolve:
                 break
             work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
         if status != _fast.OK:
+            reason = FALLBACK_REASONS.get(status, f"status {status}")
             fb = self.stats.fallbacks
-            fb[status] = fb.get(status, 0) + 1
+            fb[reason] = fb.get(reason, 0) + 1
             return None
         if jacobian and nf:
             a, b, shape = views["du_dq"]

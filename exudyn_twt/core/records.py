@@ -390,8 +390,14 @@ class _GroundPoints:
 
 
 class FastPathStats:
-    """Counters of `TrackSegment.solve`: fast-path solves and fallbacks to the reference path
-    (by reason, see `_fast`)."""
+    """Counters of `TrackSegment.solve`: fast-path solves and fallbacks to the reference path.
+
+    ``fallbacks`` counts the compiled solves that handed over to the reference path by
+    reason (`core.compiled.FALLBACK_REASONS`): ``"geometry"`` (end wheels too close for an
+    external tangent), ``"length"`` (unstretched length <= 0), ``"element"`` (an element of
+    near-zero length), ``"newton"`` (the compiled Newton did not converge; the reference
+    path continues), ``"pivot"`` (a small pivot in the band LU), ``"condense"`` (the
+    condensation's LU failed)."""
 
     fast: int = 0
     reference: int = 0
