@@ -11,6 +11,9 @@ files in ``models/soils/`` (one TOML file per soil)::
     sand = soils.get("LETE sand")         # also "lete_sand", "lete-sand", "LETE SAND"
     soils.names()                          # canonical names of the shipped soils
     mine = soils.load("my_soil.toml")      # a user's own file, same format
+    softer = sand.scaled(kphi=0.5)         # "LETE sand (kphi x 0.5)"
+    dataclasses.replace(sand, n=0.9)       # "LETE sand (modified)": a changed shipped soil
+                                           # never keeps the shipped name
 
 All quantities are SI: lengths in m, pressures and stresses in Pa, angles in rad
 (the data files store the friction angle in degrees as ``friction_angle_deg``).
@@ -175,7 +178,11 @@ class BekkerSoil:
     shear_modulus : float
         Shear deformation modulus K [m], > 0.
     name : str, optional (keyword only)
-        Name of the soil, default ``"custom"``.
+        Name of the soil, default ``"custom"``. A soil named like a shipped soil (see
+        :func:`names`) whose parameters differ from the shipped ones (e.g. made with
+        ``dataclasses.replace(soils.get("LETE sand"), kphi=...)``) is renamed
+        ``"<shipped name> (modified)"``, so that results never show a shipped name for
+        other numbers; :meth:`scaled` names the change instead.
     onset_sinkage : float, optional (keyword only)
         Regularisation length delta_0 [m], > 0, default 2e-3 m (see Notes).
     source : str, optional (keyword only)
@@ -285,6 +292,9 @@ class BekkerSoil:
                     f"known parameters: {', '.join(_PARAMETERS + _UNLOAD_PARAMETERS)}"
                 )
         object.__setattr__(self, "uncertain", uncertain)
+        shipped = _shipped_soil(self.name)
+        if shipped is not None and _differs(self, shipped):
+            object.__setattr__(self, "name", f"{shipped.name} (modified)")
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -304,6 +314,42 @@ class BekkerSoil:
     def with_onset(self, delta_0: float) -> "BekkerSoil":
         """Return a copy with onset (regularisation) sinkage ``delta_0`` [m]."""
         return dataclasses.replace(self, onset_sinkage=delta_0)
+
+    def scaled(self, *, name: str | None = None, **factors: float) -> "BekkerSoil":
+        """A copy with parameters multiplied by factors, e.g. ``soil.scaled(kphi=0.5, cohesion=2)``.
+
+        Parameters
+        ----------
+        name : str, optional
+            Name of the new soil; default the old name with the factors,
+            ``"LETE sand (kphi x 0.5, cohesion x 2)"``.
+        **factors : float
+            Finite factors >= 0 [-] by parameter: ``n``, ``kc``, ``kphi``, ``cohesion``,
+            ``friction_angle`` (the angle in rad, not its tangent), ``shear_modulus``,
+            ``onset_sinkage``, ``unload_k0``, ``unload_Au``.
+
+        Returns
+        -------
+        BekkerSoil
+            Validated as any soil (a factor that makes a parameter invalid, e.g. ``n=0``,
+            raises ValueError naming it).
+        """
+        known = _PARAMETERS + _UNLOAD_PARAMETERS
+        changes: dict[str, float] = {}
+        for key, factor in factors.items():
+            if key not in known:
+                raise ValueError(f"scaled: unknown soil parameter {key!r}; known: {', '.join(known)}")
+            if isinstance(factor, bool) or not isinstance(factor, (int, float, np.number)) \
+                    or not (math.isfinite(float(factor)) and float(factor) >= 0.0):
+                raise ValueError(f"scaled: factor for {key} must be a finite number >= 0, got {factor!r}")
+            value = getattr(self, key)
+            if value is None:
+                raise ValueError(f"scaled: soil {self.name!r} has no {key} to scale")
+            changes[key] = value * float(factor)
+        if name is None:
+            name = self.name if not factors else \
+                f"{self.name} ({', '.join(f'{k} x {float(f):g}' for k, f in factors.items())})"
+        return dataclasses.replace(self, name=name, **changes)
 
     # --------------------------------------------------------------- the laws
     def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
@@ -638,6 +684,40 @@ def _registry(directory: Path | None = None) -> dict[str, tuple[BekkerSoil, Path
                 )
             table[key] = (soil, path)
     return table
+
+
+_SHIPPED_CACHE: dict[tuple, dict[str, BekkerSoil]] = {}
+_reading_shipped = False
+
+
+def _shipped_soil(name: str) -> BekkerSoil | None:
+    """The shipped soil called ``name`` (as :func:`get` matches it), or None; reads the files
+    again only when they change (a soil is made while the registry reads them: None)."""
+    global _reading_shipped
+    if _reading_shipped or not isinstance(name, str):
+        return None
+    directory = soils_dir()
+    try:
+        stamp = (str(directory),) + tuple((p.name, p.stat().st_mtime_ns) for p in sorted(directory.glob("*.toml")))
+    except OSError:
+        return None
+    table = _SHIPPED_CACHE.get(stamp)
+    if table is None:
+        _reading_shipped = True
+        try:
+            table = {key: soil for key, (soil, _) in _registry(directory).items()}
+        except ValueError:          # a broken or clashing file: get() reports it
+            table = {}
+        finally:
+            _reading_shipped = False
+        _SHIPPED_CACHE.clear()
+        _SHIPPED_CACHE[stamp] = table
+    return table.get(_normalise(name))
+
+
+def _differs(soil: BekkerSoil, shipped: BekkerSoil) -> bool:
+    """Whether ``soil`` has other parameter values than ``shipped``."""
+    return any(getattr(soil, k) != getattr(shipped, k) for k in _PARAMETERS + _UNLOAD_PARAMETERS)
 
 
 def names() -> list[str]:

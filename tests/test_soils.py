@@ -240,11 +240,41 @@ def test_with_onset_returns_validated_copy():
     s = sand()
     s2 = s.with_onset(5e-3)
     assert s2.onset_sinkage == 5e-3 and s.onset_sinkage == 2e-3
-    assert s2.kphi == s.kphi and s2.name == s.name
+    assert s2.kphi == s.kphi and s2.name == s.name     # (not a shipped soil's name)
     with pytest.raises(ValueError, match="onset_sinkage"):
         s.with_onset(0.0)
     with pytest.raises(Exception):
         s.n = 2.0  # frozen
+
+
+def test_scaled_multiplies_and_names_the_change():
+    lete = soils.get("LETE sand")
+    soft = lete.scaled(kphi=0.5, cohesion=2)
+    assert soft.kphi == 0.5 * lete.kphi and soft.cohesion == 2 * lete.cohesion and soft.n == lete.n
+    assert soft.name == "LETE sand (kphi x 0.5, cohesion x 2)"
+    assert lete.scaled(kc=1.5, name="my sand").name == "my sand"
+    assert lete.scaled(unload_Au=2).unload_Au == 2 * lete.unload_Au
+    with pytest.raises(ValueError, match="'kphii'.*known: n, kc, kphi"):
+        lete.scaled(kphii=2)
+    with pytest.raises(ValueError, match="factor for kc must be a finite number >= 0, got -1"):
+        lete.scaled(kc=-1)
+    with pytest.raises(ValueError, match="n must be > 0"):
+        lete.scaled(n=0)
+    with pytest.raises(ValueError, match="has no unload_k0"):
+        sand().scaled(unload_k0=2)
+
+
+def test_a_changed_shipped_soil_does_not_keep_the_shipped_name():
+    import dataclasses
+    lete = soils.get("LETE sand")
+    assert dataclasses.replace(lete, kphi=1.1 * lete.kphi).name == "LETE sand (modified)"
+    assert dataclasses.replace(lete, unload_k0=None, unload_Au=None).name == "LETE sand (modified)"
+    assert lete.with_onset(5e-3).name == "LETE sand (modified)"
+    assert sand(name="lete_sand").name == "LETE sand (modified)"     # as get() matches names
+    assert dataclasses.replace(lete).name == "LETE sand"               # the same numbers: the same soil
+    assert dataclasses.replace(lete, source="my notes").name == "LETE sand"
+    assert sand(name="my sand").name == "my sand" and sand().name == "custom"
+    assert soils.get("LETE sand").name == "LETE sand"
 
 
 def test_onset_changes_only_the_first_millimetres():
