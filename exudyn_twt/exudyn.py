@@ -1,5 +1,7 @@
 """Exudyn coupling of the track-wheel-terrain super-element.
 
+``add_ground_track(mbs, wheel_nodes, wheels=..., track=...)`` builds a ground segment over
+the wheel nodes (its reference states are theirs) and registers it in one call;
 ``add_track_segment(mbs, segment, wheel_nodes)`` registers any object with the
 segment API (``n_wheels``, ``solve(q, qdot, dt)``, ``commit(sol)``; see
 :class:`exudyn_twt.segment.TrackSegment`) as an ``ObjectGenericODE2`` over the given
@@ -51,6 +53,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ._arrays import nan_padded_stack
+from .model_checks import check_wheel_nodes, unheld_end_wheels
 
 import exudyn as exu
 import exudyn.graphics as exu_graphics
@@ -58,6 +61,8 @@ from exudyn.itemInterface import ObjectGenericODE2, VObjectGenericODE2
 
 __all__ = [
     "add_track_segment",
+    "add_track_loop",
+    "add_ground_track",
     "TrackSegmentHandle",
     "TrackHistory",
     "TrackElementError",
@@ -480,6 +485,8 @@ class TrackSegmentHandle:
     last_solution : the most recently committed solution
     graphics : :class:`GraphicsOptions` (mutable)
     lazy_jacobian : see :func:`add_track_segment`
+    end_rotation_constraint : object number of the ``CoordinateConstraint`` that
+        :func:`add_ground_track` added for ``couple_end_rotations=True`` (else None)
     """
 
     def __init__(self, mbs, segment, wheel_nodes, *, name: str, record_interval: float | None,
@@ -509,6 +516,8 @@ class TrackSegmentHandle:
         self._jac_out: np.ndarray | None = None
         self._ltg: np.ndarray | None = None      # the item's ODE2 coordinate indices in mbs
         self.lazy_jacobian = bool(lazy_jacobian)
+        self._wheel_check_pending = True     # `_warn_unheld_wheels` at the first force call
+        self.end_rotation_constraint = None  # the CoordinateConstraint of add_ground_track(couple_end_rotations=True)
 
     # -- public ---------------------------------------------------------------
     def history(self) -> TrackHistory:
@@ -642,9 +651,34 @@ class TrackSegmentHandle:
         if t > ta:
             _ensure_composer(mbs)
 
+    def _warn_unheld_wheels(self, mbs) -> None:
+        """Warn once (at the first force call, when the model is complete) if nothing but the
+        track acts on the rotation or the X of an end wheel (`model_checks.unheld_end_wheels`)."""
+        self._wheel_check_pending = False
+        try:
+            free_phi, free_x = unheld_end_wheels(mbs, self.segment, self.wheel_nodes, self.object_number)
+        except Exception:  # noqa: BLE001 - an item this Exudyn reports differently: no check, no failure
+            return
+        parts = []
+        if free_phi:
+            parts.append(f"nothing but the track acts on the rotation of end wheel node(s) "
+                         f"{', '.join(map(str, free_phi))}: the end tensions turn them until the track is slack "
+                         "(couple the end wheels' rotations with a CoordinateConstraint, or drive or brake them; "
+                         "add_ground_track(..., couple_end_rotations=True))")
+        if free_x:
+            parts.append(f"nothing but the track acts on the X of end wheel node(s) {', '.join(map(str, free_x))}: "
+                         "the tension pulls them inwards until the track is slack (hold them with springs, joints "
+                         "or constraints)")
+        if parts:
+            warnings.warn(f"exudyn_twt: track element '{self.name}' (Exudyn object {self.object_number}): "
+                          + "; ".join(parts) + " (docs/user-guide.md, 'Holding the wheels')",
+                          RuntimeWarning, stacklevel=2)
+
     # -- Exudyn user functions ------------------------------------------------
     def _force_uf(self, mbs, t, itemNumber, q, q_t):
         self.stats.force_calls += 1
+        if self._wheel_check_pending:
+            self._warn_unheld_wheels(mbs)
         dt = self._step_size(t)
         first = t != self._trial_t
         if first:
@@ -804,7 +838,8 @@ def _check_nodes(mbs, wheel_nodes) -> None:
 def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interval: float | None = None,
                       name: str | None = None, jacobian: bool = True, graphics: bool | GraphicsOptions = True,
                       cache_size: int = 4, reject_unsolved: bool = False,
-                      lazy_jacobian: bool = False) -> TrackSegmentHandle:
+                      lazy_jacobian: bool = False, check_nodes: bool = True,
+                      _caller: str = "add_track_segment") -> TrackSegmentHandle:
     """Register a track segment as an Exudyn ``ObjectGenericODE2`` over its wheel nodes.
 
     Parameters
@@ -813,7 +848,9 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
     segment : object with ``n_wheels``, ``solve(q, qdot, dt)`` and ``commit(sol)``
         (e.g. :class:`exudyn_twt.segment.TrackSegment`)
     wheel_nodes : the ``NodeRigidBody2D`` node numbers of the wheels, in the segment's
-        order (A to B, X increasing)
+        order (A to B, X increasing); each must start (reference + initial coordinates)
+        within half its wheel's radius of the segment's ``q_ref`` (X, Z), else ValueError
+        naming the node and both positions (a reversed or shuffled list)
     record_interval : record the element state every ``record_interval`` seconds of
         simulated time (None or 0: every accepted step)
     name : element name (Exudyn object name); default ``'trackSegment<k>'``
@@ -834,10 +871,20 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
         (``newton.useModifiedNewton`` and ``modifiedNewtonJacUpdatePerStep``), which asks
         for it at the first iteration's state; under full Newton it costs a solve per
         Jacobian instead of saving one condensation per iteration.
+    check_nodes : True (default): refuse wheel nodes that do not start at the segment's
+        ``q_ref`` or that their bodies draw as circles of another radius (5 %); False skips
+        both checks (for a model that starts the wheels away from ``q_ref`` on purpose)
 
     Returns
     -------
     TrackSegmentHandle
+
+    Notes
+    -----
+    At the first force call (the model then is complete) the element warns once
+    (RuntimeWarning) if nothing in the model but the track acts on the rotation or the X of
+    a TrackSegment's or TrackSpan's end wheel (a loop: of a wheel that ends one piece only):
+    such a track unwinds, or pulls its end wheels together, until it is slack.
     """
     n = int(getattr(segment, "n_wheels"))
     wheel_nodes = [int(w) for w in wheel_nodes]
@@ -849,6 +896,8 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
         if not callable(getattr(segment, attr, None)):
             raise TypeError(f"add_track_segment: segment has no method {attr}()")
     _check_nodes(mbs, wheel_nodes)
+    if check_nodes:
+        check_wheel_nodes(mbs, segment, wheel_nodes, _caller)
 
     count_key = "exudyn_twt.segmentCount"
     k = int(mbs.sys.get(count_key, 0))
@@ -921,7 +970,8 @@ class TrackPieceView:
 
 def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, name: str = "trackLoop",
                    record_interval: float | None = None, graphics: bool | GraphicsOptions = False,
-                   cache_size: int = 4, lazy_jacobian: bool = False) -> tuple[TrackSegmentHandle, list[TrackPieceView]]:
+                   cache_size: int = 4, lazy_jacobian: bool = False,
+                   check_nodes: bool = True) -> tuple[TrackSegmentHandle, list[TrackPieceView]]:
     """Register several track pieces (segment, spans) as ONE ``ObjectGenericODE2``.
 
     Parameters
@@ -931,9 +981,10 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
         Each piece has ``n_wheels``, ``solve(q, qdot, dt, jacobian)`` and ``commit(sol)``;
         its ``NodeRigidBody2D`` wheel nodes in the piece's order. Nodes shared by pieces
         (a roadwheel at the end of the ground segment and of a span) are one node.
-    name, record_interval, graphics, cache_size, lazy_jacobian : as for :func:`add_track_segment` (the
-        recorder records the first piece's track shape and ground samples, with the loop's
-        forces on all its nodes).
+    name, record_interval, graphics, cache_size, lazy_jacobian, check_nodes : as for
+        :func:`add_track_segment` (the recorder records the first piece's track shape and ground
+        samples, with the loop's forces on all its nodes; each piece's nodes are checked against
+        its own ``q_ref``).
 
     Returns
     -------
@@ -953,8 +1004,120 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
                 union.append(int(nd))
     loop = TrackLoop([(p, [union.index(int(nd)) for nd in nodes], nm) for p, nodes, nm in pieces], name=name)
     handle = add_track_segment(mbs, loop, union, record_interval=record_interval, name=name, graphics=graphics,
-                               cache_size=cache_size, lazy_jacobian=lazy_jacobian)
+                               cache_size=cache_size, lazy_jacobian=lazy_jacobian, check_nodes=check_nodes,
+                               _caller="add_track_loop")
     return handle, [TrackPieceView(handle, i, nm) for i, (_, _, nm) in enumerate(pieces)]
+
+
+def _keyword_names(fn: Callable, leave_out: set[str]) -> list[str]:
+    return [k for k, par in inspect.signature(fn).parameters.items()
+            if par.kind in (par.KEYWORD_ONLY, par.POSITIONAL_OR_KEYWORD) and k not in leave_out
+            and not k.startswith("_")]
+
+
+def add_ground_track(mbs, wheel_nodes: Sequence[int], *, wheels: Any, track: Any, soil: Any = "LETE sand",
+                     terrain: Any = None, pretension: float = 0.0, elements: int = 20,
+                     couple_end_rotations: bool = False, name: str | None = None,
+                     **options: Any) -> TrackSegmentHandle:
+    """Build a ground track segment over ``wheel_nodes`` and register it: the common case in one call.
+
+    The segment's reference wheel states ``q_ref`` are the nodes' start states (reference +
+    initial coordinates: X, Z, phi), so the unstretched length is that of the model as built
+    (with ``pretension``).
+
+    Parameters
+    ----------
+    mbs : exudyn MainSystem (before ``mbs.Assemble()``)
+    wheel_nodes : the wheels' ``NodeRigidBody2D`` node numbers from A (rear) to B (front), X
+        increasing at the start (else ValueError naming the nodes)
+    wheels : Wheel or sequence of Wheel
+        The wheels' radius [m] and contact stiffness [N/m]: one Wheel for all, or one per node.
+    track : Track
+        Track properties (EA, mass per length, width; ``pitch`` for a multi-pitch track).
+    soil : str, soil law or None
+        A shipped soil's name (``exudyn_twt.soils.names()``), a soil object
+        (``soils.get("LETE sand").scaled(kphi=0.5)``, a ``BekkerSoil``) or None (no ground
+        contact). Default ``"LETE sand"`` (the paper's soil).
+    terrain : Terrain or None
+        The ground profile; default flat at Z = 0 (``Terrain.flat()``).
+    pretension : float
+        Track tension at the start state [N] (the unstretched length is chord / (1 +
+        pretension / EA)).
+    elements : int
+        Band elements (a pitch track meshes by pitch).
+    couple_end_rotations : bool
+        True: add a ``CoordinateConstraint`` that turns the end wheels together at equal rim
+        speed (phi_A r_A = phi_B r_B), as the return run of a closed track would; the
+        segment's end tensions then hold each other, and a drive torque on one wheel drives
+        the track. Its object number is ``handle.end_rotation_constraint``. False (default):
+        the model must hold the end wheels' rotations itself (else the element warns at the
+        first step).
+    name : str, optional
+        Name of the segment and of its Exudyn object (default ``trackSegment<k>``).
+    **options
+        Further keyword arguments of :class:`exudyn_twt.segment.TrackSegment` (``gravity``,
+        ``inertia``, ``adaptive``, ``length``, ``soil_memory``, ``tolerance``, ...) and of
+        :func:`add_track_segment` (``record_interval``, ``graphics``, ``jacobian``,
+        ``lazy_jacobian``, ``reject_unsolved``, ...); another name raises TypeError.
+
+    Returns
+    -------
+    TrackSegmentHandle
+        As :func:`add_track_segment`; ``AddTrackSensors`` and ``AddTrackReplay`` take it.
+
+    Examples
+    --------
+    >>> track_elem = add_ground_track(mbs, wheel_nodes, wheels=twt.Wheel(0.3, 2e8),
+    ...                               track=twt.Track(EA=2e7, mass_per_length=50.0, width=0.5),
+    ...                               pretension=1e4, couple_end_rotations=True)
+    """
+    from exudyn.itemInterface import CoordinateConstraint, MarkerNodeCoordinate
+
+    from .model_checks import node_start
+    from .segment import TrackSegment
+    from .terrain import Terrain
+    from .track import Wheel
+
+    fixed = {"wheels", "track", "q_ref", "soil", "terrain", "elements", "pretension", "name"}
+    segment_keys = _keyword_names(TrackSegment.__init__, fixed | {"self"})
+    register_keys = _keyword_names(add_track_segment, {"mbs", "segment", "wheel_nodes", "name"})
+    unknown = sorted(set(options) - set(segment_keys) - set(register_keys))
+    if unknown:
+        raise TypeError(f"add_ground_track: unknown option(s) {', '.join(map(repr, unknown))}; TrackSegment "
+                        f"options: {', '.join(segment_keys)}; add_track_segment options: {', '.join(register_keys)}")
+    nodes = [int(n) for n in wheel_nodes]
+    if len(nodes) < 2:
+        raise ValueError(f"add_ground_track: a ground track needs at least 2 wheel nodes, got {len(nodes)}")
+    if len(set(nodes)) != len(nodes):
+        raise ValueError(f"add_ground_track: wheel_nodes must be distinct, got {nodes}")
+    _check_nodes(mbs, nodes)
+    q_ref = np.array([node_start(mbs, n) for n in nodes])
+    for i in range(len(nodes) - 1):
+        if not q_ref[i + 1, 0] > q_ref[i, 0]:
+            raise ValueError(f"add_ground_track: wheel_nodes must be ordered A to B, X increasing: wheel_nodes[{i + 1}] "
+                             f"= node {nodes[i + 1]} starts at X = {q_ref[i + 1, 0]:.6g} m, not after wheel_nodes[{i}] "
+                             f"= node {nodes[i]} at X = {q_ref[i, 0]:.6g} m")
+    if isinstance(wheels, Wheel):
+        wheels = [wheels] * len(nodes)
+    wheels = list(wheels)
+    if len(wheels) != len(nodes):
+        raise ValueError(f"add_ground_track: {len(wheels)} wheels for {len(nodes)} wheel nodes (give one Wheel for "
+                         "all or one per node)")
+    seg_kw = {k: v for k, v in options.items() if k in segment_keys}
+    reg_kw = {k: v for k, v in options.items() if k not in segment_keys}
+    if name is not None:
+        seg_kw["name"] = reg_kw["name"] = str(name)
+    segment = TrackSegment(wheels, track, q_ref, soil=soil, terrain=Terrain.flat() if terrain is None else terrain,
+                           elements=elements, pretension=pretension, **seg_kw)
+    coupling = None
+    if couple_end_rotations:
+        m_a, m_b = (mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n, coordinate=2)) for n in (nodes[0], nodes[-1]))
+        # Exudyn: q_m0 = factor1 * q_m1 (displacements from the reference)
+        coupling = mbs.AddObject(CoordinateConstraint(markerNumbers=[m_a, m_b],
+                                                      factor1=float(segment.radii[-1] / segment.radii[0])))
+    handle = add_track_segment(mbs, segment, nodes, _caller="add_ground_track", **reg_kw)
+    handle.end_rotation_constraint = coupling
+    return handle
 
 
 # Exudyn sensors and the SolutionViewer replay of the element (exudyn_twt.sensors); imported
