@@ -38,6 +38,9 @@ from exudyn.itemInterface import (
 import exudyn_twt as twt
 from exudyn_twt.exudyn import add_ground_track
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from add_segment_to_model import simulation_settings  # noqa: E402  (fixed steps, full Newton)
+
 GRAVITY = 9.81
 
 
@@ -84,21 +87,6 @@ def build_model(*, wheel_x=(0.0, 0.8, 1.6, 2.4), wheel_radius=0.3, wheel_mass=80
     info = {"wheel_nodes": wheel_nodes, "carrier_node": n_carrier,
             "supported_weight": (carrier_mass + len(wheel_x) * wheel_mass) * GRAVITY}
     return SC, mbs, handle, info
-
-
-def simulation_settings(end_time=1.0, step=1e-3, solution_file=None):
-    ss = exu.SimulationSettings()
-    ss.timeIntegration.endTime = end_time
-    ss.timeIntegration.numberOfSteps = max(1, int(round(end_time / step)))
-    ss.timeIntegration.adaptiveStep = False
-    ss.timeIntegration.newton.useModifiedNewton = False
-    ss.timeIntegration.verboseMode = 0
-    ss.solution.file.write = solution_file is not None
-    if solution_file is not None:
-        Path(solution_file).parent.mkdir(parents=True, exist_ok=True)
-        ss.solution.file.name = str(solution_file)
-        ss.solution.file.writePeriod = step
-    return ss
 
 
 def main(argv=None):

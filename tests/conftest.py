@@ -12,6 +12,17 @@ RADIUS = 0.3175          # M1A1 roadwheel radius [m]
 SPACING = 0.76           # roadwheel spacing [m]
 
 
+def load_example(name: str):
+    """The script ``examples/<name>.py`` as a module (its ``main`` not run)."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def seven_wheel_states(sinkage: float = 0.04, centre_extra: float = 0.02) -> np.ndarray:
     """Wheel states with the wheel bottoms ``sinkage`` below Z = 0 (centre wheel deeper)."""
     x = np.arange(7) * SPACING

@@ -5,7 +5,6 @@ Iteration counts and wall times are printed (run with ``-s`` to see them).
 """
 from __future__ import annotations
 
-import importlib.util
 import sys
 import time
 from pathlib import Path
@@ -25,21 +24,14 @@ pytest.importorskip("exudyn_twt.segment")
 
 import exudyn_twt as twt  # noqa: E402
 from _fake_segment import WrongSign  # noqa: E402
+from conftest import load_example  # noqa: E402
 from exudyn_twt.exudyn import validate_graphics_data  # noqa: E402
 
 SOLVERS = [exu.DynamicSolverType.GeneralizedAlpha, exu.DynamicSolverType.TrapezoidalIndex2]
 SOLVER_IDS = ["GeneralizedAlpha", "TrapezoidalIndex2"]
 
 
-def _load_example():
-    path = _ROOT / "examples" / "add_segment_to_model.py"
-    spec = importlib.util.spec_from_file_location("add_segment_to_model", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-example = _load_example()
+example = load_example("add_segment_to_model")
 
 
 def run(mbs, solver, end_time, *, step=1e-3, numerical_epsilon=None, max_iterations=None, solution_file=None):

@@ -4,7 +4,6 @@ first step, and the one-call ground track of examples/trolley.py.
 """
 from __future__ import annotations
 
-import importlib.util
 import sys
 import warnings
 from pathlib import Path
@@ -27,6 +26,7 @@ from exudyn.itemInterface import (  # noqa: E402
 )
 
 import exudyn_twt as twt  # noqa: E402
+from conftest import load_example  # noqa: E402
 from exudyn_twt.exudyn import (  # noqa: E402
     AddTrackReplay, AddTrackSensors, add_ground_track, add_track_loop, add_track_segment, validate_graphics_data,
 )
@@ -38,14 +38,7 @@ TRACK = twt.Track(EA=2e7, mass_per_length=50.0, width=0.5)
 WHEEL = twt.Wheel(R, 2e8)
 
 
-def _load_trolley():
-    spec = importlib.util.spec_from_file_location("trolley", _ROOT / "examples" / "trolley.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-trolley = _load_trolley()
+trolley = load_example("trolley")
 
 
 def wheel_nodes(mbs, xs=XS, z=Z0, *, drawn_radius=R, initial=None):

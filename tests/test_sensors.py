@@ -8,7 +8,6 @@ committed solution), so the comparisons are exact up to the 16 digits written to
 """
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -27,6 +26,7 @@ import exudyn as exu  # noqa: E402
 import exudyn.plot as exu_plot  # noqa: E402
 from exudyn.utilities import LoadSolutionFile, SetSolutionState  # noqa: E402
 
+from conftest import load_example  # noqa: E402
 from exudyn_twt.exudyn import AddTrackReplay, AddTrackSensors, validate_graphics_data  # noqa: E402
 from exudyn_twt.sensors import OUTPUTS, decode_track_shape  # noqa: E402
 
@@ -35,14 +35,7 @@ END = 0.04
 SENSOR_PERIOD = 2e-3      # every second step: sensors at output times, not at every step
 
 
-def _rig_module():
-    spec = importlib.util.spec_from_file_location("add_segment_to_model", _ROOT / "examples" / "add_segment_to_model.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-rig = _rig_module()
+rig = load_example("add_segment_to_model")
 
 
 @pytest.fixture(scope="module")
@@ -279,9 +272,7 @@ def test_example_runs_headless_and_says_so(tmp_path, monkeypatch, capsys):
     assert twt.exudyn.AddTrackSensors is AddTrackSensors       # lazy submodule access
     for var in ("DISPLAY", "WAYLAND_DISPLAY"):
         monkeypatch.delenv(var, raising=False)
-    spec = importlib.util.spec_from_file_location("exudyn_sensors_viewer", _ROOT / "examples" / "exudyn_sensors_viewer.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_example("exudyn_sensors_viewer")
     if sys.platform in ("win32", "darwin"):
         pytest.skip("a desktop platform always has a display: the example would open the viewer")
     out = tmp_path / "ex"
