@@ -1702,6 +1702,39 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 9 (predictor)
 @njit(cache=True, error_model="numpy")
+def _interp(x, xp, fp):
+    """np.interp(x, xp, fp) for one x and non-decreasing xp (len >= 2), with numpy's arithmetic
+    and edge cases (its result to the bit): fp[0] left of xp, fp[-1] right of it, fp[j] at a
+    sample point. Numba's np.interp is generic (array x, complex values, error checks) and cost
+    5 s of a cold compile in `_predict`."""
+    n = xp.size
+    if math.isnan(x):
+        return x
+    if x < xp[0]:
+        return fp[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    lo = 0            # the largest j with xp[j] <= x < xp[j + 1], found by bisection
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    j = lo
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    v = slope * (x - xp[j]) + fp[j]
+    if math.isnan(v):
+        v = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(v) and fp[j] == fp[j + 1]:
+            v = fp[j]
+    return v
+
+
+@njit(cache=True, error_model="numpy")
 def _predict(q, qdot, cx, s, bq, bqd, bnodes, bSq, bSqd, same_top, blabels, Y, dqs, nzq, nzd):
     """u_base + du/dq (q - q_base) + du/dqdot (qdot - qdot_base) into Y; after a re-mesh the new
     nodes are placed by material label along the predicted polygon (core/history.py, `_initial_nodes`)."""
@@ -1752,9 +1785,9 @@ def _predict(q, qdot, cx, s, bq, bqd, bnodes, bSq, bSqd, same_top, blabels, Y, d
         lab[mb_ - 1] = sigA + L
         for i in range(1, mb_):
             lab[i] = max(lab[i], lab[i - 1])
-        new_lab = sigA + s
-        Y[:, 0] = np.interp(new_lab, lab, Yb[:, 0])
-        Y[:, 1] = np.interp(new_lab, lab, Yb[:, 1])
+        for i in range(m):
+            Y[i, 0] = _interp(sigA + s[i], lab, Yb[:, 0])
+            Y[i, 1] = _interp(sigA + s[i], lab, Yb[:, 1])
     Y[0, 0] = cx[X_A0]
     Y[0, 1] = cx[X_A1]
     Y[m - 1, 0] = cx[X_B0]
