@@ -712,7 +712,19 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
             D[i, 1, 1] -= istiff[i]
     if not icst[I_GROUND]:
         return
-    # --- soil contact (Sec. 5-7): parts, Gauss points, Bekker / Janosi-Hanamoto, assembly
+    # --- soil contact (Sec. 5-7): `_soil_contact`
+    _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, icst, terr, gauss, svals, sfirst,
+                  bk, sm)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, icst, terr, gauss, svals, sfirst,
+                  bk, sm):
+    """The soil block of `_evaluate` (docs/theory.md Sec. 5-7): the elements split into parts at the
+    terrain breakpoints and the sinkage levels, Gauss points, Bekker pressure and Janosi-Hanamoto
+    shear, their sums added to E, P, D, U, Lo and gforce, the points' records in gi, gf (isc[2] their
+    number; isc[0] = -1 when gi has no room). A function of its own: numba compiles it apart from
+    the string and contact blocks (on the second process of a first compilation)."""
     nb = icst[I_NB]
     nlev = icst[I_NLEV]
     txp = terr[:nb + 2]

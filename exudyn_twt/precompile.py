@@ -41,11 +41,13 @@ from typing import Callable, Iterable
 __all__ = ["CompileReport", "ensure_compiled", "plan", "WORKER_KERNELS", "add_arguments", "main"]
 
 WORKER_BEFORE = frozenset({
-    "_predict", "_condense", "_ecol", "_kband", "_block_lu", "_block_solve", "_block", "_axpy_fux",
+    "_predict", "_interp", "_condense", "_ecol", "_kband", "_block_lu", "_block_solve", "_block", "_axpy_fux",
+    "_slot", "_take", "_inertia",
 })
 """Kernels the worker process compiles before `solve_kernel` can start (names in
-`exudyn_twt._fast`): the predictor and the condensation with its LU. With the evaluation and
-the context here, both processes have about half of the callees' compilation."""
+`exudyn_twt._fast`): the predictor, the condensation with its LU, the work-array slots and the
+inertia. With the evaluation (its soil block first) and the context here, each process has
+about 16 s of the callees' compilation (2-core reference machine)."""
 
 WORKER_AFTER = frozenset({"span_kernel", "commit_shear", "input_check", "_spans_forces", "_assemble_blocks"})
 """Kernels the worker compiles while this process compiles `solve_kernel` (the free span,

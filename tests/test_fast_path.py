@@ -310,3 +310,17 @@ def test_output_arrays_are_reused_once_nothing_references_them():
     assert len(buffers) <= segment._POOL_SIZE
     sol, forces, jac = kept[0]
     assert np.array_equal(sol.forces, forces) and np.array_equal(sol.jacobian, jac)
+
+
+def test_scalar_interp_is_numpys_interp_to_the_bit():
+    """`_fast._interp` (the predictor's re-mesh interpolation) against np.interp on
+    non-decreasing sample points with repeats, outside, on and between them, and NaN."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        n = int(rng.integers(2, 10))
+        xp = np.sort(np.round(rng.uniform(0.0, 3.0, n), 1))      # rounding makes repeats
+        fp = rng.normal(size=n)
+        for x in np.concatenate([rng.uniform(-1.0, 4.0, 6), xp, [np.nan, -np.inf, np.inf]]):
+            want = np.interp(x, xp, fp)
+            got = _fast._interp(x, xp, fp)
+            assert got == want or (np.isnan(got) and np.isnan(want)), (x, xp, fp, got, want)
