@@ -1842,6 +1842,74 @@ def _slot(wf, o, wi, oi, m, cp, cap):
 
 
 @njit(cache=True, error_model="numpy")
+def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst,
+                 icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm):
+    """One Newton iteration of `solve_kernel` (docs/theory.md Sec. 9) from the slot ``ev`` (state Y)
+    into the slot ``evt`` (trial state Yt): the Newton matrix, its block LU with Levenberg-Marquardt
+    retries (mu) and the backtracking line search. Returns (status, ground points wanted, accepted,
+    mu, mu_unit), status 0, FAIL_PIVOT or FAIL_WORK. A function of its own so that numba compiles
+    it before and apart from solve_kernel (on a first compilation's second process)."""
+    # the Newton matrix is built in KF and factorised in place; a Levenberg-Marquardt retry
+    # builds it again (no copy of K per attempt)
+    kscale = _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
+    mu_unit = 0.0
+    for f in range(nb):
+        mu_unit = max(mu_unit, abs(KF[f, 2, 0, 0]), abs(KF[f, 2, 1, 1]))
+    mu_unit *= 1e-9
+    rn = _free_norm(P)
+    accepted = False
+    fresh = True
+    for _ in range(14):
+        if not fresh:
+            _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
+        fresh = False
+        if mu != 0.0:
+            for f in range(nb):
+                KF[f, 2, 0, 0] += mu
+                KF[f, 2, 1, 1] += mu
+        if not _block_lu(KF, nb, bw, kscale if mu == 0.0 else -1.0, np.bool_(False)):
+            return FAIL_PIVOT, 0, False, mu, mu_unit
+        for f in range(nb):
+            du2[2 * f, 0] = P[f + 1, 0]
+            du2[2 * f + 1, 0] = P[f + 1, 1]
+        _block_solve(KF, nb, bw, du2, _I1)
+        finite = True
+        dmax = 0.0
+        for i in range(nfd):
+            v = du2[i, 0]
+            if not math.isfinite(v):
+                finite = False
+                break
+            dmax = max(dmax, abs(v))
+        if finite:
+            alpha = 1.0
+            while alpha >= 1.0 / 1024.0:
+                for i in range(m):
+                    Yt[i, 0] = Y[i, 0]
+                    Yt[i, 1] = Y[i, 1]
+                for f in range(nb):
+                    Yt[f + 1, 0] += alpha * du2[2 * f, 0]
+                    Yt[f + 1, 1] += alpha * du2[2 * f + 1, 0]
+                step_small = alpha * dmax < 1e-7 * L
+                _evaluate(Yt, evt, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr,
+                          gauss, svals, sfirst, bk, bscr, sm)
+                stt = evt[23][0]
+                if stt == -1:
+                    return FAIL_WORK, evt[23][2], False, mu, mu_unit
+                rt = math.inf if stt != 0 else _free_norm(evt[0])
+                if rt < (1.0 - 1e-4 * alpha) * rn or (step_small and rt <= 10.0 * rn):
+                    accepted = True
+                    break
+                if mu != 0.0:
+                    break
+                alpha *= 0.5
+            if accepted:
+                break
+        mu = max(10.0 * mu, mu_unit)
+    return 0, 0, accepted, mu, mu_unit
+
+
+@njit(cache=True, error_model="numpy")
 def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, sfirst, mode, Y0, bq, bqd, bnodes,
                  bSq, bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap):
     """One warm solve of a track segment (TrackSegment.solve), start to end, allocation-free.
@@ -1977,8 +2045,6 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     while True:
         ev = evA if cur == 0 else evB
         Y = YA if cur == 0 else YB
-        evt = evB if cur == 0 else evA
-        Yt = YB if cur == 0 else YA
         P = ev[0]
         res, conv = _residual_norm(P, ev[6], Y, d, L, cst)
         if conv:
@@ -1986,63 +2052,18 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         if it >= maxit:
             break
         it += 1
-        # the Newton matrix is built in KF and factorised in place; a Levenberg-Marquardt retry
-        # builds it again (no copy of K per attempt)
-        kscale = _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
-        mu_unit = 0.0
-        for f in range(nb):
-            mu_unit = max(mu_unit, abs(KF[f, 2, 0, 0]), abs(KF[f, 2, 1, 1]))
-        mu_unit *= 1e-9
-        rn = _free_norm(P)
-        accepted = False
-        fresh = True
-        for _ in range(14):
-            if not fresh:
-                _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], ev[23][3] != 0, bend, KF, nb)
-            fresh = False
-            if mu != 0.0:
-                for f in range(nb):
-                    KF[f, 2, 0, 0] += mu
-                    KF[f, 2, 1, 1] += mu
-            if not _block_lu(KF, nb, bw, kscale if mu == 0.0 else -1.0, np.bool_(False)):
-                return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
-            for f in range(nb):
-                du2[2 * f, 0] = P[f + 1, 0]
-                du2[2 * f + 1, 0] = P[f + 1, 1]
-            _block_solve(KF, nb, bw, du2, _I1)
-            finite = True
-            dmax = 0.0
-            for i in range(nfd):
-                v = du2[i, 0]
-                if not math.isfinite(v):
-                    finite = False
-                    break
-                dmax = max(dmax, abs(v))
-            if finite:
-                alpha = 1.0
-                while alpha >= 1.0 / 1024.0:
-                    for i in range(m):
-                        Yt[i, 0] = Y[i, 0]
-                        Yt[i, 1] = Y[i, 1]
-                    for f in range(nb):
-                        Yt[f + 1, 0] += alpha * du2[2 * f, 0]
-                        Yt[f + 1, 1] += alpha * du2[2 * f + 1, 0]
-                    step_small = alpha * dmax < 1e-7 * L
-                    _evaluate(Yt, evt, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr,
-                              gauss, svals, sfirst, bk, bscr, sm)
-                    stt = evt[23][0]
-                    if stt == -1:
-                        return FAIL_WORK, it, math.inf, evt[23][2], math.nan, -1
-                    rt = math.inf if stt != 0 else _free_norm(evt[0])
-                    if rt < (1.0 - 1e-4 * alpha) * rn or (step_small and rt <= 10.0 * rn):
-                        accepted = True
-                        break
-                    if mu != 0.0:
-                        break
-                    alpha *= 0.5
-                if accepted:
-                    break
-            mu = max(10.0 * mu, mu_unit)
+        if cur == 0:
+            stn, want, accepted, mu, mu_unit = _newton_step(
+                evA, YA, evB, YB, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
+                kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm)
+        else:
+            stn, want, accepted, mu, mu_unit = _newton_step(
+                evB, YB, evA, YA, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
+                kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm)
+        if stn == FAIL_PIVOT:
+            return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
+        if stn == FAIL_WORK:
+            return FAIL_WORK, it, math.inf, want, math.nan, -1
         if not accepted:
             break
         cur = 1 - cur

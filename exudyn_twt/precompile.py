@@ -42,11 +42,12 @@ __all__ = ["CompileReport", "ensure_compiled", "plan", "WORKER_KERNELS", "add_ar
 
 WORKER_BEFORE = frozenset({
     "_predict", "_interp", "_condense", "_ecol", "_kband", "_block_lu", "_block_solve", "_block", "_axpy_fux",
+    "_slot", "_take", "_inertia",
 })
 """Kernels the worker process compiles before `solve_kernel` can start (names in
-`exudyn_twt._fast`): the predictor and the condensation with its LU, about 15 s of CPU on the
-2-core reference machine; this process meanwhile compiles the evaluation (its soil block
-first), the context, the work-array slots and the inertia, about 16 s."""
+`exudyn_twt._fast`): the predictor, the condensation with its LU, the work-array slots and the
+inertia, about 17 s of CPU on the 2-core reference machine; this process meanwhile compiles
+the evaluation (its soil block first), the context and the Newton iteration, about 17 s."""
 
 WORKER_AFTER = frozenset({"span_kernel", "commit_shear", "input_check", "_spans_forces", "_assemble_blocks"})
 """Kernels the worker compiles while this process compiles `solve_kernel` (the free span,
