@@ -175,10 +175,10 @@ def test_registration_checks():
 # ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("solver", SOLVERS, ids=SOLVER_IDS)
-def test_rig_settles_to_standalone_equilibrium(solver, capsys):
+def test_rig_settles_to_standalone_equilibrium(solver):
     SC, mbs, seg, h, wn, W = build_rig(fake)
     ss = settings(T=0.3, n=300)
-    wall_a, it_a = run(mbs, solver, ss)
+    _, it_a = run(mbs, solver, ss)
     hist = h.history()
     q, v = h.current_state()
     assert np.abs(v).max() < 5e-3                      # settled
@@ -198,14 +198,11 @@ def test_rig_settles_to_standalone_equilibrium(solver, capsys):
 
     # the same run with Exudyn's numerical differentiation
     SC2, mbs2, seg2, h2, _, _ = build_rig(fake, jacobian=False)
-    wall_n, it_n = run(mbs2, solver, settings(T=0.3, n=300))
+    _, it_n = run(mbs2, solver, settings(T=0.3, n=300))
     assert abs(it_n - it_a) < 0.02
     assert np.allclose(h2.history().forces[-1], hist.forces[-1], rtol=1e-6, atol=1e-6 * W)
     calls_per_jac = (h2.stats.force_calls - h.stats.force_calls) / max(1, h.stats.jacobian_calls)
     assert 12.0 < calls_per_jac < 14.0        # 2 * 3N + 1 = 13 force calls per Jacobian
-    with capsys.disabled():
-        print(f"\n[{solver}] stand-in rig: Newton it/step analytic {it_a:.3f}, numerical {it_n:.3f}; "
-              f"wall analytic {wall_a:.3f} s, numerical {wall_n:.3f} s")
 
 
 def test_wrong_jacobian_sign_does_not_converge_properly():

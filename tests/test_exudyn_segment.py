@@ -1,7 +1,8 @@
 """The real TrackSegment in Exudyn: the two-wheel rig of examples/add_segment_to_model.py.
 
 Fixed steps (adaptiveStep = False), GeneralizedAlpha and TrapezoidalIndex2, full Newton.
-Iteration counts and wall times are printed (run with ``-s`` to see them).
+The tests print nothing; the iteration counts and wall times of these rigs:
+benchmarks/bench_exudyn.py.
 """
 from __future__ import annotations
 
@@ -56,9 +57,9 @@ def run(mbs, solver, end_time, *, step=1e-3, numerical_epsilon=None, max_iterati
 
 
 @pytest.mark.parametrize("solver", SOLVERS, ids=SOLVER_IDS)
-def test_rig_settles_to_the_standalone_static_equilibrium(solver, capsys):
+def test_rig_settles_to_the_standalone_static_equilibrium(solver):
     SC, mbs, h, info = example.build_model()
-    wall, it = run(mbs, solver, 0.3)
+    _, it = run(mbs, solver, 0.3)
     hist = h.history()
     q, v = h.current_state()
     assert np.abs(v[:, :2]).max() < 2e-3 and abs(v[0, 2]) < 1e-2     # settled
@@ -78,33 +79,25 @@ def test_rig_settles_to_the_standalone_static_equilibrium(solver, capsys):
     assert st.cache_hits >= st.jacobian_calls and st.solves == st.force_calls and st.commit_resolves == 0
     assert st.commits == 301
     assert it < 2.0
-    with capsys.disabled():
-        print(f"\n[{solver}] real rig 0.3 s: {it:.3f} Newton it/step, wall {wall:.2f} s, "
-              f"{st.solves} solves ({1e3 * st.solve_time / st.solves:.2f} ms each), "
-              f"internal Newton {np.nanmean(hist.iterations):.2f} it/solve (committed)")
 
 
 @pytest.mark.parametrize("solver", SOLVERS, ids=SOLVER_IDS)
-def test_analytic_jacobian_iterations_equal_numerical_and_run_faster(solver, capsys):
+def test_analytic_jacobian_needs_no_more_iterations_than_numerical(solver):
     T = 0.03
     SC, mbs, h, info = example.build_model()
-    wall_a, it_a = run(mbs, solver, T)
+    _, it_a = run(mbs, solver, T)
     q_a, _ = h.current_state()
     SC2, mbs2, h2, _ = example.build_model(jacobian=False)
     # relativeEpsilon 1e-6 instead of the default 1e-7: the element's forces carry the
     # internal Newton's round-off (tolerance 1e-10 relative); with 1e-7 the numerical
     # velocity derivative (through j = v dt) is noise-dominated (2.2 vs 2.0 it/step)
-    wall_n, it_n = run(mbs2, solver, T, numerical_epsilon=1e-6)
+    _, it_n = run(mbs2, solver, T, numerical_epsilon=1e-6)
     q_n, _ = h2.current_state()
     # over this transient both take 2.0 it/step; later, at rest, the analytic Jacobian
     # needs fewer (1.3-1.4 vs 2.0, see benchmarks/bench_exudyn.py): never more
     assert it_a < 2.2
     assert it_a <= it_n + 0.1
     assert np.abs(q_a[:, 1] - q_n[:, 1]).max() < 1e-4            # same vertical response
-    with capsys.disabled():
-        print(f"\n[{solver}] real rig {T} s: Newton it/step analytic {it_a:.3f}, numerical {it_n:.3f}; "
-              f"wall analytic {wall_a:.2f} s, numerical {wall_n:.2f} s "
-              f"({h2.stats.force_calls} vs {h.stats.force_calls} force calls)")
 
 
 def test_jacobian_user_function_is_minus_the_force_derivative():
