@@ -49,7 +49,12 @@ class RunFailure(RuntimeError):
 
 
 class _Parser(argparse.ArgumentParser):
-    """Argument parser whose errors are one line: ``twt: error: ... (see 'twt run --help')``."""
+    """Argument parser whose errors are one line: ``twt: error: ... (see 'twt run --help')``.
+
+    ``command_parsers``: the parsers of the commands (the top-level parser's only).
+    """
+
+    command_parsers: dict[str, argparse.ArgumentParser] = {}
 
     def error(self, message: str):  # noqa: D401 - argparse API
         self.exit(EXIT_INPUT, f"twt: error: {message} (see '{self.prog} --help')\n")
@@ -103,6 +108,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="print the traceback of an error (default: one line)")
         mod.add_arguments(p)
+    parser.command_parsers = dict(sub.choices)
     return parser, modules
 
 
@@ -125,7 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     if not rest or rest[0] not in modules and rest[0].startswith("-") and rest[0] not in ("-h", "--help"):
         rest = [DEFAULT_COMMAND] + rest
     try:
-        args = parser.parse_args(lead + rest)
+        args, unknown = parser.parse_known_args(lead + rest)
+        if unknown:                      # named by the command's parser: "see 'twt run --help'"
+            parser.command_parsers.get(args.command, parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     except SystemExit as exc:            # --help (0) or a usage error (2, printed as one line)
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     debug = bool(getattr(args, "debug", False))

@@ -178,9 +178,11 @@ def plot(path: Path, rows: Sequence[dict], title: str, closed_form: dict | None 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``twt dbp`` to ``parser``."""
     from .drawbar import TRACK_CHOICES
+    from .vehicle import soil_choices_help
 
     parser.add_argument("--soil", action="append", metavar="NAME",
-                        help=f"soil (repeat for several), one of: {', '.join(_soils.names())} (default: LETE sand)")
+                        help=f"soil (repeat for several), {soil_choices_help('m1a1')} under its weight "
+                             "(default: LETE sand)")
     parser.add_argument("--slips", default=",".join(f"{s:g}" for s in DEFAULT_SLIPS),
                         help="comma-separated slips i = 1 - v / (omega r), 0 <= i < 1, increasing "
                              "(default: %(default)s)")

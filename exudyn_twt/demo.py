@@ -19,6 +19,8 @@ from .terrain import Terrain
 from .track import Wheel
 
 LBF = 4.4482216152605  # N per pound-force
+RESULT_FILES = ("segment_demo.png",)
+"""The files ``twt demo`` writes (an ``--out`` holding one is refused without ``--overwrite``)."""
 
 
 def build_segment(band: bool = False, elements: int = 150, soil: str = "LETE sand",
@@ -112,11 +114,15 @@ def run_demo(out_dir: str | Path = "twt-results", *, band: bool = False, element
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``twt demo`` to ``parser``."""
-    parser.add_argument("--out", default="twt-results", help="folder for segment_demo.png (default: twt-results)")
+    from .vehicle import soil_choices_help
+
+    parser.add_argument("--out", default="twt-results",
+                        help="folder for segment_demo.png; one that holds an earlier demo's figure is refused "
+                             "unless --overwrite (default: twt-results)")
+    parser.add_argument("--overwrite", action="store_true", help="replace the earlier demo's segment_demo.png in --out")
     parser.add_argument("--band", type=int, metavar="N",
                         help="band track with N >= 1 elements instead of the vehicle file's pitch track (adaptive mesh)")
-    parser.add_argument("--soil", default="LETE sand",
-                        help=f"soil, one of: {', '.join(soils.names()) or 'none found'} (default: LETE sand)")
+    parser.add_argument("--soil", default="LETE sand", help=f"soil, {soil_choices_help('m1a1')} (default: LETE sand)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -125,11 +131,15 @@ def main(args: argparse.Namespace) -> int:
     Raises
     ------
     InputError
-        Unknown soil, bad ``--band`` or an ``--out`` that is a file (nothing written).
+        Unknown soil, a soil that cannot carry the M1A1, bad ``--band``, or an ``--out``
+        that is a file or holds an earlier demo's figure without ``--overwrite`` (nothing
+        written).
     RunFailure
         The segment could not be settled under the vehicle's weight on the soil.
     """
     from .cli import InputError, RunFailure
+    from .run import check_out_folder, files_in
+    from .vehicle import load_vehicle
 
     try:
         soil = soils.get(args.soil)
@@ -137,9 +147,12 @@ def main(args: argparse.Namespace) -> int:
         raise InputError(f"--soil {args.soil}: {exc}") from None
     if args.band is not None and args.band < 1:
         raise InputError(f"--band must be >= 1 elements, got {args.band}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
+    try:
+        load_vehicle("m1a1").check_soil_carries(soil)
+    except ValueError as exc:
+        raise InputError(f"--soil: {exc}") from None
+    out = check_out_folder(args.out, args.overwrite, earlier=lambda p: files_in(p, RESULT_FILES),
+                           what="an earlier 'twt demo'")
     try:
         run_demo(out, band=bool(args.band), elements=args.band or 150, soil=soil.name)
     except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained (--debug)

@@ -1681,9 +1681,8 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``twt run`` to ``parser``."""
-    from . import soils
     from .courses import course_names
-    from .vehicle import vehicle_names
+    from .vehicle import soil_choices_help, vehicle_names
     from .vehicle_model import TRACK_VARIANTS
     parser.epilog = ("Exit status: 0 done, 1 the run failed (results so far kept), 2 bad input (nothing written), "
                      "130 Ctrl-C (the solve stops after the current step; rows, figures and summary are written).")
@@ -1694,8 +1693,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"course: one of {', '.join(course_names())}, or a CSV file with columns x, z [m] "
                              "(default: profile4_like)")
     parser.add_argument("--soil", default=None,
-                        help=f"soil, one of: {', '.join(soils.names()) or 'none found'} (default: the vehicle "
-                             "file's soil, LETE sand for m1a1)")
+                        help=f"soil, {soil_choices_help('m1a1')} (default: the vehicle file's soil, LETE sand for "
+                             "m1a1)")
     parser.add_argument("--track", choices=TRACK_VARIANTS, default="adaptive",
                         help="track model: adaptive (the vehicle file's metal pitch track, pins re-meshed as the "
                              "wheels turn; default), band (150-element continuous band), fixed (pitch track, "

@@ -40,6 +40,8 @@ from .terrain import Terrain
 from .track import Track, Wheel
 
 LBF = 4.4482216152605  # N per pound-force
+RESULT_FILES = ("two_wheel_table.csv", "two_wheel.png")
+"""The files ``twt two-wheel`` writes (an ``--out`` holding one is refused without ``--overwrite``)."""
 
 def _load_rig(name: str = "two_wheel") -> dict:
     """The rig's data file ``models/rigs/<name>.toml`` (values SI, sources in the file)."""
@@ -344,7 +346,11 @@ def plot_study(solutions: dict, rows, path: Path) -> Path:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``twt two-wheel`` to ``parser``."""
     parser.add_argument("--out", default="twt-results",
-                        help="folder for two_wheel_table.csv and two_wheel.png (default: twt-results)")
+                        help="folder for two_wheel_table.csv and two_wheel.png; one that holds an earlier study's "
+                             "files is refused unless --overwrite (default: twt-results)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the earlier study's two_wheel_table.csv and two_wheel.png in --out (both are "
+                             "deleted first)")
     parser.add_argument("--pin-shift", type=float, action="append", metavar="F",
                         help="extra multi-pitch case with the pins moved by F pitches towards A, -1 <= F <= 1 "
                              "(repeatable; default 0.5)")
@@ -357,18 +363,19 @@ def main(args: argparse.Namespace) -> int:
     Raises
     ------
     InputError
-        A bad ``--pin-shift`` or an ``--out`` that is a file (nothing written).
+        A bad ``--pin-shift``, or an ``--out`` that is a file or holds an earlier study's
+        files without ``--overwrite`` (nothing written).
     """
-    import math
-
     from .cli import InputError
+    from .run import check_out_folder, files_in
 
     shifts = tuple(args.pin_shift) if args.pin_shift else (0.5,)
     for f in shifts:
         if not (math.isfinite(f) and -1.0 <= f <= 1.0):
             raise InputError(f"--pin-shift must be between -1 and 1 pitches, got {f!r}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
+    out = check_out_folder(args.out, args.overwrite, earlier=lambda p: files_in(p, RESULT_FILES),
+                           what="an earlier 'twt two-wheel'")
+    for old in files_in(out, RESULT_FILES):      # only with --overwrite: no stale figure next to a new table
+        old.unlink()
     run_study(out, pin_shifts=shifts, figure=not args.no_figure)
     return 0

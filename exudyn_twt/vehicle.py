@@ -80,6 +80,7 @@ __all__ = [
     "SpeedController",
     "Vehicle",
     "load_vehicle",
+    "soil_choices_help",
     "vehicles_dir",
     "vehicle_names",
 ]
@@ -985,6 +986,19 @@ class Vehicle:
         check_soil_carries(soil, self.total_mass * GRAVITY, self.track.width,
                            float(np.hypot(*(centres[-1] - centres[0]))), self.roadwheel.radius, f"the {self.name}")
 
+    def soils_not_carried(self) -> list[str]:
+        """The shipped soils (:func:`exudyn_twt.soils.names`, in that order) that cannot carry
+        the vehicle (:meth:`check_soil_carries`)."""
+        from . import soils
+
+        refused = []
+        for name in soils.names():
+            try:
+                self.check_soil_carries(soils.get(name))
+            except ValueError:
+                refused.append(name)
+        return refused
+
     def static_track_tension(self) -> float:
         """Static track tension, both sides [N], from the adjuster preload.
 
@@ -1250,6 +1264,23 @@ def vehicles_dir() -> Path:
 def vehicle_names() -> list[str]:
     """Names of the shipped vehicles (file stems in ``models/vehicles``)."""
     return sorted(p.stem for p in vehicles_dir().glob("*.toml"))
+
+
+def soil_choices_help(vehicle: str | Path = "m1a1") -> str:
+    """The ``--soil`` choices for a command's help: ``"one of: a, b, c"``, with the shipped
+    soils that cannot carry ``vehicle`` (:meth:`Vehicle.soils_not_carried`) named as refused."""
+    from . import soils
+
+    text = f"one of: {', '.join(soils.names()) or 'none found'}"
+    try:
+        v = load_vehicle(vehicle)
+    except ValueError:
+        return text
+    refused = v.soils_not_carried()
+    if refused:
+        text += (f"; {', '.join(refused)} cannot carry the {v.name} (it would sink deeper than its roadwheel "
+                 "radius) and is refused")
+    return text
 
 
 def load_vehicle(path_or_name: str | Path) -> Vehicle:

@@ -134,6 +134,64 @@ def test_demo_and_two_wheel_errors_are_one_line(tmp_path, capsys, monkeypatch):
     assert "Singular matrix" in _one_error_line(capsys.readouterr().err)
 
 
+@pytest.mark.parametrize("argv, command", [
+    (["run", "--bogus"], "run"),
+    (["--bogus"], "run"),                       # the default command
+    (["--debug", "--bogus", "1"], "run"),
+    (["demo", "--bogus"], "demo"),
+    (["two-wheel", "--bogus"], "two-wheel"),
+    (["dbp", "--bogus"], "dbp"),
+    (["compare", "--bogus"], "compare"),
+])
+def test_an_unknown_option_points_to_the_commands_help(capsys, argv, command):
+    assert cli.main(argv) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "--bogus" in line and line.endswith(f"(see 'twt {command} --help')")
+
+
+def test_an_unknown_command_points_to_twts_help(capsys):
+    assert cli.main(["bogus"]) == 2
+    assert _one_error_line(capsys.readouterr().err).endswith("(see 'twt --help')")
+
+
+def test_demo_refuses_a_soil_the_m1a1_cannot_carry_and_the_help_says_so(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert cli.main(["demo", "--soil", "snow", "--out", str(out)]) == 2      # was exit 1, a long message
+    line = _one_error_line(capsys.readouterr().err)
+    assert line.startswith("twt: error: --soil: soil 'snow' cannot carry the M1A1")
+    assert not out.exists()
+    parser, _ = cli.build_parser()
+    for command in ("demo", "run", "dbp"):
+        soil = next(a for a in parser.command_parsers[command]._actions if a.dest == "soil")
+        assert "snow cannot carry the M1A1" in soil.help, command
+        assert "LETE sand" in soil.help.split(";")[0], command
+
+
+@pytest.mark.parametrize("command, module, function, files", [
+    ("demo", "exudyn_twt.demo", "run_demo", ["segment_demo.png"]),
+    ("two-wheel", "exudyn_twt.two_wheel", "run_study", ["two_wheel_table.csv", "two_wheel.png"]),
+])
+def test_demo_and_two_wheel_refuse_their_earlier_results(tmp_path, capsys, monkeypatch, command, module, function,
+                                                         files):
+    import importlib
+    out = tmp_path / "earlier"
+    out.mkdir()
+    for name in files:
+        (out / name).write_bytes(b"earlier")
+    (out / "notes.txt").write_text("mine")
+    calls = []
+    monkeypatch.setattr(importlib.import_module(module), function,
+                        lambda folder, **kw: calls.append(sorted(p.name for p in folder.iterdir())))
+    assert cli.main([command, "--out", str(out)]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert str(out) in line and "--overwrite" in line and files[0] in line
+    assert calls == [] and all((out / name).read_bytes() == b"earlier" for name in files)
+    # --overwrite: the command runs; two-wheel deletes its earlier files first (no stale figure with --no-figure)
+    assert cli.main([command, "--out", str(out), "--overwrite"]) == 0
+    assert calls == [["notes.txt"] if command == "two-wheel" else sorted(files + ["notes.txt"])]
+    assert (out / "notes.txt").read_text() == "mine"
+
+
 def test_help_texts_describe_the_options():
     parser, _ = cli.build_parser()
     sub = next(a for a in parser._actions if a.dest == "command").choices["run"]
