@@ -297,7 +297,7 @@ class DrawbarRig:
         self.load_tolerance = float(load_tolerance)
         self.track_speed = float(track_speed)
         check_soil_carries(self.soil, self.load, self.track.width, self.spacing_chord, self.radius,
-                           f"the {self.load / 1e3:.1f} kN on the {wheels}-wheel segment")
+                           f"the {self.load / 1e3:.4g} kN on the {wheels}-wheel segment")
         self.n_wheels = int(wheels)
         self._x = x
         self._wheels = [Wheel(self.radius, v.roadwheel.contact_stiffness) for _ in x]

@@ -66,7 +66,7 @@ from ._arrays import nan_padded_stack as _nan_padded
 from .cli import InputError, RunFailure
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
-           "check_out_folder", "earlier_results", "files_in", "RESULT_FILES"]
+           "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -75,6 +75,8 @@ DEFAULT_SETTLE = 2.5
 carrying its weight within 0.12 %; at 0.8 s it still moved 3.7 mm/s and the ground carried
 101.2 % of it."""
 DEFAULT_SAMPLE = 4e-3
+MAX_STEPS = 2**31 - 1
+"""The most time steps a run may take: Exudyn counts them in a C++ ``int``."""
 
 
 def _columns(n_wheels: int) -> list[str]:
@@ -352,6 +354,36 @@ def _positive(name: str, value: Any, unit: str = "s") -> float:
     return x
 
 
+def check_step_count(duration: float, step: float, settle_time: float = 0.0) -> int:
+    """The number of time steps of a run (settling phase included), checked.
+
+    Parameters
+    ----------
+    duration, step, settle_time : float
+        Simulated time after the settling [s], the (largest) time step [s] and the
+        settling phase [s], each finite (duration and step > 0, settle_time >= 0).
+
+    Returns
+    -------
+    int
+        round((settle_time + duration) / step), at least 1.
+
+    Raises
+    ------
+    InputError
+        If the count is not finite or exceeds :data:`MAX_STEPS` (``--duration 1e308``);
+        the message names ``--duration``, ``--settle-time`` and ``--step``.
+    """
+    total = float(settle_time) + float(duration)
+    n = total / float(step)
+    if not (math.isfinite(n) and n <= MAX_STEPS):
+        longest = MAX_STEPS * float(step) - float(settle_time)
+        hint = f"; at this step --duration at most {longest:.4g} s" if longest > 0 else ""
+        raise InputError(f"--duration {duration:g} s (+ --settle-time {settle_time:g} s) at --step {step:g} s "
+                         f"is {n:.3g} time steps, more than the {MAX_STEPS} a run can take{hint}")
+    return max(1, int(round(n)))
+
+
 def check_out_folder(out: str | Path, overwrite: bool = False, *, earlier=None,
                      what: str = "an earlier run") -> Path:
     """Check that a run may write its results into ``out``, without touching it.
@@ -435,6 +467,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     settle_time = _finite("--settle-time", settle_time)
     if settle_time < 0.0:
         raise InputError(f"--settle-time must be >= 0 s, got {settle_time!r}")
+    check_step_count(duration, step, settle_time)
     gif_interval = _positive("gif_interval", gif_interval)
     pressure_interval = _positive("pressure_interval", pressure_interval)
     x_start = _finite("--x-start", x_start)
@@ -722,8 +755,8 @@ class VehicleRun:
         # the sampling work only at sample times (every second step at the defaults)
         if tr >= nxt["sample"] - 1e-9:
             nxt["sample"] += self.sample_interval
-            while nxt["sample"] <= tr + 1e-9:
-                nxt["sample"] += self.sample_interval
+            if nxt["sample"] <= tr + 1e-9:      # a step longer than the interval: a row every step
+                nxt["sample"] = tr + self.sample_interval
             self._sample(model, tr)
             # files: the buffered rows every second, the arrays every 5 s of simulated time
             if tr >= nxt["csv"] - 1e-9:
@@ -873,9 +906,9 @@ class VehicleRun:
             self.build()
         model, out, prog = self.model, self.out, self.progress
         settle_time, step = self.settle_time, self.step
-        self._open_results()
         ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step,
                                  absolute_tolerance=newton_absolute_tolerance(model.ground_segment.track.EA))
+        self._open_results()
         status, error = "ok", None
         # Exudyn warns about "large amount (N) of memory allocations" after a solve in which
         # its C++ side allocated more than 1e5 vectors/matrices, one or more per Newton step:

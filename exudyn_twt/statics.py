@@ -1,6 +1,8 @@
 """Static problems solved with the segment's analytic Jacobian."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .closed_forms import plate_sinkage
@@ -22,10 +24,13 @@ def check_soil_carries(soil, load: float, width: float, length: float, radius: f
     """
     if not all(hasattr(soil, a) for a in ("n", "kc", "kphi")):
         return
-    z0 = plate_sinkage(soil, load, width, length)
+    try:
+        z0 = plate_sinkage(soil, load, width, length)
+    except OverflowError:            # a load of, say, 1e308 N: deeper than any float
+        z0 = math.inf
     if z0 >= radius:
         name = getattr(soil, "name", type(soil).__name__)
-        raise ValueError(f"soil {name!r} cannot carry {what}: the Bekker plate sinkage under {load / 1e3:.1f} kN "
+        raise ValueError(f"soil {name!r} cannot carry {what}: the Bekker plate sinkage under {load / 1e3:.4g} kN "
                          f"on {width:g} m x {length:g} m of track is {z0:.3f} m, more than the roadwheel radius "
                          f"{radius:g} m (the hull would rest on the soil, which this model does not represent)")
 
@@ -70,7 +75,7 @@ def settle_wheels(segment: TrackSegment, q: np.ndarray, loads: np.ndarray, *, to
     if segment.has_ground:
         chord = float(np.hypot(*(q[-1, :2] - q[0, :2])))
         check_soil_carries(segment.soil, float(loads.sum()), segment.track.width, chord, float(segment.radii.min()),
-                           f"the {loads.sum() / 1e3:.1f} kN on {segment.name!r}")
+                           f"the {loads.sum() / 1e3:.4g} kN on {segment.name!r}")
     rows = 3 * np.arange(segment.n_wheels) + 1
     scale = max(float(loads.max()), 1.0)
     for it in range(max_iterations + 1):

@@ -762,6 +762,9 @@ class Study:
         self.step = _number("study", "step", step, minimum=0.0, strict=True)
         self.settle_time = _number("study", "settle_time", settle_time, minimum=0.0)
         self.sample_interval = _number("study", "sample_interval", sample_interval, minimum=0.0, strict=True)
+        if any(v.mode == "coupled" for v in checked):
+            from .run import check_step_count
+            check_step_count(self.duration, self.step, self.settle_time)
         if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
             raise ValueError(f"study: substeps must be an integer >= 1, got {substeps!r}")
         self.substeps = int(substeps)

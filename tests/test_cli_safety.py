@@ -43,6 +43,10 @@ def _one_error_line(err: str) -> str:
     (["--course", "moon"], "--course"),
     (["--track", "rubber"], "--track"),
     (["--duration", "abc"], "--duration"),
+    # a step count past Exudyn's: an OverflowError (exit 1) after timeseries.csv was written (issue 15)
+    (["--duration", "1e308"], "--duration"),
+    (["--step", "1e-300"], "--step"),
+    (["--settle-time", "1e308"], "--settle-time"),
 ])
 def test_bad_input_is_one_line_exit_2_and_nothing_is_written(tmp_path, capsys, args, names):
     out = tmp_path / "results"

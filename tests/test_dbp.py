@@ -173,6 +173,7 @@ def test_rig_bad_slip(slip):
     (["--slips", "0,1.2"], "1.2"),
     (["--slips", "0,abc"], "abc"),
     (["--load", "-5"], "--load"),
+    (["--load", "1e308"], "cannot carry"),            # was an OverflowError, exit 1 (issue 15)
     (["--wheels", "9"], "--wheels"),
 ])
 def test_cli_bad_input_writes_nothing(tmp_path, capsys, argv, match):

@@ -71,6 +71,8 @@ def test_study_level_checks(tmp_path):
         Study([Variant("a"), Variant("ow", mode="one-way", wheel_motion="a", window=(5.0, 6.0))], duration=1.0)
     with pytest.raises(ValueError, match="name"):
         validate_variant(Variant("../escape"))
+    with pytest.raises(ValueError, match="time steps"):
+        Study([Variant("a")], duration=1e308)
 
 
 # ---------------------------------------------------------------------------
@@ -328,6 +330,8 @@ def _err_line(capsys) -> str:
     (["--reference", "/no/such/folder"], "--reference"),
     (["--soil", "moon dust"], "moon dust"),
     (["--mode", "sideways"], "--mode"),
+    (["--duration", "1e308"], "time steps"),          # overflowed Exudyn's step count after writing (issue 15)
+    (["--settle-time", "1e308"], "time steps"),
 ])
 def test_compare_bad_input_exit_2_nothing_written(args, word, tmp_path, capsys):
     out = tmp_path / "cmp"
