@@ -27,6 +27,10 @@ naming the time, the element and the residual, after saving what was computed
 after the current step and writes the same files from the rows computed so far, with
 status ``interrupted``.
 
+``timeseries.csv``'s header names each column with its unit (:data:`CSV_COLUMNS`,
+``t_s``, ``speed_m_s``, ``Fz_station4_N``, ...); :func:`read_timeseries` reads it back by
+the names without the unit (:data:`SAMPLE_COLUMNS`), as :meth:`VehicleRun.samples` gives them.
+
 Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
 ``VehicleRun(...).run()``. The step callback only copies the sampled state into memory;
 the summary and the figures are computed from those samples, not by re-reading the files.
@@ -66,7 +70,8 @@ from ._arrays import nan_padded_stack as _nan_padded
 from .cli import InputError, RunFailure
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
-           "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS"]
+           "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS",
+           "SAMPLE_COLUMNS", "read_timeseries"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -79,7 +84,15 @@ MAX_STEPS = 2**31 - 1
 """The most time steps a run may take: Exudyn counts them in a C++ ``int``."""
 
 
+_UNITS = {"t": "s", "hull_x": "m", "hull_z": "m", "pitch": "rad", "speed": "m_s", "wheel4_z": "m",
+          "Fz_station": "N", "tension_min": "N", "tension_max": "N", "sprocket_torque": "N_m", "max_sinkage": "m",
+          "ground_Fx": "N", "ground_Fz": "N", "idler_x": "m", "max_pressure": "Pa"}
+"""Unit suffix of each timeseries column in ``timeseries.csv`` (``Fz_station``: every station)."""
+
+
 def _columns(n_wheels: int) -> list[str]:
+    """The names of a run's timeseries columns in memory (:meth:`VehicleRun.samples`,
+    :func:`read_timeseries`); ``timeseries.csv`` adds the unit (:func:`_csv_header`)."""
     cols = ["t", "hull_x", "hull_z", "pitch", "speed", "wheel4_z"]
     cols += [f"Fz_station{k}" for k in range(1, n_wheels + 1)]
     cols += ["tension_min", "tension_max", "sprocket_torque", "max_sinkage", "ground_Fx", "ground_Fz",
@@ -87,7 +100,21 @@ def _columns(n_wheels: int) -> list[str]:
     return cols
 
 
-CSV_COLUMNS = _columns(7)
+def _unit(column: str) -> str | None:
+    """The unit suffix of a timeseries column (None for an unknown name)."""
+    return _UNITS.get(column.rstrip("0123456789") if column.startswith("Fz_station") else column)
+
+
+def _csv_header(columns: Iterable[str]) -> list[str]:
+    """``timeseries.csv``'s header: each column name with its unit, ``t`` -> ``t_s``,
+    ``Fz_station4`` -> ``Fz_station4_N``, ``speed`` -> ``speed_m_s`` (docs/vehicle-run.md)."""
+    return [f"{c}_{_unit(c)}" for c in columns]
+
+
+SAMPLE_COLUMNS = _columns(7)
+"""The timeseries columns of the M1A1's run in memory (:meth:`VehicleRun.samples`, :func:`read_timeseries`)."""
+CSV_COLUMNS = _csv_header(SAMPLE_COLUMNS)
+"""The header of the M1A1's ``timeseries.csv``: :data:`SAMPLE_COLUMNS` with their units."""
 
 
 class RunResult(dict):
@@ -673,7 +700,7 @@ class VehicleRun:
         self.status: str | None = None
         self.error: str | None = None
         self.summary: RunResult | None = None
-        self.rows: list[list[float]] = []          # the timeseries rows as written (CSV_COLUMNS)
+        self.rows: list[list[float]] = []          # the timeseries rows as written (SAMPLE_COLUMNS)
         self.wheels = {"t": [], "q": [], "qdot": [], "length": [], "tension": []}
         self.pressure = {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []}
         self.gif_frames: list[dict] = []
@@ -801,7 +828,7 @@ class VehicleRun:
         smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
         pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
         idler_x = rd.idler_x() - qh[0]
-        row = [round(tr, 9), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
+        row = [_row_time(tr), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
                sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
         text = [f"{x:.9g}" for x in row]
         self._csv_buffer.append(text)
@@ -842,7 +869,7 @@ class VehicleRun:
                 old.unlink()
         fh = open(out / "timeseries.csv", "w", newline="")
         self._csv = (fh, csv.writer(fh))
-        self._csv[1].writerow(self.columns)
+        self._csv[1].writerow(_csv_header(self.columns))
         fh.flush()
 
     def _flush_rows(self) -> None:
@@ -887,7 +914,8 @@ class VehicleRun:
               nodes=_nan_padded(p["nodes"], (2,)))
 
     def samples(self) -> dict[str, np.ndarray]:
-        """The timeseries columns in memory (:data:`CSV_COLUMNS`), equal to timeseries.csv."""
+        """The timeseries columns in memory (:data:`SAMPLE_COLUMNS`), equal to timeseries.csv
+        (:func:`read_timeseries`)."""
         data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.columns))
         return {c: data[:, i] for i, c in enumerate(self.columns)}
 
@@ -1189,13 +1217,37 @@ def _failure_message(model, exc: BaseException, settle_time: float) -> str:
             f"{type(exc).__name__}: {head[:400]}")
 
 
-def _read_csv(path: Path) -> dict[str, np.ndarray]:
+def read_timeseries(path: str | Path) -> dict[str, np.ndarray]:
+    """The columns of a run's ``timeseries.csv`` by their names without the unit
+    (``Fz_station4_N`` -> ``Fz_station4``, as :meth:`VehicleRun.samples` names them).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One array per column, in SI units; a column whose name carries no known unit
+        suffix keeps its name (the unitless header of earlier versions reads the same).
+    """
     with open(path) as f:
         rows = list(csv.reader(f))
+    names = [_column_key(c) for c in rows[0]] if rows else []
     if len(rows) < 2:
-        return {c: np.zeros(0) for c in rows[0]} if rows else {}
+        return {c: np.zeros(0) for c in names}
     data = np.array(rows[1:], dtype=float)
-    return {c: data[:, i] for i, c in enumerate(rows[0])}
+    return {c: data[:, i] for i, c in enumerate(names)}
+
+
+def _column_key(header: str) -> str:
+    """The in-memory name of a ``timeseries.csv`` column (its unit suffix removed)."""
+    for unit in set(_UNITS.values()):
+        name = header.removesuffix("_" + unit)
+        if name != header and _unit(name) == unit:
+            return name
+    return header
 
 
 def _summarise(d, model, veh, status, error, wall, duration, track, course, step, settle_time) -> RunResult:
@@ -1423,6 +1475,12 @@ class SnapshotSchedule:
         return out
 
 
+def _row_time(t: float) -> float:
+    """A sample's run time [s] as ``timeseries.csv`` holds it: rounded to 1e-9 s, and 0
+    rather than -0 (the run time is Exudyn's time minus the settling, -1e-13 s at t = 0)."""
+    return round(t, 9) + 0.0
+
+
 def _segment_centre(wq) -> float:
     """X of the ground segment's centre: midpoint of the rear and front roadwheel centres."""
     return 0.5 * float(wq[0, 0] + wq[-1, 0])
@@ -1555,7 +1613,7 @@ def _figures(out: Path, veh, summary, spectrum_window, features=(), segment_leng
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    d = _read_csv(out / "timeseries.csv") if data is None else data
+    d = read_timeseries(out / "timeseries.csv") if data is None else data
     t = d.get("t", np.zeros(0))
     if t.size < 2:
         return

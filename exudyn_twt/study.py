@@ -464,7 +464,7 @@ def _track_info(model_info: Mapping[str, Any], soil: Any) -> dict:
 
 
 def _run_coupled(v: Variant, job: Mapping[str, Any], out: dict) -> None:
-    from .run import _read_csv, run
+    from .run import read_timeseries, run
 
     s = job["settings"]
     veh = build_vehicle(v)
@@ -477,7 +477,7 @@ def _run_coupled(v: Variant, job: Mapping[str, Any], out: dict) -> None:
                   figures=bool(s.get("run_figures", False)), gif=False, paper_snapshots=False, drive=v.drive,
                   torque_scale=v.torque_scale, overwrite=bool(job.get("overwrite", False)), model_hook=hook,
                   track_elements=v.elements, track_adaptive=v.adaptive)
-    d = _read_csv(Path(job["folder"]) / "timeseries.csv")
+    d = read_timeseries(Path(job["folder"]) / "timeseries.csv")
     out["t"] = d.get("t", np.zeros(0))
     out["force"] = d.get(f"Fz_station{WHEEL + 1}", np.zeros(0))
     out["speed"] = d.get("speed", np.zeros(0))

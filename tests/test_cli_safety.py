@@ -90,7 +90,7 @@ def test_overwrite_replaces_only_a_runs_files_and_the_memory_warning_is_explaine
     captured = capfd.readouterr()
     assert not (out / "snapshot_t99.00.png").exists()          # the earlier run's file is gone
     assert (out / "notes.txt").read_text() == "mine"            # not a run's file: kept
-    assert (out / "timeseries.csv").read_text().startswith("t,")
+    assert (out / "timeseries.csv").read_text().startswith("t_s,")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["simulated_time"] == pytest.approx(0.02)
     # Exudyn's unexplained "large amount (N) of memory allocations" line is replaced by a count

@@ -36,23 +36,23 @@ def test_the_run_completes_with_every_solve_converged(main_job):
 def test_settling_ends_at_rest_with_the_whole_weight_on_the_ground(main_job):
     s, d, js = main_job
     W = load_vehicle("m1a1").total_mass * GRAVITY
-    assert abs(d["speed"][0]) < 1e-3                                     # hull speed < 1 mm/s at t = 0
-    assert abs(d["hull_z"][1] - d["hull_z"][0]) / (d["t"][1] - d["t"][0]) < 1e-3
-    assert d["ground_Fz"][0] == pytest.approx(W, rel=2e-3)               # ground carries the whole vehicle
+    assert abs(d["speed_m_s"][0]) < 1e-3                                     # hull speed < 1 mm/s at t = 0
+    assert abs(d["hull_z_m"][1] - d["hull_z_m"][0]) / (d["t_s"][1] - d["t_s"][0]) < 1e-3
+    assert d["ground_Fz_N"][0] == pytest.approx(W, rel=2e-3)               # ground carries the whole vehicle
 
 
 def test_drive_reaches_about_25_mph_near_30_s(main_job):
     s, d, js = main_job
-    assert 23.0 * MPH < d["speed"][-1] < 27.0 * MPH
+    assert 23.0 * MPH < d["speed_m_s"][-1] < 27.0 * MPH
 
 
 def test_last_bump_nearly_loses_contact_without_an_airborne_phase(main_job):
     s, d, js = main_job
     W = load_vehicle("m1a1").total_mass * GRAVITY
-    t, g = d["t"], d["ground_Fz"]
+    t, g = d["t_s"], d["ground_Fz_N"]
     last = [f for f in courses.profile4_like_features() if f.name.startswith("last")][0]
-    on = (d["hull_x"] + 2.6 > last.start) & (d["hull_x"] - 2.6 < last.end)
-    assert on.any() and 8.0 < d["speed"][on].mean() < 10.0                # met at about 20 mph
+    on = (d["hull_x_m"] + 2.6 > last.start) & (d["hull_x_m"] - 2.6 < last.end)
+    assert on.any() and 8.0 < d["speed_m_s"][on].mean() < 10.0                # met at about 20 mph
     assert g[on].min() < 0.25 * W                                         # the ground force dips ...
     off = g < 0.05 * W
     runs, n = [], 0
@@ -66,10 +66,10 @@ def _peak_near(d, feature, after: float = 0.0) -> float:
     """Largest 4th-wheel load while the ground segment (+- a wheel radius) is on ``feature``,
     or up to ``after`` seconds later."""
     half = 2.28 + 0.32
-    on = (d["hull_x"] + half > feature.start) & (d["hull_x"] - half < feature.end)
-    t = d["t"]
+    on = (d["hull_x_m"] + half > feature.start) & (d["hull_x_m"] - half < feature.end)
+    t = d["t_s"]
     sel = (t >= t[on][0]) & (t <= t[on][-1] + after)
-    return float(d["Fz_station4"][sel].max())
+    return float(d["Fz_station4_N"][sel].max())
 
 
 def test_fourth_wheel_loads_rank_as_in_the_paper(main_job):

@@ -166,7 +166,7 @@ def _write_samples(out, veh, duration=30.0, fp_amp=20e3, fb_amp=12e3):
     pitch = veh.track.pitch
     spacing = next(f for f in profile4_like_features() if f.name == "small bumps").spacing
     fz = 9e4 + fp_amp * np.sin(2 * np.pi * x / pitch) + fb_amp * np.sin(2 * np.pi * x / spacing)
-    cols = R.CSV_COLUMNS
+    cols = R.SAMPLE_COLUMNS
     data = np.zeros((t.size, len(cols)))
     d = dict(zip(cols, range(len(cols))))
     data[:, d["t"]] = t
@@ -177,7 +177,7 @@ def _write_samples(out, veh, duration=30.0, fp_amp=20e3, fb_amp=12e3):
     data[:, d["Fz_station4"]] = fz
     with open(out / "timeseries.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(cols)
+        w.writerow(R.CSV_COLUMNS)                 # the header with the units, as a run writes it
         w.writerows(data.tolist())
     q = np.zeros((t.size, 7, 3))
     q[:, :, 0] = x[:, None] + np.linspace(-2.28, 2.28, 7)[None, :]

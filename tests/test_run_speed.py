@@ -49,8 +49,8 @@ def test_one_jacobian_per_step_and_the_drive_torque_of_the_profile(short_run):
     assert it.newtonJacobiCount <= steps + 5 < 2 * steps
     # the torque cached within a step is the profile's torque at the sample's time
     drive = load_vehicle("m1a1").drive
-    t = d["t"][d["t"] > 0]
-    assert np.allclose(d["sprocket_torque"][d["t"] > 0], [drive.torque_at(x) for x in t], rtol=1e-8, atol=1e-6)
+    t = d["t_s"][d["t_s"] > 0]
+    assert np.allclose(d["sprocket_torque_N_m"][d["t_s"] > 0], [drive.torque_at(x) for x in t], rtol=1e-8, atol=1e-6)
 
 
 def test_the_m1a1_loop_solves_its_spans_in_one_compiled_call(short_run):

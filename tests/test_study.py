@@ -180,8 +180,8 @@ def test_overrides_reach_the_model(tiny_study):
 
 def test_coupled_series_is_the_runs_timeseries(tiny_study):
     _, res, out = tiny_study
-    from exudyn_twt.run import _read_csv
-    d = _read_csv(out / "ref" / "timeseries.csv")
+    from exudyn_twt.run import read_timeseries
+    d = read_timeseries(out / "ref" / "timeseries.csv")
     r = res["ref"]
     np.testing.assert_array_equal(r.t, d["t"])
     np.testing.assert_array_equal(r.force, d["Fz_station4"])

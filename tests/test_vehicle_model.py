@@ -106,15 +106,15 @@ def test_vehicle_accelerates_under_torque(driven):
     cols, data = _csv(out / "timeseries.csv")
     d = dict(zip(cols, data.T))
     # ideal a = T / r / m_eff = 3e4 / 0.3372 / 58978 = 1.5 m/s^2 (minus resistance)
-    v_end = d["speed"][-1]
+    v_end = d["speed_m_s"][-1]
     assert 0.15 < v_end < 0.65
-    assert d["speed"][-1] > d["speed"][len(d["speed"]) // 2] > d["speed"][0] - 1e-3
-    assert d["hull_x"][-1] > d["hull_x"][0] + 0.03
+    assert d["speed_m_s"][-1] > d["speed_m_s"][len(d["speed_m_s"]) // 2] > d["speed_m_s"][0] - 1e-3
+    assert d["hull_x_m"][-1] > d["hull_x_m"][0] + 0.03
     # traction forward on the soil
-    assert np.mean(d["ground_Fx"][d["t"] > 0.1]) > 1e4
+    assert np.mean(d["ground_Fx_N"][d["t_s"] > 0.1]) > 1e4
     # the track stays in tension all around the loop
-    assert np.all(d["tension_min"] > 0.0)
-    assert d["sprocket_torque"][-1] == pytest.approx(3e4)
+    assert np.all(d["tension_min_N"] > 0.0)
+    assert d["sprocket_torque_N_m"][-1] == pytest.approx(3e4)
 
 
 def test_results_folder(driven):

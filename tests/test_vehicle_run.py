@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from exudyn_twt.run import CSV_COLUMNS, VehicleRun, _read_csv
+from exudyn_twt.run import SAMPLE_COLUMNS, VehicleRun, read_timeseries
 
 
 def _lines(path) -> int:
@@ -47,9 +47,9 @@ def short_run(tmp_path_factory):
 def test_summary_from_memory_equals_the_csv(short_run):
     r, out, _, status = short_run
     assert status == "ok", r.error
-    d = _read_csv(out / "timeseries.csv")
+    d = read_timeseries(out / "timeseries.csv")
     mem = r.samples()
-    assert list(mem) == list(CSV_COLUMNS[:len(mem)]) == list(d)
+    assert list(mem) == list(SAMPLE_COLUMNS[:len(mem)]) == list(d)
     assert d["t"].size == len(r.rows) == r.summary["samples"] >= 160
     for c in d:
         assert np.array_equal(mem[c], d[c]), c       # the values as written, not the unrounded ones
@@ -104,7 +104,7 @@ def test_a_failed_run_still_writes_the_buffered_rows(tmp_path):
     r = VehicleRun("m1a1", "flat", duration=1.0, out=out, settle_time=0.2, sample_interval=0.01, progress=False,
                    gif=False, figures=False, model_hook=hook)
     assert r.solve() == "failed"
-    d = _read_csv(out / "timeseries.csv")
+    d = read_timeseries(out / "timeseries.csv")
     assert 30 <= d["t"].size == len(r.rows) == r.summary["samples"]
     assert np.array_equal(d["speed"], r.samples()["speed"])
     assert r.summary["status"] == "failed" and r.summary["error"]
