@@ -25,7 +25,10 @@ A failure of the super-element or of Exudyn's solver stops the run with a messag
 naming the time, the element and the residual, after saving what was computed
 (Exudyn's own report, if it printed one, is in ``solver.log``). Ctrl-C stops the solve
 after the current step and writes the same files from the rows computed so far, with
-status ``interrupted``.
+status ``interrupted``; Ctrl-C while the snapshots, figures or GIF are written skips the
+rest (status ``interrupted``, the summary's ``outputs_skipped`` names them). The arrays,
+the GIF and the summary are written under a temporary name and renamed when complete
+(:func:`_whole_or_absent`), so no file is left half written.
 
 ``timeseries.csv``'s header names each column with its unit (:data:`CSV_COLUMNS`,
 ``t_s``, ``speed_m_s``, ``Fz_station4_N``, ...); :func:`read_timeseries` reads it back by
@@ -67,7 +70,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ._arrays import nan_padded_stack as _nan_padded
-from .cli import InputError, RunFailure
+from .cli import InputError, RunFailure, caused_by_interrupt
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
            "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS",
@@ -138,7 +141,9 @@ def spectrum(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 RESULT_FILES = ("timeseries.csv", "pressure.npz", "wheels.npz", "speed.png", "displacement.png", "wheel4_force.png",
                 "wheel4_spectrum.png", "track.gif", "summary.json", "summary.txt", "solver.log")
 """The files a run writes into its results folder (besides the snapshots, :data:`RESULT_PATTERNS`)."""
-RESULT_PATTERNS = ("snapshot_t*.png", "fig13*_*.png", "fig14*_*.png", "fig15*_*.png", "fig16*_*.png")
+RESULT_PATTERNS = ("snapshot_t*.png", "fig13*_*.png", "fig14*_*.png", "fig15*_*.png", "fig16*_*.png", "*.partial.*")
+FIGURE_FILES = ("speed.png", "displacement.png", "wheel4_force.png", "wheel4_spectrum.png")
+"""The figures drawn from the timeseries at the end of a run (besides the snapshots and the GIF)."""
 
 
 def earlier_results(out: str | Path) -> list[Path]:
@@ -180,9 +185,10 @@ class _Progress:
 
     The solve's bar is redrawn every ``interval`` seconds of wall time by a daemon
     thread from the state the solver's user functions leave in :meth:`note` (the thread
-    never calls Exudyn), so it keeps moving while a single step takes seconds. The rate
-    is wall time per simulated second since the solve started (settling included), so
-    it is meaningful from the first redraw. Without a terminal (a log file) it writes a
+    never calls Exudyn), so it keeps moving while a single step takes seconds. Its
+    real-time factor is the wall time per simulated second since the solve started
+    (settling included; below 1: faster than real time), as the summary's, so it is
+    meaningful from the first redraw. Without a terminal (a log file) it writes a
     new line every ``10 * interval`` seconds instead of redrawing.
     """
 
@@ -272,7 +278,7 @@ class _Progress:
         text += f"  v = {self.speed:5.2f} m/s  wall {wall:6.1f} s"
         if sim > 1e-3 and wall > 0.05:
             rate = wall / sim
-            text += f"  {rate:5.1f} x real time  ETA {rate * max(total - sim, 0.0):5.0f} s"
+            text += f"  real-time factor {rate:4.2f} (wall / simulated)  ETA {rate * max(total - sim, 0.0):5.0f} s"
         if self.trials > 1 or self.dt < 0.75 * self.step:
             text += f"  [step {self.dt:.1e} s, try {self.trials}]"
         return text
@@ -321,14 +327,17 @@ class _Interrupt:
     solver failure, so a ``KeyboardInterrupt`` cannot stop a run cleanly. While this
     context is active, SIGINT only counts the presses; the run's post-step user
     function returns ``False`` once :attr:`requested` is set, which ends Exudyn's solve
-    normally after the current step. The second press skips the remaining figures, the
-    third calls the previous handler (``KeyboardInterrupt``). The previous handler is
-    restored on exit. Outside the main thread, or when SIGINT is ignored, nothing is
-    installed.
+    normally after the current step. A press while the outputs are written skips the
+    remaining figures (:meth:`VehicleRun.write_figures`). During the solve the third press
+    calls the previous handler (``KeyboardInterrupt``: a way out of a step that does not
+    end); while the outputs are written (:attr:`escalate` False) presses are only counted,
+    so no file is left half written. The previous handler is restored on exit. Outside the
+    main thread, or when SIGINT is ignored, nothing is installed.
     """
 
     def __init__(self) -> None:
         self.presses = 0
+        self.escalate = True
         self._previous: Any = None
         self._installed = False
 
@@ -338,9 +347,10 @@ class _Interrupt:
         return self.presses > 0
 
     def handler(self, signum: int, frame: Any) -> None:
-        """The SIGINT handler: count the press (the third one calls the previous handler)."""
+        """The SIGINT handler: count the press (the third one calls the previous handler
+        while :attr:`escalate`)."""
         self.presses += 1
-        if self.presses >= 3 and callable(self._previous):
+        if self.escalate and self.presses >= 3 and callable(self._previous):
             self._previous(signum, frame)
 
     def __enter__(self) -> "_Interrupt":
@@ -718,8 +728,9 @@ class VehicleRun:
         self._ref = None
         self._t_wall0: float | None = None
         self._build_time: float = float("nan")
-        self._wall = math.nan
-        self._figures_time = 0.0
+        self._simulation_wall = math.nan            # the solve's wall time (settling included) [s]
+        self._outputs_time = 0.0                    # snapshots, figures, GIF [s]
+        self._solve_presses = 0                     # Ctrl-C presses when the solve's status was decided
         self._allocations: int | None = None
 
     # ------------------------------------------------------------------ build
@@ -800,7 +811,7 @@ class VehicleRun:
             if not self._stop_said:
                 self._stop_said = True
                 self.progress.say(f"twt run: Ctrl-C at t = {tr:.3f} s: stopping; writing the results computed so "
-                                  "far (Ctrl-C again: skip the figures)")
+                                  "far (Ctrl-C again: skip the figures not yet drawn)")
             return False
         return True
 
@@ -902,16 +913,18 @@ class VehicleRun:
             # segment_tension [N] (its mean element tension) let a one-way replay start a
             # fresh segment with this run's amount of track and tension
             # (exudyn_twt.vehicle_model.one_way_start_length)
-            savez(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
-                  qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
-                  segment_tension=np.asarray(w["tension"]),
-                  segment_EA=float(self.model.ground_segment.track.EA))
+            with _whole_or_absent(out / "wheels.npz") as path:
+                savez(path, t=np.asarray(w["t"]), q=np.asarray(w["q"]),
+                      qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
+                      segment_tension=np.asarray(w["tension"]),
+                      segment_EA=float(self.model.ground_segment.track.EA))
         p = self.pressure
         if not p["t"]:
             return
-        savez(out / "pressure.npz", t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
-              pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
-              nodes=_nan_padded(p["nodes"], (2,)))
+        with _whole_or_absent(out / "pressure.npz") as path:
+            savez(path, t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
+                  pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
+                  nodes=_nan_padded(p["nodes"], (2,)))
 
     def samples(self) -> dict[str, np.ndarray]:
         """The timeseries columns in memory (:data:`SAMPLE_COLUMNS`), equal to timeseries.csv
@@ -952,20 +965,22 @@ class VehicleRun:
                 with _SolverLog(exu, out / "solver.log"):
                     model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
             except BaseException as exc:  # noqa: BLE001 - report, save, stop
-                if isinstance(exc, KeyboardInterrupt):
+                # a third Ctrl-C raises inside a user function; Exudyn reports it as its own error
+                if caused_by_interrupt(exc) or self._interrupt.presses >= 3:
                     status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
                 else:
                     status, error = "failed", _failure_message(model, exc, settle_time)
-                    if (out / "solver.log").exists():
-                        error += f" (Exudyn's report: {out / 'solver.log'})"
+                if (out / "solver.log").exists():
+                    error += f" (Exudyn's report: {out / 'solver.log'})"
             finally:
+                self._simulation_wall = _time.perf_counter() - prog.t_solve
                 exu_solver.solverCheckMemoryAllocationsThreshold = threshold
                 prog.stop()
                 self._close_csv()
             if status == "ok" and self._interrupt.requested:
                 status = "interrupted"
                 error = f"interrupted by the user (Ctrl-C) at t = {self._t_run:.3f} s"
-            self._wall = _time.perf_counter() - self._t_wall0
+            self._solve_presses = self._interrupt.presses
             alloc1 = _alloc_counts(exu)
             self._allocations = (None if alloc0 is None or alloc1 is None
                                  else max(b - a for a, b in zip(alloc0, alloc1)))
@@ -976,10 +991,10 @@ class VehicleRun:
 
     def _summarise(self) -> RunResult:
         model, inp = self.model, self.inputs
-        summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self._wall, self.duration,
+        summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self.duration,
                              self.track, self.course, self.step, self.settle_time)
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
-        summary["build_time"] = float(self._build_time)
+        summary.update(self._times())
         if self.soil_memory:
             summary["soil_memory"] = True
         if summary["simulated_time"] >= 3.0 and summary["distance"] < 0.1:
@@ -997,53 +1012,92 @@ class VehicleRun:
             summary["exudyn_allocations"] = int(self._allocations)
         return summary
 
+    def _times(self) -> dict[str, float]:
+        """The wall times of the run so far [s] and its real-time factor (the summary's)."""
+        integrated = max(self._t_run + self.settle_time, 0.0)
+        return {"build_time": float(self._build_time), "simulation_wall_time": float(self._simulation_wall),
+                "integrated_time": float(integrated),
+                "real_time_factor": float(self._simulation_wall / integrated) if integrated > 0 else math.nan,
+                "outputs_time": float(self._outputs_time),
+                "wall_time": float(self._build_time + self._simulation_wall + self._outputs_time)}
+
     # ------------------------------------------------------------------ outputs
     def write_figures(self) -> None:
-        """Snapshots, figures and track.gif from the samples in memory (after :meth:`solve`)."""
+        """Snapshots, figures and track.gif from the samples in memory (after :meth:`solve`).
+
+        Ctrl-C while they are drawn (a press after those the solve saw) skips the rest: the
+        run's status becomes ``"interrupted"`` (unless it failed) and the summary names what
+        was not written (``outputs_skipped``). A file is whole or absent: track.gif is written
+        under a temporary name and renamed when complete.
+        """
         if self.summary is None:
             raise RuntimeError("VehicleRun.write_figures: solve() first")
-        prog, summary, schedule, out = self.progress, self.summary, self.schedule, self.out
+        prog, summary, schedule, out, interrupt = self.progress, self.summary, self.schedule, self.out, self._interrupt
         t_out = _time.perf_counter()
+
+        def stop() -> bool:
+            return interrupt.presses > self._solve_presses
+
         frames = self.snapshot_frames
-        errors = []
-        for k, (frame, snap) in enumerate(frames):
-            prog.message(f"twt run: drawing snapshot {k + 1} / {len(frames)} ({snap.name}) ...")
+        errors, not_drawn, skipped = [], [], []
+        with (contextlib.nullcontext() if interrupt._installed else interrupt):
+            interrupt.escalate = False
             try:
-                schedule.taken.append(_draw_snapshot(out, self.inputs.terrain, frame, snap))
-            except Exception as exc:  # noqa: BLE001 - a figure must not hide the results
-                errors.append(f"{snap.name}: {type(exc).__name__}: {exc}")
-        summary["snapshots"] = schedule.taken
-        summary["snapshots_not_taken"] = schedule.not_taken()
-        if errors:
-            summary["snapshot_errors"] = errors
-        pressed = self._interrupt.presses
-        try:
-            prog.message("twt run: writing the figures ...")
-            w = self.wheels
-            centre_x = (0.5 * (np.asarray(w["q"])[:, 0, 0] + np.asarray(w["q"])[:, -1, 0]) if w["t"] else None)
-            _figures(out, self.vehicle, summary, self.spectrum_window, self.features, self.segment_length,
-                     schedule.taken, data=self.samples(), centre_x=centre_x)
-            if self.gif and self.gif_frames:
-                n = len(self.gif_frames)
-                interrupt = self._interrupt
+                for k, (frame, snap) in enumerate(frames):
+                    if stop():
+                        not_drawn = [snap.name for _, snap in frames[k:]]
+                        skipped += [f"{name}.png" for name in not_drawn]
+                        break
+                    prog.message(f"twt run: drawing snapshot {k + 1} / {len(frames)} ({snap.name}) ...")
+                    try:
+                        schedule.taken.append(_draw_snapshot(out, self.inputs.terrain, frame, snap))
+                    except Exception as exc:  # noqa: BLE001 - a figure must not hide the results
+                        errors.append(f"{snap.name}: {type(exc).__name__}: {exc}")
+                summary["snapshots"] = schedule.taken
+                summary["snapshots_not_taken"] = schedule.not_taken() + [
+                    {"name": name, "reason": "skipped (Ctrl-C)"} for name in not_drawn]
+                if errors:
+                    summary["snapshot_errors"] = errors
+                try:
+                    if stop():
+                        skipped += FIGURE_FILES
+                    else:
+                        prog.message("twt run: writing the figures ...")
+                        w = self.wheels
+                        centre_x = (0.5 * (np.asarray(w["q"])[:, 0, 0] + np.asarray(w["q"])[:, -1, 0])
+                                    if w["t"] else None)
+                        _figures(out, self.vehicle, summary, self.spectrum_window, self.features,
+                                 self.segment_length, schedule.taken, data=self.samples(), centre_x=centre_x)
+                    if self.gif and self.gif_frames:
+                        if stop():
+                            raise _Skipped()
 
-                def frame_done(i, total):
-                    if interrupt.presses > max(pressed, 1):
-                        raise _Skipped("track.gif skipped (Ctrl-C)")
-                    prog.message(f"twt run: writing track.gif, frame {i + 1} / {total} ...")
+                        def frame_done(i, total):
+                            if stop():
+                                raise _Skipped()
+                            prog.message(f"twt run: writing track.gif, frame {i + 1} / {total} ...")
 
-                prog.message(f"twt run: writing track.gif ({n} frames) ...")
-                _gif(out, self.model, self.gif_frames, progress=frame_done)
-        except _Skipped as exc:
-            summary["figure_error"] = str(exc)
-        except Exception as exc:  # noqa: BLE001 - figures must not hide the results
-            summary["figure_error"] = f"{type(exc).__name__}: {exc}"
-        self._figures_time = _time.perf_counter() - t_out
+                        prog.message(f"twt run: writing track.gif ({len(self.gif_frames)} frames) ...")
+                        _gif(out, self.model, self.gif_frames, progress=frame_done)
+                except _Skipped:
+                    skipped.append("track.gif")
+                except Exception as exc:  # noqa: BLE001 - figures must not hide the results
+                    summary["figure_error"] = f"{type(exc).__name__}: {exc}"
+            finally:
+                interrupt.escalate = True
+        if skipped:
+            summary["outputs_skipped"] = skipped
+            summary.setdefault("figure_error", f"skipped after Ctrl-C: {', '.join(skipped)}")
+            if self.status == "ok":
+                self.status = summary["status"] = "interrupted"
+                self.error = summary["error"] = "interrupted by the user (Ctrl-C) while the outputs were written"
+        self._outputs_time = _time.perf_counter() - t_out
 
     def write_summary(self) -> None:
-        """summary.json and summary.txt (after :meth:`solve`)."""
+        """summary.json and summary.txt (after :meth:`solve`), with the wall times so far."""
         if self.summary is None:
             raise RuntimeError("VehicleRun.write_summary: solve() first")
+        self.summary.update(self._times())
         _write_summary(self.out, self.summary)
 
     def run(self) -> RunResult:
@@ -1056,8 +1110,11 @@ class VehicleRun:
                 self.write_figures()
             self.write_summary()
             if self.figures:
-                self.progress.message(f"twt run: figures{' and track.gif' if self.gif and self.gif_frames else ''}"
-                                      f" written in {self._figures_time:.1f} s")
+                skipped = self.summary.get("outputs_skipped")
+                self.progress.message(
+                    f"twt run: outputs written in {self._outputs_time:.1f} s; not written (Ctrl-C): {', '.join(skipped)}"
+                    if skipped else f"twt run: figures{' and track.gif' if self.gif and self.gif_frames else ''}"
+                                    f" written in {self._outputs_time:.1f} s")
         self.progress.close()
         return self.summary
 
@@ -1119,7 +1176,21 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
 
 
 class _Skipped(Exception):
-    """A figure skipped at the user's request."""
+    """A figure skipped at the user's request (Ctrl-C)."""
+
+
+@contextlib.contextmanager
+def _whole_or_absent(path: Path):
+    """A temporary name next to ``path`` (``<stem>.partial<suffix>``) to write to: renamed
+    to ``path`` when the block completes, removed if it raises, so ``path`` is never left
+    half written (an earlier complete ``path`` stays until the new one is whole)."""
+    tmp = path.with_name(f"{path.stem}.partial{path.suffix}")
+    try:
+        yield tmp
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    os.replace(tmp, path)
 
 
 def _alloc_counts(exu) -> list[int] | None:
@@ -1250,8 +1321,9 @@ def _column_key(header: str) -> str:
     return header
 
 
-def _summarise(d, model, veh, status, error, wall, duration, track, course, step, settle_time) -> RunResult:
-    """The summary of a run from its timeseries columns ``d`` (:meth:`VehicleRun.samples`)."""
+def _summarise(d, model, veh, status, error, duration, track, course, step, settle_time) -> RunResult:
+    """The summary of a run from its timeseries columns ``d`` (:meth:`VehicleRun.samples`);
+    the wall times and the real-time factor are added by :meth:`VehicleRun._times`."""
     t = d.get("t", np.zeros(0))
     st = model.element_stats()
     loop = model.info["loop_handle"]
@@ -1271,10 +1343,12 @@ def _summarise(d, model, veh, status, error, wall, duration, track, course, step
         max_sinkage=float(np.max(d["max_sinkage"])) if t.size else float("nan"),
         tension_min=float(np.min(d["tension_min"])) if t.size else float("nan"),
         tension_max=float(np.max(d["tension_max"])) if t.size else float("nan"),
-        wall_time=wall, real_time_factor=(wall / simulated if simulated > 0 else float("nan")),
         element_calls=int(st["segment_solves"]), element_time=float(st["segment_time"]),
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
+        # what lets the ground segment carry compression (tension_min < 0): its bending
+        pin_stiffness=None if seg.track.pitch is None else float(seg.track.pin_stiffness),
+        bending_stiffness=None if seg.track.pitch is not None else float(seg.track.bending_stiffness),
         # every internal solve converges to its tolerance or the run stops: no accepted
         # inexact solves, stand-ins or retries exist; these say how the solves got there
         worst_committed_residual=float(loop.stats.worst_residual),
@@ -1289,9 +1363,25 @@ def _summarise(d, model, veh, status, error, wall, duration, track, course, step
     return s
 
 
+def _tension_note(s: dict) -> str:
+    """Why the track tension's range may be negative (the summary's tension line)."""
+    if not s["tension_min"] < 0:
+        return ""
+    if s.get("pin_stiffness"):
+        what = f"the pins' bending stiffness, {s['pin_stiffness']:g} N m/rad"
+    elif s.get("bending_stiffness"):
+        what = f"the band's bending stiffness, {s['bending_stiffness']:g} N m^2"
+    else:
+        return "; negative: the slack string's soft compression (a regularisation, docs/theory.md Sec. 3)"
+    return f"; negative: compression, which the track carries through {what} (docs/theory.md Sec. 13)"
+
+
 def _write_summary(out: Path, s: dict) -> None:
-    (out / "summary.json").write_text(json.dumps(s, indent=2, default=float))
+    with _whole_or_absent(out / "summary.json") as path:
+        path.write_text(json.dumps(s, indent=2, default=float))
     lines = [f"{k:24s} {v}" for k, v in s.items()]
+    converged = ("the committed solves converged before the failure" if s["status"] == "failed"
+                 else "every solve converged")
     nice = [
         f"status                   {s['status']}" + (f": {s['error']}" if s.get("error") else "")
         + (f" (warning: {s['warning']})" if s.get("warning") else ""),
@@ -1302,23 +1392,29 @@ def _write_summary(out: Path, s: dict) -> None:
         f" (fluctuation RMS {s['wheel4_rms_fluctuation'] / 1e3:.1f} kN)",
         f"max sinkage              {1e3 * s['max_sinkage']:.1f} mm",
         f"track tension            {s['tension_min'] / 1e3:.1f} .. {s['tension_max'] / 1e3:.1f} kN "
-        f"(static {s['static_tension'] / 1e3:.1f} kN)",
-        f"wall time                {s['wall_time']:.1f} s"
-        + (f" (model build {s['build_time']:.1f} s, on a first run with the kernels' compilation)"
-           if s.get("build_time", float("nan")) == s.get("build_time") else "")
-        + f", real-time factor {s['real_time_factor']:.2f} (wall time / simulated time)",
+        f"(static {s['static_tension'] / 1e3:.1f} kN{_tension_note(s)})",
+        f"wall time                {s['wall_time']:.1f} s: "
+        f"model build {s['build_time']:.1f} s (on a first run with the kernels' compilation), "
+        f"simulation {s['simulation_wall_time']:.1f} s, figures and GIF {s['outputs_time']:.1f} s",
+        f"real-time factor         {s['real_time_factor']:.2f} = simulation wall time / simulated time "
+        f"({s['simulation_wall_time']:.1f} s / {s['integrated_time']:.2f} s, the {s['settle_time']:g} s settling "
+        "included; below 1: faster than real time)",
         f"super-element            {s['element_calls']} solves, {s['element_time']:.1f} s; "
         f"spans {s['span_calls']} solves, {s['span_time']:.1f} s",
-        f"internal solves          worst committed residual {s['worst_committed_residual']:.2e} "
-        f"(tolerance {s['internal_tolerance']:.0e} or the round-off floor), rejected steps {s['rejected_steps']}",
+        f"internal solves          {converged}: worst committed residual {s['worst_committed_residual']:.2e}, "
+        f"within its bound (the tolerance {s['internal_tolerance']:.0e} or, above it, the solve's round-off "
+        f"floor); {s['rejected_steps']} rejected steps",
     ]
+    if s.get("outputs_skipped"):
+        nice.append(f"not written (Ctrl-C)     {', '.join(s['outputs_skipped'])}")
     if "snapshots" in s:
         taken = ", ".join(f"{r['name']} (t = {r['t']:.2f} s)" for r in s["snapshots"]) or "none"
         nice.append(f"snapshots                {taken}")
         if s.get("snapshots_not_taken"):
             nice.append("snapshots not taken      " + "; ".join(f"{r['name']}: {r['reason']}"
                                                            for r in s["snapshots_not_taken"]))
-    (out / "summary.txt").write_text("\n".join(nice) + "\n\nall values:\n" + "\n".join(lines) + "\n")
+    with _whole_or_absent(out / "summary.txt") as path:
+        path.write_text("\n".join(nice) + "\n\nall values:\n" + "\n".join(lines) + "\n")
 
 
 # ---------------------------------------------------------------------------
@@ -1762,8 +1858,11 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
         return []
 
     anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
-    anim.save(out / "track.gif", writer=PillowWriter(fps=10), progress_callback=progress)
-    plt.close(fig)
+    try:
+        with _whole_or_absent(out / "track.gif") as path:
+            anim.save(path, writer=PillowWriter(fps=10), progress_callback=progress)
+    finally:
+        plt.close(fig)
 
 
 # ---------------------------------------------------------------------------
@@ -1776,7 +1875,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from .vehicle import soil_choices_help, vehicle_names
     from .vehicle_model import TRACK_VARIANTS
     parser.epilog = ("Exit status: 0 done, 1 the run failed (results so far kept), 2 bad input (nothing written), "
-                     "130 Ctrl-C (the solve stops after the current step; rows, figures and summary are written).")
+                     "130 Ctrl-C (the solve stops after the current step; rows, figures and summary are written; "
+                     "Ctrl-C while the figures or the GIF are written skips the rest, the summary names it).")
     parser.add_argument("--vehicle", default="m1a1",
                         help=f"vehicle: a shipped name ({', '.join(vehicle_names()) or 'none found'}) or a TOML "
                              "file path (default: m1a1)")

@@ -277,8 +277,10 @@ def test_progress_rate_is_sane_from_the_first_redraw_and_keeps_moving():
     time.sleep(0.12)
     prog.note(t_sim=0.03, speed=0.0)             # 30 ms simulated in about 0.12 s
     time.sleep(0.12)
-    first = [s for s in stream.getvalue().split("\r") if "x real time" in s][0]
-    rate = float(first.split("x real time")[0].split()[-1])
+    first = [s for s in stream.getvalue().split("\r") if "real-time factor" in s][0]
+    # the label says which way the factor goes (wall / simulated: ~4 here), as the summary's
+    assert "real-time factor" in first and "(wall / simulated)" in first and "x real time" not in first
+    rate = float(first.split("real-time factor")[1].split()[0])
     assert 0.5 < rate < 50.0, first
     n = stream.getvalue().count("\r")
     time.sleep(0.2)                              # no step completes (a long step): still redrawn
