@@ -2,8 +2,9 @@
 
 A `TrackSegment` is the part of a track between its first and last roadwheel. Given
 the wheel states it solves the quasi-static equilibrium of a nonlinear finite-element
-string (extensible, tension-only, large deflection) pressed by the wheels (radial
-penalty) onto deformable soil, and returns the forces and torques on the wheels with
+string (extensible, large deflection; tension-only as the paper's string, or carrying
+compression through the bending stiffness of the pins or the band, the shipped default,
+docs/theory.md Sec. 13) pressed by the wheels (radial penalty) onto deformable soil, and returns the forces and torques on the wheels with
 their exact derivatives (implicit function theorem on the converged internal solve).
 
 Conventions (see docs/theory.md): X forward, Z up, phi counter-clockwise; wheels are
