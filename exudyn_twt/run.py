@@ -27,7 +27,14 @@ A failure of the super-element or of Exudyn's solver stops the run with a messag
 naming the time, the element and the residual, after saving what was computed
 (Exudyn's own report, if it printed one, is in ``solver.log``). Ctrl-C stops the solve
 after the current step and writes the same files from the rows computed so far, with
-status ``interrupted``.
+status ``interrupted``; Ctrl-C while the snapshots, figures or GIF are written skips the
+rest (status ``interrupted``, the summary's ``outputs_skipped`` names them). The arrays,
+the GIF and the summary are written under a temporary name and renamed when complete
+(:func:`_whole_or_absent`), so no file is left half written.
+
+``timeseries.csv``'s header names each column with its unit (:data:`CSV_COLUMNS`,
+``t_s``, ``speed_m_s``, ``Fz_station4_N``, ...); :func:`read_timeseries` reads it back by
+the names without the unit (:data:`SAMPLE_COLUMNS`), as :meth:`VehicleRun.samples` gives them.
 
 Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
 ``VehicleRun(...).run()``. The step callback only copies the sampled state into memory;
@@ -65,10 +72,11 @@ from typing import Any, Iterable
 import numpy as np
 
 from ._arrays import nan_padded_stack as _nan_padded
-from .cli import InputError, RunFailure
+from .cli import InputError, RunFailure, caused_by_interrupt
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
-           "check_out_folder", "earlier_results", "files_in", "RESULT_FILES"]
+           "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS",
+           "SAMPLE_COLUMNS", "read_timeseries"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -77,9 +85,19 @@ DEFAULT_SETTLE = 2.5
 carrying its weight within 0.12 %; at 0.8 s it still moved 3.7 mm/s and the ground carried
 101.2 % of it."""
 DEFAULT_SAMPLE = 4e-3
+MAX_STEPS = 2**31 - 1
+"""The most time steps a run may take: Exudyn counts them in a C++ ``int``."""
+
+
+_UNITS = {"t": "s", "hull_x": "m", "hull_z": "m", "pitch": "rad", "speed": "m_s", "wheel4_z": "m",
+          "Fz_station": "N", "tension_min": "N", "tension_max": "N", "sprocket_torque": "N_m", "max_sinkage": "m",
+          "ground_Fx": "N", "ground_Fz": "N", "idler_x": "m", "max_pressure": "Pa"}
+"""Unit suffix of each timeseries column in ``timeseries.csv`` (``Fz_station``: every station)."""
 
 
 def _columns(n_wheels: int) -> list[str]:
+    """The names of a run's timeseries columns in memory (:meth:`VehicleRun.samples`,
+    :func:`read_timeseries`); ``timeseries.csv`` adds the unit (:func:`_csv_header`)."""
     cols = ["t", "hull_x", "hull_z", "pitch", "speed", "wheel4_z"]
     cols += [f"Fz_station{k}" for k in range(1, n_wheels + 1)]
     cols += ["tension_min", "tension_max", "sprocket_torque", "max_sinkage", "ground_Fx", "ground_Fz",
@@ -87,7 +105,21 @@ def _columns(n_wheels: int) -> list[str]:
     return cols
 
 
-CSV_COLUMNS = _columns(7)
+def _unit(column: str) -> str | None:
+    """The unit suffix of a timeseries column (None for an unknown name)."""
+    return _UNITS.get(column.rstrip("0123456789") if column.startswith("Fz_station") else column)
+
+
+def _csv_header(columns: Iterable[str]) -> list[str]:
+    """``timeseries.csv``'s header: each column name with its unit, ``t`` -> ``t_s``,
+    ``Fz_station4`` -> ``Fz_station4_N``, ``speed`` -> ``speed_m_s`` (docs/vehicle-run.md)."""
+    return [f"{c}_{_unit(c)}" for c in columns]
+
+
+SAMPLE_COLUMNS = _columns(7)
+"""The timeseries columns of the M1A1's run in memory (:meth:`VehicleRun.samples`, :func:`read_timeseries`)."""
+CSV_COLUMNS = _csv_header(SAMPLE_COLUMNS)
+"""The header of the M1A1's ``timeseries.csv``: :data:`SAMPLE_COLUMNS` with their units."""
 
 
 class RunResult(dict):
@@ -111,7 +143,9 @@ def spectrum(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 RESULT_FILES = ("timeseries.csv", "pressure.npz", "wheels.npz", "speed.png", "displacement.png", "wheel4_force.png",
                 "wheel4_spectrum.png", "track.gif", "summary.json", "summary.txt", "solver.log")
 """The files a run writes into its results folder (besides the snapshots, :data:`RESULT_PATTERNS`)."""
-RESULT_PATTERNS = ("snapshot_t*.png", "fig13*_*.png", "fig14*_*.png", "fig15*_*.png", "fig16*_*.png")
+RESULT_PATTERNS = ("snapshot_t*.png", "fig13*_*.png", "fig14*_*.png", "fig15*_*.png", "fig16*_*.png", "*.partial.*")
+FIGURE_FILES = ("speed.png", "displacement.png", "wheel4_force.png", "wheel4_spectrum.png")
+"""The figures drawn from the timeseries at the end of a run (besides the snapshots and the GIF)."""
 
 
 def earlier_results(out: str | Path) -> list[Path]:
@@ -153,9 +187,10 @@ class _Progress:
 
     The solve's bar is redrawn every ``interval`` seconds of wall time by a daemon
     thread from the state the solver's user functions leave in :meth:`note` (the thread
-    never calls Exudyn), so it keeps moving while a single step takes seconds. The rate
-    is wall time per simulated second since the solve started (settling included), so
-    it is meaningful from the first redraw. Without a terminal (a log file) it writes a
+    never calls Exudyn), so it keeps moving while a single step takes seconds. Its
+    real-time factor is the wall time per simulated second since the solve started
+    (settling included; below 1: faster than real time), as the summary's, so it is
+    meaningful from the first redraw. Without a terminal (a log file) it writes a
     new line every ``10 * interval`` seconds instead of redrawing.
     """
 
@@ -245,7 +280,7 @@ class _Progress:
         text += f"  v = {self.speed:5.2f} m/s  wall {wall:6.1f} s"
         if sim > 1e-3 and wall > 0.05:
             rate = wall / sim
-            text += f"  {rate:5.1f} x real time  ETA {rate * max(total - sim, 0.0):5.0f} s"
+            text += f"  real-time factor {rate:4.2f} (wall / simulated)  ETA {rate * max(total - sim, 0.0):5.0f} s"
         if self.trials > 1 or self.dt < 0.75 * self.step:
             text += f"  [step {self.dt:.1e} s, try {self.trials}]"
         return text
@@ -294,14 +329,17 @@ class _Interrupt:
     solver failure, so a ``KeyboardInterrupt`` cannot stop a run cleanly. While this
     context is active, SIGINT only counts the presses; the run's post-step user
     function returns ``False`` once :attr:`requested` is set, which ends Exudyn's solve
-    normally after the current step. The second press skips the remaining figures, the
-    third calls the previous handler (``KeyboardInterrupt``). The previous handler is
-    restored on exit. Outside the main thread, or when SIGINT is ignored, nothing is
-    installed.
+    normally after the current step. A press while the outputs are written skips the
+    remaining figures (:meth:`VehicleRun.write_figures`). During the solve the third press
+    calls the previous handler (``KeyboardInterrupt``: a way out of a step that does not
+    end); while the outputs are written (:attr:`escalate` False) presses are only counted,
+    so no file is left half written. The previous handler is restored on exit. Outside the
+    main thread, or when SIGINT is ignored, nothing is installed.
     """
 
     def __init__(self) -> None:
         self.presses = 0
+        self.escalate = True
         self._previous: Any = None
         self._installed = False
 
@@ -311,9 +349,10 @@ class _Interrupt:
         return self.presses > 0
 
     def handler(self, signum: int, frame: Any) -> None:
-        """The SIGINT handler: count the press (the third one calls the previous handler)."""
+        """The SIGINT handler: count the press (the third one calls the previous handler
+        while :attr:`escalate`)."""
         self.presses += 1
-        if self.presses >= 3 and callable(self._previous):
+        if self.escalate and self.presses >= 3 and callable(self._previous):
             self._previous(signum, frame)
 
     def __enter__(self) -> "_Interrupt":
@@ -352,6 +391,36 @@ def _positive(name: str, value: Any, unit: str = "s") -> float:
     if x <= 0.0:
         raise InputError(f"{name} must be > 0 {unit}, got {value!r}".rstrip())
     return x
+
+
+def check_step_count(duration: float, step: float, settle_time: float = 0.0) -> int:
+    """The number of time steps of a run (settling phase included), checked.
+
+    Parameters
+    ----------
+    duration, step, settle_time : float
+        Simulated time after the settling [s], the (largest) time step [s] and the
+        settling phase [s], each finite (duration and step > 0, settle_time >= 0).
+
+    Returns
+    -------
+    int
+        round((settle_time + duration) / step), at least 1.
+
+    Raises
+    ------
+    InputError
+        If the count is not finite or exceeds :data:`MAX_STEPS` (``--duration 1e308``);
+        the message names ``--duration``, ``--settle-time`` and ``--step``.
+    """
+    total = float(settle_time) + float(duration)
+    n = total / float(step)
+    if not (math.isfinite(n) and n <= MAX_STEPS):
+        longest = MAX_STEPS * float(step) - float(settle_time)
+        hint = f"; at this step --duration at most {longest:.4g} s" if longest > 0 else ""
+        raise InputError(f"--duration {duration:g} s (+ --settle-time {settle_time:g} s) at --step {step:g} s "
+                         f"is {n:.3g} time steps, more than the {MAX_STEPS} a run can take{hint}")
+    return max(1, int(round(n)))
 
 
 def check_out_folder(out: str | Path, overwrite: bool = False, *, earlier=None,
@@ -437,6 +506,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     settle_time = _finite("--settle-time", settle_time)
     if settle_time < 0.0:
         raise InputError(f"--settle-time must be >= 0 s, got {settle_time!r}")
+    check_step_count(duration, step, settle_time)
     gif_interval = _positive("gif_interval", gif_interval)
     pressure_interval = _positive("pressure_interval", pressure_interval)
     x_start = _finite("--x-start", x_start)
@@ -642,7 +712,7 @@ class VehicleRun:
         self.status: str | None = None
         self.error: str | None = None
         self.summary: RunResult | None = None
-        self.rows: list[list[float]] = []          # the timeseries rows as written (CSV_COLUMNS)
+        self.rows: list[list[float]] = []          # the timeseries rows as written (SAMPLE_COLUMNS)
         self.wheels = {"t": [], "q": [], "qdot": [], "length": [], "tension": []}
         self.pressure = {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []}
         self.gif_frames: list[dict] = []
@@ -660,9 +730,10 @@ class VehicleRun:
         self._ref = None
         self._t_wall0: float | None = None
         self._build_time: float = float("nan")
-        self._compile = None                       # precompile.CompileReport of the build
-        self._wall = math.nan
-        self._figures_time = 0.0
+        self._compile = None                        # precompile.CompileReport of the build
+        self._simulation_wall = math.nan            # the solve's wall time (settling included) [s]
+        self._outputs_time = 0.0                    # snapshots, figures, GIF [s]
+        self._solve_presses = 0                     # Ctrl-C presses when the solve's status was decided
         self._allocations: int | None = None
 
     # ------------------------------------------------------------------ build
@@ -727,8 +798,8 @@ class VehicleRun:
         # the sampling work only at sample times (every second step at the defaults)
         if tr >= nxt["sample"] - 1e-9:
             nxt["sample"] += self.sample_interval
-            while nxt["sample"] <= tr + 1e-9:
-                nxt["sample"] += self.sample_interval
+            if nxt["sample"] <= tr + 1e-9:      # a step longer than the interval: a row every step
+                nxt["sample"] = tr + self.sample_interval
             self._sample(model, tr)
             # files: the buffered rows every second, the arrays every 5 s of simulated time
             if tr >= nxt["csv"] - 1e-9:
@@ -745,7 +816,7 @@ class VehicleRun:
             if not self._stop_said:
                 self._stop_said = True
                 self.progress.say(f"twt run: Ctrl-C at t = {tr:.3f} s: stopping; writing the results computed so "
-                                  "far (Ctrl-C again: skip the figures)")
+                                  "far (Ctrl-C again: skip the figures not yet drawn)")
             return False
         return True
 
@@ -773,7 +844,7 @@ class VehicleRun:
         smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
         pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
         idler_x = rd.idler_x() - qh[0]
-        row = [round(tr, 9), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
+        row = [_row_time(tr), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
                sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
         text = [f"{x:.9g}" for x in row]
         self._csv_buffer.append(text)
@@ -814,7 +885,7 @@ class VehicleRun:
                 old.unlink()
         fh = open(out / "timeseries.csv", "w", newline="")
         self._csv = (fh, csv.writer(fh))
-        self._csv[1].writerow(self.columns)
+        self._csv[1].writerow(_csv_header(self.columns))
         fh.flush()
 
     def _flush_rows(self) -> None:
@@ -847,19 +918,22 @@ class VehicleRun:
             # segment_tension [N] (its mean element tension) let a one-way replay start a
             # fresh segment with this run's amount of track and tension
             # (exudyn_twt.vehicle_model.one_way_start_length)
-            savez(out / "wheels.npz", t=np.asarray(w["t"]), q=np.asarray(w["q"]),
-                  qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
-                  segment_tension=np.asarray(w["tension"]),
-                  segment_EA=float(self.model.ground_segment.track.EA))
+            with _whole_or_absent(out / "wheels.npz") as path:
+                savez(path, t=np.asarray(w["t"]), q=np.asarray(w["q"]),
+                      qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
+                      segment_tension=np.asarray(w["tension"]),
+                      segment_EA=float(self.model.ground_segment.track.EA))
         p = self.pressure
         if not p["t"]:
             return
-        savez(out / "pressure.npz", t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
-              pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
-              nodes=_nan_padded(p["nodes"], (2,)))
+        with _whole_or_absent(out / "pressure.npz") as path:
+            savez(path, t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
+                  pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
+                  nodes=_nan_padded(p["nodes"], (2,)))
 
     def samples(self) -> dict[str, np.ndarray]:
-        """The timeseries columns in memory (:data:`CSV_COLUMNS`), equal to timeseries.csv."""
+        """The timeseries columns in memory (:data:`SAMPLE_COLUMNS`), equal to timeseries.csv
+        (:func:`read_timeseries`)."""
         data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.columns))
         return {c: data[:, i] for i, c in enumerate(self.columns)}
 
@@ -878,9 +952,9 @@ class VehicleRun:
             self.build()
         model, out, prog = self.model, self.out, self.progress
         settle_time, step = self.settle_time, self.step
-        self._open_results()
         ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step,
                                  absolute_tolerance=newton_absolute_tolerance(model.ground_segment.track.EA))
+        self._open_results()
         status, error = "ok", None
         # Exudyn warns about "large amount (N) of memory allocations" after a solve in which
         # its C++ side allocated more than 1e5 vectors/matrices, one or more per Newton step:
@@ -896,20 +970,22 @@ class VehicleRun:
                 with _SolverLog(exu, out / "solver.log"):
                     model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
             except BaseException as exc:  # noqa: BLE001 - report, save, stop
-                if isinstance(exc, KeyboardInterrupt):
+                # a third Ctrl-C raises inside a user function; Exudyn reports it as its own error
+                if caused_by_interrupt(exc) or self._interrupt.presses >= 3:
                     status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
                 else:
                     status, error = "failed", _failure_message(model, exc, settle_time)
-                    if (out / "solver.log").exists():
-                        error += f" (Exudyn's report: {out / 'solver.log'})"
+                if (out / "solver.log").exists():
+                    error += f" (Exudyn's report: {out / 'solver.log'})"
             finally:
+                self._simulation_wall = _time.perf_counter() - prog.t_solve
                 exu_solver.solverCheckMemoryAllocationsThreshold = threshold
                 prog.stop()
                 self._close_csv()
             if status == "ok" and self._interrupt.requested:
                 status = "interrupted"
                 error = f"interrupted by the user (Ctrl-C) at t = {self._t_run:.3f} s"
-            self._wall = _time.perf_counter() - self._t_wall0
+            self._solve_presses = self._interrupt.presses
             alloc1 = _alloc_counts(exu)
             self._allocations = (None if alloc0 is None or alloc1 is None
                                  else max(b - a for a, b in zip(alloc0, alloc1)))
@@ -920,10 +996,10 @@ class VehicleRun:
 
     def _summarise(self) -> RunResult:
         model, inp = self.model, self.inputs
-        summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self._wall, self.duration,
+        summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self.duration,
                              self.track, self.course, self.step, self.settle_time)
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
-        summary["build_time"] = float(self._build_time)
+        summary.update(self._times())
         # the kernels' compilation (part of the build; 0 when they came from the disk cache)
         rep = self._compile
         summary["compile_time"] = float(rep.seconds) if rep is not None and rep.did_compile else 0.0
@@ -945,49 +1021,91 @@ class VehicleRun:
             summary["exudyn_allocations"] = int(self._allocations)
         return summary
 
+    def _times(self) -> dict[str, float]:
+        """The wall times of the run so far [s] and its real-time factor (the summary's)."""
+        integrated = max(self._t_run + self.settle_time, 0.0)
+        return {"build_time": float(self._build_time), "simulation_wall_time": float(self._simulation_wall),
+                "integrated_time": float(integrated),
+                "real_time_factor": float(self._simulation_wall / integrated) if integrated > 0 else math.nan,
+                "outputs_time": float(self._outputs_time),
+                "wall_time": float(self._build_time + self._simulation_wall + self._outputs_time)}
+
     # ------------------------------------------------------------------ outputs
     def write_figures(self) -> None:
-        """Snapshots, figures and track.gif from the samples in memory (after :meth:`solve`)."""
+        """Snapshots, figures and track.gif from the samples in memory (after :meth:`solve`).
+
+        Ctrl-C while they are drawn (a press after those the solve saw) skips the rest: the
+        run's status becomes ``"interrupted"`` (unless it failed) and the summary names what
+        was not written (``outputs_skipped``). A file is whole or absent: track.gif is written
+        under a temporary name and renamed when complete.
+        """
         if self.summary is None:
             raise RuntimeError("VehicleRun.write_figures: solve() first")
-        prog, summary, schedule, out = self.progress, self.summary, self.schedule, self.out
+        prog, summary, schedule, out, interrupt = self.progress, self.summary, self.schedule, self.out, self._interrupt
         t_out = _time.perf_counter()
-        taken, errors = draw_snapshots(
-            out, self.inputs.terrain, self.snapshot_frames,
-            progress=lambda k, n, snap: prog.message(f"twt run: drawing snapshot {k + 1} / {n} ({snap.name}) ..."))
-        schedule.taken.extend(taken)
-        summary["snapshots"] = schedule.taken
-        summary["snapshots_not_taken"] = schedule.not_taken()
-        if errors:
-            summary["snapshot_errors"] = errors
-        pressed = self._interrupt.presses
-        try:
-            prog.message("twt run: writing the figures ...")
-            w = self.wheels
-            centre_x = (0.5 * (np.asarray(w["q"])[:, 0, 0] + np.asarray(w["q"])[:, -1, 0]) if w["t"] else None)
-            _figures(out, self.vehicle, summary, self.spectrum_window, self.features, self.segment_length,
-                     schedule.taken, data=self.samples(), centre_x=centre_x)
-            if self.gif and self.gif_frames:
-                n = len(self.gif_frames)
-                interrupt = self._interrupt
 
-                def frame_done(i, total):
-                    if interrupt.presses > max(pressed, 1):
-                        raise _Skipped("track.gif skipped (Ctrl-C)")
-                    prog.message(f"twt run: writing track.gif, frame {i + 1} / {total} ...")
+        def stop() -> bool:
+            return interrupt.presses > self._solve_presses
 
-                prog.message(f"twt run: writing track.gif ({n} frames) ...")
-                _gif(out, self.model, self.gif_frames, progress=frame_done)
-        except _Skipped as exc:
-            summary["figure_error"] = str(exc)
-        except Exception as exc:  # noqa: BLE001 - figures must not hide the results
-            summary["figure_error"] = f"{type(exc).__name__}: {exc}"
-        self._figures_time = _time.perf_counter() - t_out
+        frames = self.snapshot_frames
+        skipped, started = [], []
+
+        def drawing(k, n, snap):
+            started.append(k)
+            prog.message(f"twt run: drawing snapshot {k + 1} / {n} ({snap.name}) ...")
+
+        with (contextlib.nullcontext() if interrupt._installed else interrupt):
+            interrupt.escalate = False
+            try:
+                taken, errors = draw_snapshots(out, self.inputs.terrain, frames, progress=drawing, stop=stop)
+                schedule.taken.extend(taken)
+                not_drawn = [snap.name for _, snap in frames[len(started):]]
+                skipped += [f"{name}.png" for name in not_drawn]
+                summary["snapshots"] = schedule.taken
+                summary["snapshots_not_taken"] = schedule.not_taken() + [
+                    {"name": name, "reason": "skipped (Ctrl-C)"} for name in not_drawn]
+                if errors:
+                    summary["snapshot_errors"] = errors
+                try:
+                    if stop():
+                        skipped += FIGURE_FILES
+                    else:
+                        prog.message("twt run: writing the figures ...")
+                        w = self.wheels
+                        centre_x = (0.5 * (np.asarray(w["q"])[:, 0, 0] + np.asarray(w["q"])[:, -1, 0])
+                                    if w["t"] else None)
+                        _figures(out, self.vehicle, summary, self.spectrum_window, self.features,
+                                 self.segment_length, schedule.taken, data=self.samples(), centre_x=centre_x)
+                    if self.gif and self.gif_frames:
+                        if stop():
+                            raise _Skipped()
+
+                        def frame_done(i, total):
+                            if stop():
+                                raise _Skipped()
+                            prog.message(f"twt run: writing track.gif, frame {i + 1} / {total} ...")
+
+                        prog.message(f"twt run: writing track.gif ({len(self.gif_frames)} frames) ...")
+                        _gif(out, self.model, self.gif_frames, progress=frame_done)
+                except _Skipped:
+                    skipped.append("track.gif")
+                except Exception as exc:  # noqa: BLE001 - figures must not hide the results
+                    summary["figure_error"] = f"{type(exc).__name__}: {exc}"
+            finally:
+                interrupt.escalate = True
+        if skipped:
+            summary["outputs_skipped"] = skipped
+            summary.setdefault("figure_error", f"skipped after Ctrl-C: {', '.join(skipped)}")
+            if self.status == "ok":
+                self.status = summary["status"] = "interrupted"
+                self.error = summary["error"] = "interrupted by the user (Ctrl-C) while the outputs were written"
+        self._outputs_time = _time.perf_counter() - t_out
 
     def write_summary(self) -> None:
-        """summary.json and summary.txt (after :meth:`solve`)."""
+        """summary.json and summary.txt (after :meth:`solve`), with the wall times so far."""
         if self.summary is None:
             raise RuntimeError("VehicleRun.write_summary: solve() first")
+        self.summary.update(self._times())
         _write_summary(self.out, self.summary)
 
     def run(self) -> RunResult:
@@ -1000,8 +1118,11 @@ class VehicleRun:
                 self.write_figures()
             self.write_summary()
             if self.figures:
-                self.progress.message(f"twt run: figures{' and track.gif' if self.gif and self.gif_frames else ''}"
-                                      f" written in {self._figures_time:.1f} s")
+                skipped = self.summary.get("outputs_skipped")
+                self.progress.message(
+                    f"twt run: outputs written in {self._outputs_time:.1f} s; not written (Ctrl-C): {', '.join(skipped)}"
+                    if skipped else f"twt run: figures{' and track.gif' if self.gif and self.gif_frames else ''}"
+                                    f" written in {self._outputs_time:.1f} s")
         self.progress.close()
         return self.summary
 
@@ -1063,7 +1184,21 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
 
 
 class _Skipped(Exception):
-    """A figure skipped at the user's request."""
+    """A figure skipped at the user's request (Ctrl-C)."""
+
+
+@contextlib.contextmanager
+def _whole_or_absent(path: Path):
+    """A temporary name next to ``path`` (``<stem>.partial<suffix>``) to write to: renamed
+    to ``path`` when the block completes, removed if it raises, so ``path`` is never left
+    half written (an earlier complete ``path`` stays until the new one is whole)."""
+    tmp = path.with_name(f"{path.stem}.partial{path.suffix}")
+    try:
+        yield tmp
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    os.replace(tmp, path)
 
 
 def _alloc_counts(exu) -> list[int] | None:
@@ -1161,17 +1296,42 @@ def _failure_message(model, exc: BaseException, settle_time: float) -> str:
             f"{type(exc).__name__}: {head[:400]}")
 
 
-def _read_csv(path: Path) -> dict[str, np.ndarray]:
+def read_timeseries(path: str | Path) -> dict[str, np.ndarray]:
+    """The columns of a run's ``timeseries.csv`` by their names without the unit
+    (``Fz_station4_N`` -> ``Fz_station4``, as :meth:`VehicleRun.samples` names them).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One array per column, in SI units; a column whose name carries no known unit
+        suffix keeps its name (the unitless header of earlier versions reads the same).
+    """
     with open(path) as f:
         rows = list(csv.reader(f))
+    names = [_column_key(c) for c in rows[0]] if rows else []
     if len(rows) < 2:
-        return {c: np.zeros(0) for c in rows[0]} if rows else {}
+        return {c: np.zeros(0) for c in names}
     data = np.array(rows[1:], dtype=float)
-    return {c: data[:, i] for i, c in enumerate(rows[0])}
+    return {c: data[:, i] for i, c in enumerate(names)}
 
 
-def _summarise(d, model, veh, status, error, wall, duration, track, course, step, settle_time) -> RunResult:
-    """The summary of a run from its timeseries columns ``d`` (:meth:`VehicleRun.samples`)."""
+def _column_key(header: str) -> str:
+    """The in-memory name of a ``timeseries.csv`` column (its unit suffix removed)."""
+    for unit in set(_UNITS.values()):
+        name = header.removesuffix("_" + unit)
+        if name != header and _unit(name) == unit:
+            return name
+    return header
+
+
+def _summarise(d, model, veh, status, error, duration, track, course, step, settle_time) -> RunResult:
+    """The summary of a run from its timeseries columns ``d`` (:meth:`VehicleRun.samples`);
+    the wall times and the real-time factor are added by :meth:`VehicleRun._times`."""
     t = d.get("t", np.zeros(0))
     st = model.element_stats()
     loop = model.info["loop_handle"]
@@ -1191,10 +1351,12 @@ def _summarise(d, model, veh, status, error, wall, duration, track, course, step
         max_sinkage=float(np.max(d["max_sinkage"])) if t.size else float("nan"),
         tension_min=float(np.min(d["tension_min"])) if t.size else float("nan"),
         tension_max=float(np.max(d["tension_max"])) if t.size else float("nan"),
-        wall_time=wall, real_time_factor=(wall / simulated if simulated > 0 else float("nan")),
         element_calls=int(st["segment_solves"]), element_time=float(st["segment_time"]),
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
+        # what lets the ground segment carry compression (tension_min < 0): its bending
+        pin_stiffness=None if seg.track.pitch is None else float(seg.track.pin_stiffness),
+        bending_stiffness=None if seg.track.pitch is not None else float(seg.track.bending_stiffness),
         # every internal solve converges to its tolerance or the run stops: no accepted
         # inexact solves, stand-ins or retries exist; these say how the solves got there
         worst_committed_residual=float(loop.stats.worst_residual),
@@ -1209,9 +1371,25 @@ def _summarise(d, model, veh, status, error, wall, duration, track, course, step
     return s
 
 
+def _tension_note(s: dict) -> str:
+    """Why the track tension's range may be negative (the summary's tension line)."""
+    if not s["tension_min"] < 0:
+        return ""
+    if s.get("pin_stiffness"):
+        what = f"the pins' bending stiffness, {s['pin_stiffness']:g} N m/rad"
+    elif s.get("bending_stiffness"):
+        what = f"the band's bending stiffness, {s['bending_stiffness']:g} N m^2"
+    else:
+        return "; negative: the slack string's soft compression (a regularisation, docs/theory.md Sec. 3)"
+    return f"; negative: compression, which the track carries through {what} (docs/theory.md Sec. 13)"
+
+
 def _write_summary(out: Path, s: dict) -> None:
-    (out / "summary.json").write_text(json.dumps(s, indent=2, default=float))
+    with _whole_or_absent(out / "summary.json") as path:
+        path.write_text(json.dumps(s, indent=2, default=float))
     lines = [f"{k:24s} {v}" for k, v in s.items()]
+    converged = ("the committed solves converged before the failure" if s["status"] == "failed"
+                 else "every solve converged")
     nice = [
         f"status                   {s['status']}" + (f": {s['error']}" if s.get("error") else "")
         + (f" (warning: {s['warning']})" if s.get("warning") else ""),
@@ -1222,25 +1400,31 @@ def _write_summary(out: Path, s: dict) -> None:
         f" (fluctuation RMS {s['wheel4_rms_fluctuation'] / 1e3:.1f} kN)",
         f"max sinkage              {1e3 * s['max_sinkage']:.1f} mm",
         f"track tension            {s['tension_min'] / 1e3:.1f} .. {s['tension_max'] / 1e3:.1f} kN "
-        f"(static {s['static_tension'] / 1e3:.1f} kN)",
-        f"wall time                {s['wall_time']:.1f} s"
-        + ((f" (model build {s['build_time']:.1f} s" + (
-            f", of which {s['compile_time']:.1f} s compiling the kernels: a first run on this numba cache)"
-            if s.get("compile_time", 0.0) > 0.0 else ")"))
-           if s.get("build_time", float("nan")) == s.get("build_time") else "")
-        + f", real-time factor {s['real_time_factor']:.2f} (wall time / simulated time)",
+        f"(static {s['static_tension'] / 1e3:.1f} kN{_tension_note(s)})",
+        f"wall time                {s['wall_time']:.1f} s: "
+        f"model build {s['build_time']:.1f} s"
+        + (f" (of which {s['compile_time']:.1f} s compiling the kernels: a first run on this numba cache)"
+           if s.get("compile_time", 0.0) > 0.0 else "")
+        + f", simulation {s['simulation_wall_time']:.1f} s, figures and GIF {s['outputs_time']:.1f} s",
+        f"real-time factor         {s['real_time_factor']:.2f} = simulation wall time / simulated time "
+        f"({s['simulation_wall_time']:.1f} s / {s['integrated_time']:.2f} s, the {s['settle_time']:g} s settling "
+        "included; below 1: faster than real time)",
         f"super-element            {s['element_calls']} solves, {s['element_time']:.1f} s; "
         f"spans {s['span_calls']} solves, {s['span_time']:.1f} s",
-        f"internal solves          worst committed residual {s['worst_committed_residual']:.2e} "
-        f"(tolerance {s['internal_tolerance']:.0e} or the round-off floor), rejected steps {s['rejected_steps']}",
+        f"internal solves          {converged}: worst committed residual {s['worst_committed_residual']:.2e}, "
+        f"within its bound (the tolerance {s['internal_tolerance']:.0e} or, above it, the solve's round-off "
+        f"floor); {s['rejected_steps']} rejected steps",
     ]
+    if s.get("outputs_skipped"):
+        nice.append(f"not written (Ctrl-C)     {', '.join(s['outputs_skipped'])}")
     if "snapshots" in s:
         taken = ", ".join(f"{r['name']} (t = {r['t']:.2f} s)" for r in s["snapshots"]) or "none"
         nice.append(f"snapshots                {taken}")
         if s.get("snapshots_not_taken"):
             nice.append("snapshots not taken      " + "; ".join(f"{r['name']}: {r['reason']}"
                                                            for r in s["snapshots_not_taken"]))
-    (out / "summary.txt").write_text("\n".join(nice) + "\n\nall values:\n" + "\n".join(lines) + "\n")
+    with _whole_or_absent(out / "summary.txt") as path:
+        path.write_text("\n".join(nice) + "\n\nall values:\n" + "\n".join(lines) + "\n")
 
 
 # ---------------------------------------------------------------------------
@@ -1397,6 +1581,12 @@ class SnapshotSchedule:
         return out
 
 
+def _row_time(t: float) -> float:
+    """A sample's run time [s] as ``timeseries.csv`` holds it: rounded to 1e-9 s, and 0
+    rather than -0 (the run time is Exudyn's time minus the settling, -1e-13 s at t = 0)."""
+    return round(t, 9) + 0.0
+
+
 def _segment_centre(wq) -> float:
     """X of the ground segment's centre: midpoint of the rear and front roadwheel centres."""
     return 0.5 * float(wq[0, 0] + wq[-1, 0])
@@ -1497,16 +1687,19 @@ def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot, pressure_top
             "pressure_scale_kpa": ptop}
 
 
-def draw_snapshots(out: Path, terrain, frames, progress=None) -> tuple[list[dict], list[str]]:
+def draw_snapshots(out: Path, terrain, frames, progress=None, stop=None) -> tuple[list[dict], list[str]]:
     """Draw the snapshots ``frames`` ((frame, :class:`Snapshot`) pairs) of a run, all on one
     pressure scale (:func:`snapshot_pressure_top` of their states); (records, errors).
 
-    ``progress(k, total, snap)``, if given, is called before each drawing. A snapshot that
-    fails to draw is an error message (``"name: Type: message"``), not an exception.
+    ``progress(k, total, snap)``, if given, is called before each drawing; ``stop()``, if
+    given and true before a drawing, leaves that one and the rest undrawn (Ctrl-C). A snapshot
+    that fails to draw is an error message (``"name: Type: message"``), not an exception.
     """
     ptop = snapshot_pressure_top([fr for fr, _ in frames])
     records, errors = [], []
     for k, (frame, snap) in enumerate(frames):
+        if stop is not None and stop():
+            break
         if progress is not None:
             progress(k, len(frames), snap)
         try:
@@ -1562,7 +1755,7 @@ def _figures(out: Path, veh, summary, spectrum_window, features=(), segment_leng
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    d = _read_csv(out / "timeseries.csv") if data is None else data
+    d = read_timeseries(out / "timeseries.csv") if data is None else data
     t = d.get("t", np.zeros(0))
     if t.size < 2:
         return
@@ -1790,8 +1983,11 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
         return []
 
     anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
-    anim.save(out / "track.gif", writer=PillowWriter(fps=10), progress_callback=progress)
-    plt.close(fig)
+    try:
+        with _whole_or_absent(out / "track.gif") as path:
+            anim.save(path, writer=PillowWriter(fps=10), progress_callback=progress)
+    finally:
+        plt.close(fig)
 
 
 # ---------------------------------------------------------------------------
@@ -1800,12 +1996,12 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``twt run`` to ``parser``."""
-    from . import soils
     from .courses import course_names
-    from .vehicle import vehicle_names
+    from .vehicle import soil_choices_help, vehicle_names
     from .vehicle_model import TRACK_VARIANTS
     parser.epilog = ("Exit status: 0 done, 1 the run failed (results so far kept), 2 bad input (nothing written), "
-                     "130 Ctrl-C (the solve stops after the current step; rows, figures and summary are written).")
+                     "130 Ctrl-C (the solve stops after the current step; rows, figures and summary are written; "
+                     "Ctrl-C while the figures or the GIF are written skips the rest, the summary names it).")
     parser.add_argument("--vehicle", default="m1a1",
                         help=f"vehicle: a shipped name ({', '.join(vehicle_names()) or 'none found'}) or a TOML "
                              "file path (default: m1a1)")
@@ -1813,8 +2009,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"course: one of {', '.join(course_names())}, or a CSV file with columns x, z [m] "
                              "(default: profile4_like)")
     parser.add_argument("--soil", default=None,
-                        help=f"soil, one of: {', '.join(soils.names()) or 'none found'} (default: the vehicle "
-                             "file's soil, LETE sand for m1a1)")
+                        help=f"soil, {soil_choices_help('m1a1')} (default: the vehicle file's soil, LETE sand for "
+                             "m1a1)")
     parser.add_argument("--track", choices=TRACK_VARIANTS, default="adaptive",
                         help="track model: adaptive (the vehicle file's metal pitch track, pins re-meshed as the "
                              "wheels turn; default), band (150-element continuous band), fixed (pitch track, "

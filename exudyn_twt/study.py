@@ -466,7 +466,7 @@ def _track_info(model_info: Mapping[str, Any], soil: Any) -> dict:
 
 
 def _run_coupled(v: Variant, job: Mapping[str, Any], out: dict) -> None:
-    from .run import _read_csv, run
+    from .run import read_timeseries, run
 
     s = job["settings"]
     veh = build_vehicle(v)
@@ -479,7 +479,7 @@ def _run_coupled(v: Variant, job: Mapping[str, Any], out: dict) -> None:
                   figures=bool(s.get("run_figures", False)), gif=False, paper_snapshots=False, drive=v.drive,
                   torque_scale=v.torque_scale, overwrite=bool(job.get("overwrite", False)), model_hook=hook,
                   track_elements=v.elements, track_adaptive=v.adaptive)
-    d = _read_csv(Path(job["folder"]) / "timeseries.csv")
+    d = read_timeseries(Path(job["folder"]) / "timeseries.csv")
     out["t"] = d.get("t", np.zeros(0))
     out["force"] = d.get(f"Fz_station{WHEEL + 1}", np.zeros(0))
     out["speed"] = d.get("speed", np.zeros(0))
@@ -787,6 +787,9 @@ class Study:
         self.step = _number("study", "step", step, minimum=0.0, strict=True)
         self.settle_time = _number("study", "settle_time", settle_time, minimum=0.0)
         self.sample_interval = _number("study", "sample_interval", sample_interval, minimum=0.0, strict=True)
+        if any(v.mode == "coupled" for v in checked):
+            from .run import check_step_count
+            check_step_count(self.duration, self.step, self.settle_time)
         if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
             raise ValueError(f"study: substeps must be an integer >= 1, got {substeps!r}")
         self.substeps = int(substeps)

@@ -43,6 +43,10 @@ def _one_error_line(err: str) -> str:
     (["--course", "moon"], "--course"),
     (["--track", "rubber"], "--track"),
     (["--duration", "abc"], "--duration"),
+    # a step count past Exudyn's: an OverflowError (exit 1) after timeseries.csv was written (issue 15)
+    (["--duration", "1e308"], "--duration"),
+    (["--step", "1e-300"], "--step"),
+    (["--settle-time", "1e308"], "--settle-time"),
 ])
 def test_bad_input_is_one_line_exit_2_and_nothing_is_written(tmp_path, capsys, args, names):
     out = tmp_path / "results"
@@ -86,7 +90,7 @@ def test_overwrite_replaces_only_a_runs_files_and_the_memory_warning_is_explaine
     captured = capfd.readouterr()
     assert not (out / "snapshot_t99.00.png").exists()          # the earlier run's file is gone
     assert (out / "notes.txt").read_text() == "mine"            # not a run's file: kept
-    assert (out / "timeseries.csv").read_text().startswith("t,")
+    assert (out / "timeseries.csv").read_text().startswith("t_s,")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["simulated_time"] == pytest.approx(0.02)
     # Exudyn's unexplained "large amount (N) of memory allocations" line is replaced by a count
@@ -132,6 +136,64 @@ def test_demo_and_two_wheel_errors_are_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(demo, "run_demo", failing)
     assert cli.main(["demo", "--out", str(tmp_path)]) == 1
     assert "Singular matrix" in _one_error_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("argv, command", [
+    (["run", "--bogus"], "run"),
+    (["--bogus"], "run"),                       # the default command
+    (["--debug", "--bogus", "1"], "run"),
+    (["demo", "--bogus"], "demo"),
+    (["two-wheel", "--bogus"], "two-wheel"),
+    (["dbp", "--bogus"], "dbp"),
+    (["compare", "--bogus"], "compare"),
+])
+def test_an_unknown_option_points_to_the_commands_help(capsys, argv, command):
+    assert cli.main(argv) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "--bogus" in line and line.endswith(f"(see 'twt {command} --help')")
+
+
+def test_an_unknown_command_points_to_twts_help(capsys):
+    assert cli.main(["bogus"]) == 2
+    assert _one_error_line(capsys.readouterr().err).endswith("(see 'twt --help')")
+
+
+def test_demo_refuses_a_soil_the_m1a1_cannot_carry_and_the_help_says_so(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert cli.main(["demo", "--soil", "snow", "--out", str(out)]) == 2      # was exit 1, a long message
+    line = _one_error_line(capsys.readouterr().err)
+    assert line.startswith("twt: error: --soil: soil 'snow' cannot carry the M1A1")
+    assert not out.exists()
+    parser, _ = cli.build_parser()
+    for command in ("demo", "run", "dbp"):
+        soil = next(a for a in parser.command_parsers[command]._actions if a.dest == "soil")
+        assert "snow cannot carry the M1A1" in soil.help, command
+        assert "LETE sand" in soil.help.split(";")[0], command
+
+
+@pytest.mark.parametrize("command, module, function, files", [
+    ("demo", "exudyn_twt.demo", "run_demo", ["segment_demo.png"]),
+    ("two-wheel", "exudyn_twt.two_wheel", "run_study", ["two_wheel_table.csv", "two_wheel.png"]),
+])
+def test_demo_and_two_wheel_refuse_their_earlier_results(tmp_path, capsys, monkeypatch, command, module, function,
+                                                         files):
+    import importlib
+    out = tmp_path / "earlier"
+    out.mkdir()
+    for name in files:
+        (out / name).write_bytes(b"earlier")
+    (out / "notes.txt").write_text("mine")
+    calls = []
+    monkeypatch.setattr(importlib.import_module(module), function,
+                        lambda folder, **kw: calls.append(sorted(p.name for p in folder.iterdir())))
+    assert cli.main([command, "--out", str(out)]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert str(out) in line and "--overwrite" in line and files[0] in line
+    assert calls == [] and all((out / name).read_bytes() == b"earlier" for name in files)
+    # --overwrite: the command runs; two-wheel deletes its earlier files first (no stale figure with --no-figure)
+    assert cli.main([command, "--out", str(out), "--overwrite"]) == 0
+    assert calls == [["notes.txt"] if command == "two-wheel" else sorted(files + ["notes.txt"])]
+    assert (out / "notes.txt").read_text() == "mine"
 
 
 def test_help_texts_describe_the_options():
@@ -215,8 +277,10 @@ def test_progress_rate_is_sane_from_the_first_redraw_and_keeps_moving():
     time.sleep(0.12)
     prog.note(t_sim=0.03, speed=0.0)             # 30 ms simulated in about 0.12 s
     time.sleep(0.12)
-    first = [s for s in stream.getvalue().split("\r") if "x real time" in s][0]
-    rate = float(first.split("x real time")[0].split()[-1])
+    first = [s for s in stream.getvalue().split("\r") if "real-time factor" in s][0]
+    # the label says which way the factor goes (wall / simulated: ~4 here), as the summary's
+    assert "real-time factor" in first and "(wall / simulated)" in first and "x real time" not in first
+    rate = float(first.split("real-time factor")[1].split()[0])
     assert 0.5 < rate < 50.0, first
     n = stream.getvalue().count("\r")
     time.sleep(0.2)                              # no step completes (a long step): still redrawn
