@@ -33,12 +33,12 @@ PROMISE = re.compile(r"Figs?\. ?1[3-5]")       # "Fig. 13", "Figs. 13-15", ...
 
 def _samples(veh, duration: float):
     """In-memory timeseries columns (keyed as VehicleRun.samples() keys them, by position in
-    CSV_COLUMNS) of a vehicle at constant acceleration with a 4th-wheel force carrying the
+    SAMPLE_COLUMNS) of a vehicle at constant acceleration with a 4th-wheel force carrying the
     pitch passage; and the ground segment centre X per row."""
     t = np.arange(0.0, duration + 1e-9, DT)
     x = 0.5 * A * t * t
     fz = 9e4 + 4e4 * np.sin(2 * np.pi * x / veh.track.pitch) + 5e3 * np.sin(2 * np.pi * 0.7 * t)
-    cols = R.CSV_COLUMNS
+    cols = R.SAMPLE_COLUMNS
     d = {c: np.zeros(t.size) for c in cols}
     # t, hull_x, hull_z, pitch, speed, wheel4_z, then the stations' Fz (station 4 at 6 + 3)
     d[cols[0]], d[cols[1]], d[cols[2]], d[cols[4]], d[cols[5]], d[cols[9]] = t, x, 1.1 + 0 * t, A * t, 0.3 + 0 * t, fz
