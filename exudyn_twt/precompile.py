@@ -10,7 +10,8 @@ work visibly and on two cores:
    run pays only the cache loads it would pay anyway).
 2. Otherwise it starts a worker process (``python -m exudyn_twt.precompile --worker``) that
    compiles the predictor and the condensation with its LU (`WORKER_BEFORE`) into the cache
-   while this process compiles the evaluation and the context; when the worker says it is
+   while this process compiles the evaluation, the context and (once the worker says that the
+   block LU it shares is cached) the Newton iteration; when the worker says it is
    ready, this process loads its kernels from the cache and compiles `solve_kernel`, whose
    calls numba then types against the compiled callees instead of compiling them again,
    while the worker compiles the free span, commit and loop kernels (`WORKER_AFTER`).
@@ -55,6 +56,15 @@ the commit and the loop's kernels; `exudyn_twt._fast`, `exudyn_twt.loop`)."""
 
 WORKER_KERNELS = WORKER_BEFORE | WORKER_AFTER
 
+WORKER_SHARED = frozenset({"_kband", "_block_lu", "_block_solve"})
+"""The part of `WORKER_BEFORE` that this process's kernels call too (the Newton matrix and its
+block LU, called by `_newton_step`): the worker compiles them first and says so, and this
+process waits for that before it compiles a kernel of `NEEDS_SHARED`, so that neither
+compiles them twice."""
+
+NEEDS_SHARED = frozenset({"_newton_step"})
+
+_SHARED = "shared"
 _READY = "ready"
 
 LAST_KERNEL = "solve_kernel"
@@ -213,12 +223,12 @@ def _worker_main() -> int:
     """The worker process: compile `WORKER_BEFORE` of the plan into the disk cache, say
     ``ready`` on stdout, then compile `WORKER_AFTER`."""
     kernels = plan()
-    for group in (WORKER_BEFORE, WORKER_AFTER):
+    for group, say in ((WORKER_SHARED, _SHARED), (WORKER_BEFORE - WORKER_SHARED, _READY), (WORKER_AFTER, None)):
         for module, name, sig_text, _ in kernels:
             if name in group:
                 _compile_one(module, name, sig_text)
-        if group is WORKER_BEFORE:
-            print(_READY, flush=True)
+        if say:
+            print(say, flush=True)
     return 0
 
 
@@ -289,14 +299,24 @@ def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: boo
             if k[1] in group:        # from the cache the worker wrote (compiled here if it failed)
                 step(k, "now" if report.worker_error else "", compiled_elsewhere=not report.worker_error)
 
+    def wait_for(word: str, group) -> None:
+        if not report.worker_error:
+            say(f"{head}: {done} of {total} done, waiting for the second process ({time.perf_counter() - t0:.0f} s)")
+            if worker.stdout.readline().decode(errors="replace").strip() != word:
+                report.worker_error = worker_failed()
+        take_from_worker(group)
+
     try:
+        shared_taken = worker is None
         for k in first:
+            if k[1] in NEEDS_SHARED and not shared_taken:
+                wait_for(_SHARED, WORKER_SHARED)
+                shared_taken = True
             step(k, "now")
         if worker is not None:
-            say(f"{head}: {done} of {total} done, waiting for the second process ({time.perf_counter() - t0:.0f} s)")
-            if worker.stdout.readline().decode(errors="replace").strip() != _READY:
-                report.worker_error = worker_failed()
-            take_from_worker(WORKER_BEFORE)
+            if not shared_taken:
+                wait_for(_SHARED, WORKER_SHARED)
+            wait_for(_READY, WORKER_BEFORE - WORKER_SHARED)
         for k in last:
             step(k, "now")
         if worker is not None:
