@@ -101,3 +101,16 @@ def test_pressed_state_does_not_depend_on_the_continuation_path(pitch, elements)
     b = tw.solve_pressed(pitch, elements, slack=0.12, steps=60)[2]
     assert np.abs(a.forces - b.forces).max() < 1e-9 * np.abs(a.forces).max()
     assert np.abs(a.nodes - b.nodes).max() < 1e-9
+
+
+def test_example_script_refuses_an_earlier_study(tmp_path, monkeypatch, capsys):
+    """examples/two_wheel.py, like ``twt two-wheel``, keeps an earlier study's files unless
+    --overwrite: exit 2 with one line, the table untouched."""
+    from conftest import load_example
+
+    example = load_example("two_wheel")
+    (tmp_path / "two_wheel_table.csv").write_text("an earlier study\n")
+    monkeypatch.setattr("sys.argv", ["two_wheel.py", "--out", str(tmp_path)])
+    assert example.main() == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert (tmp_path / "two_wheel_table.csv").read_text() == "an earlier study\n"
