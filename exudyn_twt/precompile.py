@@ -36,7 +36,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Iterable
 
 __all__ = ["CompileReport", "ensure_compiled", "plan", "WORKER_KERNELS", "add_arguments", "main"]
@@ -88,7 +88,6 @@ class CompileReport:
     loaded: int = 0
     parallel: bool = False
     worker_error: str = ""
-    names: list = field(default_factory=list)
 
     @property
     def did_compile(self) -> bool:
@@ -157,49 +156,16 @@ def _dispatcher(module: str, name: str):
 
 # -------------------------------------------------------------------- compiling
 
-class _CompileCounter:
-    """Counts the numba compilations (not cache loads) of this process while installed."""
-
-    def __init__(self):
-        from numba.core import event
-
-        self._event = event
-        self.count = 0
-        self._depth = 0
-
-    def on_start(self, ev):
-        self._depth += 1
-
-    def on_end(self, ev):
-        self._depth -= 1
-        self.count += 1
-
-    def __enter__(self):
-        listener = self
-
-        class _L(self._event.Listener):
-            def on_start(self, ev):
-                listener.on_start(ev)
-
-            def on_end(self, ev):
-                listener.on_end(ev)
-
-        self._listener = _L()
-        self._event.register("numba:compile", self._listener)
-        return self
-
-    def __exit__(self, *exc):
-        self._event.unregister("numba:compile", self._listener)
-        return False
-
-
 def _compile_one(module: str, name: str, sig_text: str) -> bool:
-    """Compile (or load from the cache) one kernel; True if it was compiled."""
+    """Compile (or load from the cache) one kernel; True if it was compiled (numba's
+    "numba:compile" event fires for a compilation, not for a cache load)."""
+    from numba.core import event
+
     disp = _dispatcher(module, name)
     sig = parse_signature(sig_text)
-    with _CompileCounter() as counter:
+    with event.install_recorder("numba:compile") as rec:
         disp.compile(sig)
-    return counter.count > 0
+    return bool(rec.buffer)
 
 
 def _entries_cached(kernels) -> bool:
@@ -285,7 +251,6 @@ def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: boo
             report.compiled += 1
         else:
             report.loaded += 1
-        report.names.append(kernel[1])
         done += 1
 
     def worker_failed() -> str:
