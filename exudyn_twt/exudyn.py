@@ -42,6 +42,7 @@ folder: that would shadow the library.
 """
 from __future__ import annotations
 
+import contextlib
 import inspect
 import math
 import time as _time
@@ -518,6 +519,7 @@ class TrackSegmentHandle:
         self.lazy_jacobian = bool(lazy_jacobian)
         self._wheel_check_pending = True     # `_warn_unheld_wheels` at the first force call
         self.end_rotation_constraint = None  # the CoordinateConstraint of add_ground_track(couple_end_rotations=True)
+        self._fixed_dt: float | None = None  # `fixed_step`: the dt of every call, outside the time base
 
     # -- public ---------------------------------------------------------------
     def history(self) -> TrackHistory:
@@ -541,6 +543,27 @@ class TrackSegmentHandle:
         self.last_solution = None
         self.last_solution_time = None
         self.reset_stats()
+
+    @contextlib.contextmanager
+    def fixed_step(self, dt: float = 0.0):
+        """Evaluate the element outside a time integration (a linearisation, a static solver).
+
+        Inside the ``with`` block every force and Jacobian call solves with the step ``dt``
+        [s] from the last committed history (dt = 0: the static element, no shear increment),
+        whatever time the caller passes; nothing is committed. On exit the time base, the
+        trial time and the cache are as before the block, so a later ``SolveDynamic``
+        continues from the last accepted step.
+        """
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt >= 0.0):
+            raise ValueError(f"fixed_step: dt must be a finite number >= 0 s, got {dt!r}")
+        saved = (self._t_accepted, self._trial_t, self._fixed_dt)
+        self._fixed_dt = dt
+        try:
+            yield self
+        finally:
+            self._t_accepted, self._trial_t, self._fixed_dt = saved
+            self._cache.clear()
 
     def _refresh_reference(self) -> None:
         """Re-read the nodes' reference coordinates (they may change before Assemble)."""
@@ -574,6 +597,8 @@ class TrackSegmentHandle:
 
     # -- solving --------------------------------------------------------------
     def _step_size(self, t: float) -> float:
+        if self._fixed_dt is not None:
+            return self._fixed_dt
         ta = self._t_accepted
         if ta is None or t < ta - 1e-12 * max(1.0, abs(ta)):
             # first call of a run (initial accelerations) or a new run from an earlier time
@@ -641,6 +666,9 @@ class TrackSegmentHandle:
 
     def _new_trial(self, mbs, t: float) -> None:
         """First force call at a new trial time: bookkeeping once per (trial) step."""
+        if self._fixed_dt is not None:          # `fixed_step`: no time base to keep
+            self._trial_t = t
+            return
         prev = self._trial_t
         ta = self._t_accepted
         if prev is not None and ta is not None and prev > ta and t < prev:
