@@ -37,7 +37,8 @@ import scipy.linalg as sla
 
 import exudyn as exu
 
-__all__ = ["LinearSystem", "Mode", "ModeTable", "linear_system", "modes", "vehicle_modes", "vehicle_bodies",
+__all__ = ["LinearSystem", "Mode", "ModeTable", "linear_system", "modes", "harmonic_response", "vehicle_modes",
+           "vehicle_bodies",
            "settled_vehicle", "SHEAR_MODELS"]
 
 SHEAR_MODELS = ("stiffness", "damping", "none")
@@ -58,6 +59,9 @@ class LinearSystem:
     damping : (n, n) C = -dF/dqdot [N s/m, N s, N m s/rad]
     constraints : (n, n_AE) constraint Jacobian transposed, C_q^T (Exudyn's layout)
     coordinates : (n,) current ODE2 coordinates (displacements from the reference) [m, rad]
+    track_blocks : one (ODE2 indices, K block, C block) per track element: its own part of
+        the stiffness and damping (static Jacobian and shear term), -dF/dq and -dF/dqdot of
+        the forces it exerts on its wheels
     """
 
     mass: np.ndarray
@@ -65,6 +69,7 @@ class LinearSystem:
     damping: np.ndarray
     constraints: np.ndarray
     coordinates: np.ndarray
+    track_blocks: list = field(default_factory=list)
 
     @property
     def size(self) -> int:
@@ -283,20 +288,24 @@ def linear_system(mbs, *, shear: str = "stiffness", step: float = 2e-3, geometri
         q, lam = stack.enter_context(_initial_state_at_rest(mbs))
         M, K, C, Gt = _system_jacobians(mbs)
         K = K + _geometric_stiffness(mbs, q, lam, float(geometric_step))
+        blocks = []
         for h in handles:
-            if shear == "none":
-                continue
             ltg = np.asarray(sd.GetObjectLTGODE2(h.object_number), dtype=np.int64)
             qa, _ = h.absolute(q[ltg], np.zeros(ltg.size))
             # the damping matrix is exactly linear in dt: any probe step gives the same stiffness
             sol = h.segment.solve(qa, np.zeros_like(qa), step)
+            Kb = -np.asarray(sol.jacobian, dtype=float)
+            Cb = np.zeros_like(Kb)
             dF_dqdot = np.asarray(sol.damping, dtype=float)
-            block = np.ix_(ltg, ltg)
             if shear == "stiffness":
-                K[block] -= dF_dqdot / step
-            else:
-                C[block] -= dF_dqdot
-    return LinearSystem(mass=M, stiffness=K, damping=C, constraints=Gt, coordinates=q)
+                Kb = Kb - dF_dqdot / step
+            elif shear == "damping":
+                Cb = -dF_dqdot
+            block = np.ix_(ltg, ltg)
+            K[block] += Kb + np.asarray(sol.jacobian, dtype=float)     # Exudyn's K holds -jacobian already
+            C[block] += Cb
+            blocks.append((ltg, Kb, Cb))
+    return LinearSystem(mass=M, stiffness=K, damping=C, constraints=Gt, coordinates=q, track_blocks=blocks)
 
 
 # ---------------------------------------------------------------------------
@@ -358,6 +367,35 @@ def modes(system: LinearSystem, *, zero_tolerance: float = 1e-2) -> tuple[list[M
                         damping_ratio=float(-lk.real / mag), shape=x, energy=energy))
     out.sort(key=lambda m: m.frequency)
     return out, np.sort(np.array(decay)), zeros
+
+
+def harmonic_response(system: LinearSystem, force: np.ndarray, frequencies: Sequence[float]) -> np.ndarray:
+    """Steady-state displacement amplitudes under a harmonic generalized force.
+
+    Solves (K_r - Omega^2 M_r + i Omega C_r) y = T^T f, x = T y on the constraints' null
+    space for each frequency.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    force : (n,) complex amplitudes of the generalized force f e^{i Omega t} [N, N m]
+    frequencies : excitation frequencies Omega / 2 pi [Hz]
+
+    Returns
+    -------
+    (len(frequencies), n) complex displacement amplitudes [m, rad]
+    """
+    f = np.asarray(force, dtype=complex)
+    if f.shape != (system.size,):
+        raise ValueError(f"force must have shape ({system.size},), got {f.shape}")
+    T = _null_space(system.constraints)
+    M, K, C = (T.T @ X @ T for X in (system.mass, system.stiffness, system.damping))
+    fr = T.T @ f
+    out = np.empty((len(frequencies), system.size), dtype=complex)
+    for i, freq in enumerate(frequencies):
+        om = 2.0 * math.pi * float(freq)
+        out[i] = T @ np.linalg.solve(K - om * om * M + 1j * om * C, fr)
+    return out
 
 
 # ---------------------------------------------------------------------------

@@ -12,7 +12,7 @@ from exudyn.itemInterface import (
     NodePointGround, NodeRigidBody2D, ObjectGround, ObjectRigidBody2D, RevoluteJoint2D,
 )
 
-from exudyn_twt.modes import linear_system, modes, settled_vehicle, vehicle_modes
+from exudyn_twt.modes import harmonic_response, linear_system, modes, settled_vehicle, vehicle_modes
 
 
 def _body(mbs, position, mass, inertia):
@@ -69,6 +69,22 @@ def test_quarter_car_matches_its_characteristic_polynomial():
     assert lo.damping_ratio == pytest.approx(-expected[0].real / abs(expected[0]), rel=1e-8)
     # the low mode moves the sprung mass, the high one the unsprung mass
     assert lo.energy[1] > 0.9 and found[1].energy[4] > 0.9
+    # a harmonic force F on the unsprung mass (Cramer's rule on the 2 x 2 dynamic stiffness)
+    system = linear_system(mbs)
+    f = np.zeros(system.size, dtype=complex)
+    f[4] = 1.0e3
+    freqs = [0.5, 3.0, 11.0, 40.0]
+    x = harmonic_response(system, f, freqs)
+    for xi, fr in zip(x, freqs):
+        w = 2 * math.pi * fr
+        a11 = k1 - w * w * m1 + 1j * w * c1
+        a22 = k1 + k2 - w * w * m2 + 1j * w * c1
+        a12 = -(k1 + 1j * w * c1)
+        det = a11 * a22 - a12 * a12
+        assert xi[1] == pytest.approx(-a12 * 1.0e3 / det, rel=1e-6)
+        assert xi[4] == pytest.approx(a11 * 1.0e3 / det, rel=1e-6)
+    with pytest.raises(ValueError, match="force must have shape"):
+        harmonic_response(system, np.zeros(3), freqs)
 
 
 def test_arm_on_a_revolute_joint_includes_the_joint_force_stiffness():
