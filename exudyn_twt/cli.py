@@ -27,6 +27,8 @@ COMMANDS = {
     "run": ("exudyn_twt.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
     "dbp": ("exudyn_twt.dbp", "drawbar pull vs slip of the ground segment on flat soil, with Wong's closed form"),
     "compare": ("exudyn_twt.compare", "track models of the paper's Figs. 19-21, one-way and coupled, in parallel (study)"),
+    "modes": ("exudyn_twt.modes", "linear modes of the vehicle settled at rest: frequency, damping ratio and the bodies "
+              "that move (Exudyn linearisation with the track element's Jacobian)"),
     "precompile": ("exudyn_twt.precompile", "compile the numba kernels into the cache now (CI, images: the next run "
                    "starts warm)"),
 }

@@ -480,3 +480,89 @@ def settled_vehicle(vehicle: Any = "m1a1", course: Any = "flat", soil: Any = Non
     release_settling(model)
     return model
 
+
+
+# ---------------------------------------------------------------------------
+# twt modes
+# ---------------------------------------------------------------------------
+
+def add_arguments(parser) -> None:
+    """Options of ``twt modes``."""
+    from .vehicle import soil_choices_help
+    from .vehicle_model import TRACK_VARIANTS
+
+    parser.add_argument("--vehicle", default="m1a1", help="vehicle name or TOML file (default: m1a1)")
+    parser.add_argument("--track", default="adaptive", choices=TRACK_VARIANTS, help="track model (default: adaptive)")
+    parser.add_argument("--soil", default=None, help=f"soil (default: the vehicle file's); {soil_choices_help()}")
+    parser.add_argument("--course", default="flat", help="course the vehicle stands on (default: flat)")
+    parser.add_argument("--settle-time", type=float, default=1.0,
+                        help="damped settling at rest before the linearisation [s] (default: 1.0)")
+    parser.add_argument("--step", type=float, default=2e-3, help="time step of the settling [s] (default: 0.002)")
+    parser.add_argument("--max-frequency", type=float, default=40.0,
+                        help="list the modes below this natural frequency [Hz] (default: 40)")
+    parser.add_argument("--shear", default="stiffness", choices=SHEAR_MODELS,
+                        help="the track's soil shear as a stiffness (default), as the damper of one --step, or "
+                             "frozen")
+
+
+def main(args) -> int:
+    """``twt modes``: settle the vehicle at rest, linearise it, print its mode table.
+
+    Raises
+    ------
+    InputError
+        A bad number, an unknown vehicle, course or soil, or a soil that cannot carry the
+        vehicle; before anything is computed.
+    RunFailure
+        The settling run or the eigenproblem failed.
+    """
+    from . import soils as _soils
+    from .cli import InputError, RunFailure, caused_by_interrupt
+    from .courses import get_course
+    from .vehicle import load_vehicle
+
+    for name, value, unit in (("--settle-time", args.settle_time, "s"), ("--step", args.step, "s"),
+                              ("--max-frequency", args.max_frequency, "Hz")):
+        if not (math.isfinite(value) and value > 0.0):
+            raise InputError(f"{name} must be a finite number > 0 {unit}, got {value!r}")
+    if args.step > args.settle_time:
+        raise InputError(f"--step {args.step:g} s is longer than --settle-time {args.settle_time:g} s")
+    try:
+        vehicle = load_vehicle(args.vehicle)
+    except (ValueError, OSError) as exc:
+        raise InputError(f"--vehicle {args.vehicle}: {exc}") from None
+    try:
+        terrain = get_course(args.course)
+    except (ValueError, OSError) as exc:
+        raise InputError(f"--course {args.course}: {exc}") from None
+    soil = None
+    if args.soil is not None:
+        try:
+            soil = _soils.get(args.soil)
+        except ValueError as exc:
+            raise InputError(f"--soil {args.soil}: {exc}") from None
+    try:
+        vehicle.check_soil_carries(soil if soil is not None else vehicle.soil.law)
+    except ValueError as exc:
+        raise InputError(f"--soil: {exc}") from None
+    soil_name = getattr(soil if soil is not None else vehicle.soil.law, "name", "the vehicle file's soil")
+    print(f"twt modes: {vehicle.name}, {args.track} track on {soil_name}, course {args.course}: settling at rest for "
+          f"{args.settle_time:g} s ...", flush=True)
+    try:
+        model = settled_vehicle(vehicle, terrain, soil, track=args.track, settle_time=args.settle_time,
+                                step=args.step)
+        table = vehicle_modes(model, shear=args.shear, step=args.step)
+    except BaseException as exc:  # noqa: BLE001 - one line for the user; the cause is chained
+        if caused_by_interrupt(exc):
+            raise KeyboardInterrupt from exc
+        if not isinstance(exc, Exception):
+            raise
+        raise RunFailure(f"the linearisation of the settled {vehicle.name} failed: {type(exc).__name__}: {exc}") \
+            from exc
+    print(f"modes below {args.max_frequency:g} Hz (shear as {args.shear}; kinetic energy shares; {table.zero_eigenvalues} "
+          f"zero eigenvalues: free motions such as the spin of the middle roadwheels):")
+    print(table.to_markdown(args.max_frequency))
+    slow = table.decay_rates[table.decay_rates < 2.0 * math.pi * args.max_frequency]
+    if slow.size:
+        print("non-oscillating (overdamped) motions, decay rates [1/s]: " + ", ".join(f"{r:.1f}" for r in slow))
+    return 0

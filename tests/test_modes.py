@@ -191,3 +191,28 @@ def test_fixed_step_refuses_a_bad_step(settled_m1a1):
         with handle.fixed_step(-1.0):
             pass
     assert handle._fixed_dt is None
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--settle-time", "0"], "--settle-time must be a finite number > 0 s"),
+    (["--max-frequency", "nan"], "--max-frequency must be a finite number > 0 Hz"),
+    (["--step", "0.5", "--settle-time", "0.1"], "--step 0.5 s is longer than --settle-time"),
+    (["--soil", "snow"], "cannot carry the M1A1"),
+    (["--course", "nowhere"], "--course nowhere"),
+])
+def test_twt_modes_refuses_bad_input_in_one_line(args, message, capsys):
+    from exudyn_twt import cli
+    assert cli.main(["modes", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and message in err
+
+
+def test_twt_modes_prints_the_mode_table(capsys):
+    from exudyn_twt import cli
+    assert cli.main(["modes", "--settle-time", "0.3", "--max-frequency", "25"]) == 0
+    out = capsys.readouterr().out
+    assert "| f [Hz] | damping ratio [-] |" in out
+    rows = [line for line in out.splitlines() if line.startswith("| ") and "Hz" not in line]
+    freqs = [float(line.split("|")[1]) for line in rows]
+    assert freqs == sorted(freqs) and max(freqs) < 25.0
+    assert any(19.0 < f < 21.0 for f in freqs)
