@@ -8,11 +8,13 @@ N/m^2) on flat LETE sand, the wheel centres at constant height, their bottoms ``
 commit, as the Exudyn adapter commits at accepted steps.
 
 (a) ``--speed`` (4 m/s) over ``--events`` (100) re-mesh events (a commit after which the
-    set of pins in the segment changed: a pin left at A or entered at B). For every step the
+    set of pins in the segment changed: a pin left at A or entered at B). At each event the
     change of the wheel forces from the last solve on the old mesh to the first on the new
-    one, against the same change at the steps without an event; the second difference
-    F_{k+1} - 2 F_k + F_{k-1} (what a step in a smooth signal shows as); and the work the
-    force change does over the step, sum over wheels (F_{k+1} - F_k) . (q_{k+1} - q_k) [J].
+    one, against the same change at the other steps (neither an event nor next to one); the
+    second difference F_{k+1} - 2 F_k + F_{k-1}; the jump, the step's change minus the mean
+    of its neighbours' (a smooth signal gives h^3 f'''/2, about 2 N here; a step S gives S);
+    and the work over the step, sum over wheels (F_{k+1} - F_k) . (q_{k+1} - q_k) [J], of the
+    whole change and of the jump alone.
 (b) The 4th wheel's force at ``--speeds`` (1, 2, 4, 8 m/s, same travel per solve) over 10
     pitches: mean, half peak-to-peak, and the dominant frequency against v / pitch; with
     the fixed (non-adaptive) mesh for comparison.
@@ -95,7 +97,9 @@ def event_table(r: dict, events: int) -> dict:
     at = np.flatnonzero(ev[:-1])[:events]     # the first solve on the new mesh is k + 1
     at = at[(at >= 1) & (at < d2.shape[0] + 1)]
     at = at[at < dF.shape[0] - 1]
-    other = np.setdiff1d(np.arange(1, dF.shape[0] - 1), at)
+    # the other steps: not an event step nor next to one (a step S shows as -S/2 in its
+    # neighbours' jumps)
+    other = np.setdiff1d(np.arange(1, dF.shape[0] - 1), np.concatenate([at - 1, at, at + 1]))
     fz4 = dF[:, STATION_4, 1]
     d2z4 = d2[:, STATION_4, 1]
     allw = np.abs(dF[:, :, :2]).max(axis=(1, 2))
