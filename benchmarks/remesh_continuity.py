@@ -124,7 +124,7 @@ def event_table(r: dict, events: int) -> dict:
 
 def dominant_frequency(t: np.ndarray, y: np.ndarray) -> float:
     """Frequency of the largest FFT line of y about its mean [Hz] (Hann window, zero padded)."""
-    dt = float(t[1] - t[0])
+    dt = float(np.median(np.diff(t)))
     y = (y - y.mean()) * np.hanning(y.size)
     n = 1 << int(math.ceil(math.log2(y.size)) + 3)
     spec = np.abs(np.fft.rfft(y, n))

@@ -11,8 +11,8 @@ The same integrator on one undamped mass-spring at the mode's frequency (`sdof_d
 gives the algorithmic damping of Exudyn's generalized-alpha (spectral radius 0.6) at each
 step: what a mode with no physical damping decays by in the simulation.
 
-Run: ``python benchmarks/wheel_hop_decay.py [--steps 2e-3 1e-3 5e-4] [--duration 1.0]``
-(about 5 s of CPU per step value at 2 ms).
+Run: ``python benchmarks/wheel_hop_decay.py [--steps 2e-3 1e-3 5e-4] [--duration 3.0]``
+(about 15 s of CPU for the three steps).
 """
 from __future__ import annotations
 
@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import exudyn as exu  # noqa: E402
 import exudyn.solver as exu_solver  # noqa: E402
@@ -33,6 +34,7 @@ from exudyn.itemInterface import (  # noqa: E402
 
 from exudyn_twt.modes import settled_vehicle, vehicle_modes  # noqa: E402
 from exudyn_twt.vehicle_model import newton_absolute_tolerance, simulation_settings  # noqa: E402
+from remesh_continuity import dominant_frequency  # noqa: E402
 
 WINDOW = 0.1        # s, RMS window of the decay fit
 
@@ -49,16 +51,6 @@ def decay_fit(t: np.ndarray, y: np.ndarray, frequency: float, start: float = 0.0
     centres = edges + 0.5 * WINDOW
     slope = np.polyfit(centres, np.log(rms), 1)[0]
     return -slope / (2.0 * math.pi * frequency), rms
-
-
-def dominant_frequency(t: np.ndarray, y: np.ndarray) -> float:
-    """Frequency of the largest FFT line of y about its mean [Hz] (Hann window, zero padded)."""
-    dt = float(np.median(np.diff(t)))
-    y = (y - y.mean()) * np.hanning(y.size)
-    n = 1 << int(math.ceil(math.log2(y.size)) + 3)
-    spec = np.abs(np.fft.rfft(y, n))
-    f = np.fft.rfftfreq(n, dt)
-    return float(f[np.argmax(spec[1:]) + 1])
 
 
 def sdof_decay(frequency: float, step: float, duration: float = 1.0) -> float:
@@ -144,7 +136,9 @@ def kicked_run(step: float, duration: float, kick: float, settle_time: float = 1
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=float, nargs="+", default=[2e-3, 1e-3, 5e-4], help="time steps [s]")
-    ap.add_argument("--duration", type=float, default=1.0, help="simulated time after the kick [s]")
+    ap.add_argument("--duration", type=float, default=3.0,
+                    help="simulated time after the kick [s]; shorter than the 1 s beat of the 19.5 and 20.5 Hz "
+                         "modes, the fit reads the beat as decay")
     ap.add_argument("--kick", type=float, default=0.2, help="wheel 4 centre's initial downward velocity [m/s]")
     args = ap.parse_args(argv)
     for name, value in (("--duration", args.duration), ("--kick", args.kick), *(("--steps", s) for s in args.steps)):
