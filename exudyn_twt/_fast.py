@@ -37,6 +37,9 @@ import math
 import numpy as np
 from numba import njit
 
+from ._soil_laws import janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, virgin_pressure, \
+    end_work
+
 
 # The heavy kernels may contract a * b + c into one fused multiply-add (LLVM's "contract" flag
 # only: no reassociation, no approximate functions, NaN and inf kept). Each contraction rounds
@@ -56,11 +59,18 @@ FAIL_CONDENSE = 6      # the condensation's LU failed
 
 # layout of the float constants vector ``cst``
 C_EA, C_EPS, C_WIDTH_TR, C_WEIGHT, C_B, C_BETA_REF, C_LREF, C_SIGA_REF, C_TOL, C_MU, C_GRAV, \
-    C_EI, C_PIN, C_SK, C_SN, C_SD0, C_COH, C_TANPHI, C_SK_SHEAR, C_SPACING, C_PHI1_REF, C_PHIN_REF = range(22)
-N_CST = 22
-# layout of the int constants vector ``icst``: quadrature orders (wheel, ground), terrain sizes
-I_MAXIT, I_BEND, I_PITCH, I_GROUND, I_KL, I_NGW, I_NGG, I_NB, I_NLEV = range(9)
-N_ICST = 9
+    C_EI, C_PIN, C_SK, C_SN, C_SD0, C_COH, C_TANPHI, C_SK_SHEAR, C_SPACING, C_PHI1_REF, C_PHIN_REF, \
+    C_MFIRST, C_MSP, C_LEADX, C_LEADS, C_RAMP, C_K0, C_AU = range(29)
+N_CST = 29
+# C_SK, C_SN, C_SD0: the pressure law's slab (`_soil_laws.P_K`, `P_N`, `P_D0`); soil memory
+# (`soil_memory.SoilMemory`): C_MFIRST the grid index of the window's first cell, C_MSP the grid
+# spacing [m], C_LEADX, C_LEADS, C_RAMP the leading wheel's tangent point X [m], direction (+-1)
+# and switch-on ramp [m], C_K0, C_AU Wong's unloading stiffness k_0 [N/m^3], A_u [N/m^4]
+# layout of the int constants vector ``icst``: quadrature orders (wheel, ground), terrain sizes;
+# I_KIND the pressure law's kind (`_soil_laws.KIND_POWER`), I_MEM 1 with soil memory, I_NMEM the
+# cells of its window (stored in ``terr`` after the terrain: z_max, then the settled z_max)
+I_MAXIT, I_BEND, I_PITCH, I_GROUND, I_KL, I_NGW, I_NGG, I_NB, I_NLEV, I_KIND, I_MEM, I_NMEM = range(12)
+N_ICST = 12
 
 
 FAIL_WORK = 7          # the work arrays are too small for the ground points (grow and call again)
@@ -746,7 +756,23 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
     vA1 = cx[X_VA1]
     vB0 = cx[X_VB0]
     vB1 = cx[X_VB1]
-    bk_k, bk_n, bk_d0, bk_a, bk_c2 = bk[0], bk[1], bk[2], bk[3], bk[4]
+    bk_d0 = bk[2]
+    slab = bk[:5]
+    kind = icst[I_KIND]
+    mem = icst[I_MEM] != 0
+    nmem = icst[I_NMEM]
+    mo = 3 * nb + 4 + nlev
+    mfull = terr[mo:mo + nmem]
+    mold = terr[mo + nmem:mo + 2 * nmem]
+    mfirst = cst[C_MFIRST]
+    msp = cst[C_MSP]
+    leadx = cst[C_LEADX]
+    leads = cst[C_LEADS]
+    ramp = cst[C_RAMP]
+    k0 = cst[C_K0]
+    Au = cst[C_AU]
+    dpz = 0.0
+    dzmx = 0.0
     coh = cst[C_COH]
     tanphi = cst[C_TANPHI]
     iKsh = 1.0 / cst[C_SK_SHEAR]
@@ -871,31 +897,13 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                             js = dv * isp
                     ratio = sg * iL
                     jv = jc + (vAt + ratio * dvt) * dt
-                    # Bekker pressure (Sec. 5; soils._bekker_pressure)
-                    if math.isnan(sink):
-                        p = math.nan
-                        dp = math.nan
-                    elif sink <= 0.0:
-                        p = 0.0
-                        dp = 0.0
-                    elif bk_n < 1.0 and sink < bk_d0:
-                        p = sink * (bk_a + bk_c2 * sink)
-                        dp = bk_a + 2.0 * bk_c2 * sink
+                    # pressure (Sec. 5, 16) and Janosi-Hanamoto shear (Sec. 6): `_soil_laws`
+                    if mem:
+                        zmx, dzmx = ramped_max_sinkage(Xa + x * dX, mfull, mold, mfirst, msp, leadx, leads, ramp)
+                        p, dp, dpz = repeated_loading(kind, sink, zmx, slab, k0, Au)
                     else:
-                        p = bk_k * sink ** bk_n
-                        dp = bk_n * p / sink          # n k delta^(n - 1)
-                    # Janosi-Hanamoto shear (Sec. 6; soils._janosi_hanamoto)
-                    xr_ = min(max(sink / bk_d0, 0.0), 1.0)
-                    h = xr_ * xr_ * (3.0 - 2.0 * xr_)
-                    dh = (6.0 / bk_d0) * xr_ * (1.0 - xr_)
-                    strength = coh * h + p * tanphi
-                    u = abs(jv) * iKsh
-                    em = math.expm1(-u)                # exp(-|j|/K) - 1
-                    mob = math.copysign(-em, jv)       # sgn(j) (1 - exp(-|j|/K))
-                    tau = -strength * mob
-                    tau_p = -tanphi * mob
-                    tau_j = -strength * (1.0 + em) * iKsh
-                    tau_d = -coh * dh * mob
+                        p, dp = virgin_pressure(kind, sink, slab)
+                    tau, tau_p, tau_j, tau_d = janosi_hanamoto(p, jv, sink, coh, tanphi, iKsh, bk_d0)
                     f0 = b * (-p * sv + tau * iv)
                     f1 = b * (p * iv + tau * sv)
                     td = tau_p * dp + tau_d
@@ -907,6 +915,23 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     djdxi = de * (js + dt * dvt * iL)
                     fxi0 = fd0 * kk + fj0 * djdxi
                     fxi1 = fd1 * kk + fj1 * djdxi
+                    if mem and dpz != 0.0:
+                        # z_max(X) moves with the point: df/dX at fixed sinkage and j (core/soil.py)
+                        px = dpz * dzmx
+                        gX0 = b * (-sv + tau_p * iv) * px
+                        gX1 = b * (iv + tau_p * sv) * px
+                        fxi0 += gX0 * dX
+                        fxi1 += gX1 * dX
+                        wa_ = Wg * (1.0 - x)
+                        wb_ = Wg * x
+                        da00 += wa_ * (1.0 - x) * gX0
+                        da10 += wa_ * (1.0 - x) * gX1
+                        db00 += wb_ * x * gX0
+                        db10 += wb_ * x * gX1
+                        u00 += wa_ * x * gX0
+                        u10 += wa_ * x * gX1
+                        lo00 += wb_ * (1.0 - x) * gX0
+                        lo10 += wb_ * (1.0 - x) * gX1
                     # assembly (_kernels.ground_assemble)
                     pa = 1.0 - x
                     pb = x
@@ -2017,15 +2042,10 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         for i in range(m):
             YA[i, 0] = Y0[i, 0]
             YA[i, 1] = Y0[i, 1]
-    kbk = cst[C_SK]
-    nbk = cst[C_SN]
-    d0 = cst[C_SD0]
-    p0 = kbk * d0 ** nbk
-    bk[0] = kbk
-    bk[1] = nbk
-    bk[2] = d0
-    bk[3] = (2.0 - nbk) * p0 / d0
-    bk[4] = (nbk - 1.0) * p0 / (d0 * d0)
+    bk[0] = cst[C_SK]          # the pressure law's slab (`_soil_laws.power_slab`)
+    bk[1] = cst[C_SN]
+    bk[2] = cst[C_SD0]
+    bk[3], bk[4] = onset_quadratic(bk[0], bk[1], bk[2])
     # --- Newton with a backtracking line search, then Levenberg-Marquardt (Sec. 9)
     cur = 0
     _evaluate(YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals,
@@ -2304,3 +2324,77 @@ def span_kernel(q, radii, phi_ref0, phi_ref1, beta_ref, Lref, EA, eps, width_tr,
         out[3 * i + 1] = P1
         out[3 * i + 2] = r * (nx * P1 - nz * P0)
     return status, out
+
+
+# ---------------------------------------------------------------- docs/theory.md Sec. 16 (soil memory)
+ENTRY_SPEED = 0.1     # m/s: the entry/exit forces fade in as tanh(v / ENTRY_SPEED) (core/soil.py)
+
+
+@njit(cache=True, error_model="numpy")
+def memory_end_forces(q, qdot, radii, cst, icst, terr, jac, F, J, Dm, G):
+    """Soil memory: the work done on the soil outside the segment as horizontal forces on the
+    end wheels (`core.soil.SoilContact._entry_exit`, the reference), added to the compiled
+    solve's outputs F (N, 3), J, Dm (3N, 3N) (if ``jac``) and the ground force G (2,) in place.
+    The leading end gets -s b w_entry, the trailing end +s b w_exit (`_soil_laws.end_work`),
+    s = tanh(v / ENTRY_SPEED), v the mean X velocity of the end wheels."""
+    N = q.shape[0]
+    nq = 3 * N
+    v = 0.5 * (qdot[0, 0] + qdot[N - 1, 0])
+    sv = math.tanh(v / ENTRY_SPEED)
+    if sv == 0.0:
+        return
+    ds = 0.5 * (1.0 - sv * sv) / ENTRY_SPEED
+    r1 = radii[0]
+    rN = radii[N - 1]
+    dx = q[N - 1, 0] - q[0, 0]
+    dz = q[N - 1, 1] - q[0, 1]
+    ok, nx, nz, dn00, dn01, dn10, dn11 = _lower_tangent(dx, dz, r1 - rN)
+    nb = icst[I_NB]
+    nlev = icst[I_NLEV]
+    bp = terr[1:nb + 1]
+    tslope = terr[nb + 2:2 * nb + 3]
+    tinter = terr[2 * nb + 3:3 * nb + 4]
+    nmem = icst[I_NMEM]
+    mo = 3 * nb + 4 + nlev
+    mfull = terr[mo:mo + nmem]
+    mold = terr[mo + nmem:mo + 2 * nmem]
+    slab = np.empty(5)
+    slab[0] = cst[C_SK]
+    slab[1] = cst[C_SN]
+    slab[2] = cst[C_SD0]
+    slab[3], slab[4] = onset_quadratic(slab[0], slab[1], slab[2])
+    b = cst[C_B]
+    kind = icst[I_KIND]
+    for end in range(2):
+        w = 0 if end == 0 else N - 1
+        r = r1 if end == 0 else rN
+        col = 0 if end == 0 else nq - 3
+        PX = q[w, 0] + r * nx
+        PZ = q[w, 1] + r * nz
+        leads = (w == N - 1) == (sv > 0.0)
+        piece = np.searchsorted(bp, PX, side="right")
+        slope = tslope[piece]
+        delta = tinter[piece] + slope * PX - PZ
+        zm, dzm = ramped_max_sinkage(PX, mfull, mold, cst[C_MFIRST], cst[C_MSP], cst[C_LEADX], cst[C_LEADS],
+                                     cst[C_RAMP])
+        e, de_dd, de_dz = end_work(kind, delta, zm, leads, slab, cst[C_K0], cst[C_AU])
+        if e == 0.0 and de_dd == 0.0:
+            continue
+        sign = -1.0 if leads else 1.0
+        fx = sign * sv * b * e
+        F[w, 0] += fx
+        G[0] += fx
+        if jac:
+            cX = sign * sv * b * (de_dd * slope + de_dz * dzm)
+            cZ = -sign * sv * b * de_dd
+            # dP/dq of the tangent point P = q_w + r n(q_N - q_1): columns of the end wheels
+            for k in range(2):
+                sk = -1.0 if k == 0 else 1.0
+                c0 = 0 if k == 0 else nq - 3
+                J[3 * w, c0] += cX * (r * sk * dn00) + cZ * (r * sk * dn10)
+                J[3 * w, c0 + 1] += cX * (r * sk * dn01) + cZ * (r * sk * dn11)
+            J[3 * w, col] += cX
+            J[3 * w, col + 1] += cZ
+            fv = sign * ds * b * e
+            Dm[3 * w, 0] += fv
+            Dm[3 * w, nq - 3] += fv

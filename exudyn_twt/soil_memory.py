@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _soil_laws as _laws
 from . import soils as _soils
 
 __all__ = ["SoilMemory", "repeated_loading_pressure", "compaction_work", "roll"]
@@ -148,7 +149,8 @@ class SoilMemory:
 
     def effective_max_sinkage(self, X: Any, lead_x: float, lead_sign: float, ramp: float
                               ) -> tuple[np.ndarray, np.ndarray]:
-        """z_max [m] the pressure law uses at X [m] and its slope d/dX [-] (see Notes).
+        """z_max [m] the pressure law uses at X [m] and its slope d/dX [-] (see Notes;
+        `exudyn_twt._soil_laws.ramped_max_sinkage`, which the compiled solve calls too).
 
         Parameters
         ----------
@@ -162,13 +164,10 @@ class SoilMemory:
             Length of the switch-on ramp [m] (the leading wheel's radius), > 0.
         """
         X = np.asarray(X, dtype=float)
-        full, dfull = self._interp(self.max_sinkage, X)
-        old, dold = self._interp(self.settled_sinkage, X)
-        u = lead_sign * (lead_x - X) / ramp - 0.5
-        c = np.clip(u, 0.0, 1.0)
-        h = c * c * (3.0 - 2.0 * c)
-        dh = -(lead_sign / ramp) * 6.0 * c * (1.0 - c)
-        return old + h * (full - old), dold + h * (dfull - dold) + dh * (full - old)
+        z, dz = _laws.ramped_max_sinkage_array(np.ascontiguousarray(X).ravel(), self.max_sinkage,
+                                               self.settled_sinkage, float(self.first), self.spacing,
+                                               float(lead_x), float(lead_sign), float(ramp))
+        return z.reshape(X.shape), dz.reshape(X.shape)
 
     def activate(self, lead_x: float, lead_sign: float, ramp: float) -> None:
         """Settle the record where the switch-on ramp of the leading wheel is complete."""
@@ -281,32 +280,16 @@ _GL20 = np.polynomial.legendre.leggauss(20)
 
 
 def _virgin_work(soil: Any, width: float, d: float) -> float:
-    """integral_0^d p_v(z) dz [J/m^2]: closed form for `BekkerSoil`, else 20-point Gauss."""
+    """integral_0^d p_v(z) dz [J/m^2]: closed form for a compiled law, else 20-point Gauss."""
     if d <= 0.0:
         return 0.0
-    if isinstance(soil, _soils.BekkerSoil):
-        k, n, d0 = soil.pressure_coefficient(width), soil.n, soil.onset_sinkage
-        if n >= 1.0:
-            return k * d ** (n + 1.0) / (n + 1.0)
-        p0 = k * d0 ** n
-        a, c2 = (2.0 - n) * p0 / d0, (n - 1.0) * p0 / (d0 * d0)
-        if d <= d0:
-            return 0.5 * a * d * d + c2 * d ** 3 / 3.0
-        return 0.5 * a * d0 * d0 + c2 * d0 ** 3 / 3.0 + k * (d ** (n + 1.0) - d0 ** (n + 1.0)) / (n + 1.0)
+    if hasattr(soil, "compiled_law"):
+        kind, slab = soil.compiled_law(width)
+        return float(_laws.virgin_work(kind, float(d), slab))
     x, wq = _GL20
     cuts = [0.0] + ([soil.onset_sinkage] if 0.0 < getattr(soil, "onset_sinkage", 0.0) < d else []) + [d]
     return float(sum(0.5 * (hi - lo) * np.dot(wq, soil.pressure(lo + 0.5 * (hi - lo) * (x + 1.0), width)[0])
                      for lo, hi in zip(cuts[:-1], cuts[1:])))
-
-
-def _unloading(soil: Any, width: float, z: float, k0: float, Au: float) -> tuple[float, float, float, float]:
-    """p_v(z), p_v'(z), k_u(z) and dk_u/dz of the repeated-loading law (z > 0)."""
-    pv, dpv = soil.pressure(np.array([z]), width)
-    pm, dpm = float(pv[0]), float(dpv[0])
-    wong, secant = k0 + Au * z, pm / z
-    if wong >= secant:
-        return pm, dpm, wong, Au
-    return pm, dpm, secant, (dpm * z - pm) / (z * z)
 
 
 def end_work(soil: Any, width: float, sinkage: float, max_sinkage: float, unload_k0: float, unload_Au: float,
@@ -321,30 +304,18 @@ def end_work(soil: Any, width: float, sinkage: float, max_sinkage: float, unload
     """
     d, zm = float(sinkage), float(max_sinkage)
     k0, Au = float(unload_k0), float(unload_Au)
+    if hasattr(soil, "compiled_law"):
+        kind, slab = soil.compiled_law(width)
+        w, dw_dd, dw_dz = _laws.end_work(kind, d, zm, bool(entry), slab, k0, Au)
+        return float(w), float(dw_dd), float(dw_dz)
     if d <= 0.0:
         return 0.0, 0.0, 0.0
-    if entry:
-        if zm <= 0.0:
-            return _virgin_work(soil, width, d), float(soil.pressure(np.array([d]), width)[0][0]), 0.0
-        pm, dpm, ku, dku = _unloading(soil, width, zm, k0, Au)
-        if d > zm:
-            pv = float(soil.pressure(np.array([d]), width)[0][0])
-            w = pm * pm / (2.0 * ku) + _virgin_work(soil, width, d) - _virgin_work(soil, width, zm)
-            return w, pv, pm * dpm / ku - pm * pm * dku / (2.0 * ku * ku) - pm
-        p = pm - ku * (zm - d)
-        if p <= 0.0:
-            return 0.0, 0.0, 0.0
-        dp_dz = dpm - ku - dku * (zm - d)
-        return p * p / (2.0 * ku), p, p * dp_dz / ku - p * p * dku / (2.0 * ku * ku)
-    if d >= zm:
-        pv, dpv, ku, dku = _unloading(soil, width, d, k0, Au)
-        return pv * pv / (2.0 * ku), pv * dpv / ku - pv * pv * dku / (2.0 * ku * ku), 0.0
-    pm, dpm, ku, dku = _unloading(soil, width, zm, k0, Au)
-    p = pm - ku * (zm - d)
-    if p <= 0.0:
-        return 0.0, 0.0, 0.0
-    dp_dz = dpm - ku - dku * (zm - d)
-    return p * p / (2.0 * ku), p, p * dp_dz / ku - p * p * dku / (2.0 * ku * ku)
+    (pd,), (dpd,) = soil.pressure(np.array([d]), width)
+    (pm,), (dpm,) = soil.pressure(np.array([max(zm, 0.0)]), width)
+    wd = _virgin_work(soil, width, d) if entry else 0.0
+    wm = _virgin_work(soil, width, zm) if entry else 0.0
+    w, dw_dd, dw_dz = _laws.end_work_of(d, zm, bool(entry), float(pd), float(dpd), float(pm), float(dpm), wd, wm, k0, Au)
+    return float(w), float(dw_dd), float(dw_dz)
 
 
 def compaction_work(soil: Any, width: float, max_sinkage: Any, unload_k0: float, unload_Au: float) -> np.ndarray:
@@ -386,8 +357,8 @@ def compaction_work(soil: Any, width: float, max_sinkage: Any, unload_k0: float,
         for a, b in zip(cuts[:-1], cuts[1:]):
             pts = a + 0.5 * (b - a) * (x + 1.0)
             work += 0.5 * (b - a) * float(np.dot(wq, soil.pressure(pts, width)[0]))
-        pm = float(soil.pressure(np.array([z]), width)[0][0])
-        ku = max(unload_k0 + unload_Au * z, pm / z)
+        (pm,), (dpm,) = soil.pressure(np.array([z]), width)
+        ku, _ = _laws.unloading_stiffness(z, float(pm), float(dpm), float(unload_k0), float(unload_Au))
         out[idx] = work - pm * pm / (2.0 * ku)
     return out.reshape(np.shape(max_sinkage))
 

@@ -29,14 +29,14 @@ from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-from numba import njit
-
+from exudyn_twt import _soil_laws as _laws
 from exudyn_twt._paths import models_dir
 
 
 __all__ = [
     "SoilLaw",
     "BekkerSoil",
+    "ReeceSoil",
     "get",
     "names",
     "load",
@@ -121,6 +121,18 @@ _PARAMETERS = (
 )
 
 
+_REECE_PARAMETERS = (
+    "n",
+    "kc_prime",
+    "kphi_prime",
+    "cohesion",
+    "friction_angle",
+    "shear_modulus",
+    "unit_weight",
+    "onset_sinkage",
+)
+
+
 _UNLOAD_PARAMETERS = ("unload_k0", "unload_Au")
 
 
@@ -159,8 +171,260 @@ def _check_width(width: float) -> float:
     return b
 
 
+class _PowerLawSoil:
+    """What the shipped soil laws share: validation, Janosi-Hanamoto shear, Wong's repeated
+    loading, the compiled law (kind and constants slab, `exudyn_twt._soil_laws`) and the
+    helpers. A subclass is a frozen dataclass that names its parameters in ``_PARAMS``,
+    their checks in ``_checks`` and its coefficient in ``pressure_coefficient``."""
+
+    _PARAMS: tuple[str, ...] = ()
+
+    def _checks(self) -> tuple:
+        return ()
+
+    def _validate(self) -> None:
+        for key in self._PARAMS:
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise _ParameterError(key, f"{key} must be a real number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise _ParameterError(key, f"{key} must be finite, got {value!r}")
+            object.__setattr__(self, key, value)
+        checks = (
+            ("n", self.n > 0.0, "must be > 0"),
+            *self._checks(),
+            ("cohesion", self.cohesion >= 0.0, "must be >= 0 [Pa]"),
+            (
+                "friction_angle",
+                0.0 <= self.friction_angle < 0.5 * math.pi,
+                "must satisfy 0 <= friction_angle < pi/2 [rad]",
+            ),
+            ("shear_modulus", self.shear_modulus > 0.0, "must be > 0 [m]"),
+            ("onset_sinkage", self.onset_sinkage > 0.0, "must be > 0 [m]"),
+        )
+        for key, ok, what in checks:
+            if not ok:
+                raise _ParameterError(key, f"{key} {what}, got {getattr(self, key)!r}")
+        self._check_coefficients()
+        _check_unloading(self.unload_k0, self.unload_Au)
+        for key in _UNLOAD_PARAMETERS:
+            value = getattr(self, key)
+            if value is not None:
+                object.__setattr__(self, key, float(value))
+        if not isinstance(self.name, str):
+            raise ValueError(f"name must be a string, got {self.name!r}")
+        if not isinstance(self.source, str):
+            raise ValueError(f"source must be a string, got {self.source!r}")
+        if isinstance(self.uncertain, str):
+            raise ValueError(
+                f"uncertain must be a sequence of parameter names, got the string "
+                f"{self.uncertain!r}"
+            )
+        uncertain = tuple(self.uncertain)
+        known = self._PARAMS + _UNLOAD_PARAMETERS
+        for key in uncertain:
+            if key not in known:
+                raise ValueError(
+                    f"uncertain lists unknown parameter {key!r}; "
+                    f"known parameters: {', '.join(known)}"
+                )
+        object.__setattr__(self, "uncertain", uncertain)
+        shipped = _shipped_soil(self.name)
+        if shipped is not None and _differs(self, shipped):
+            object.__setattr__(self, "name", f"{shipped.name} (modified)")
+
+    def _check_coefficients(self) -> None:
+        pass
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def friction_angle_deg(self) -> float:
+        """Internal friction angle phi [deg]."""
+        return math.degrees(self.friction_angle)
+
+    @property
+    def tan_phi(self) -> float:
+        """tan(phi) [-], the friction coefficient of the shear law."""
+        return math.tan(self.friction_angle)
+
+    def pressure_coefficient(self, width: float) -> float:
+        """k [N/m^(n+2)] of ``p = k delta^n`` at track width b [m]."""
+        raise NotImplementedError
+
+    def compiled_law(self, width: float) -> tuple[int, np.ndarray]:
+        """The pressure law as the compiled path takes it at track width b [m]: its kind
+        (`exudyn_twt._soil_laws.KIND_POWER`) and constants slab (k, n, delta_0 and the onset
+        quadratic's a, c2)."""
+        return _laws.KIND_POWER, _laws.power_slab(self.pressure_coefficient(width), self.n, self.onset_sinkage)
+
+    def with_onset(self, delta_0: float):
+        """Return a copy with onset (regularisation) sinkage ``delta_0`` [m]."""
+        return dataclasses.replace(self, onset_sinkage=delta_0)
+
+    def scaled(self, *, name: str | None = None, **factors: float):
+        """A copy with parameters multiplied by factors, e.g. ``soil.scaled(kphi=0.5, cohesion=2)``.
+
+        Parameters
+        ----------
+        name : str, optional
+            Name of the new soil; default the old name with the factors,
+            ``"LETE sand (kphi x 0.5, cohesion x 2)"``.
+        **factors : float
+            Finite factors >= 0 [-] by parameter (the law's parameters, e.g. ``n``, ``kc``,
+            ``kphi``, ``cohesion``, ``friction_angle`` (the angle in rad, not its tangent),
+            ``shear_modulus``, ``onset_sinkage``, ``unload_k0``, ``unload_Au``).
+
+        Returns
+        -------
+        BekkerSoil or ReeceSoil
+            Validated as any soil (a factor that makes a parameter invalid, e.g. ``n=0``,
+            raises ValueError naming it).
+        """
+        known = self._PARAMS + _UNLOAD_PARAMETERS
+        changes: dict[str, float] = {}
+        for key, factor in factors.items():
+            if key not in known:
+                raise ValueError(f"scaled: unknown soil parameter {key!r}; known: {', '.join(known)}")
+            if isinstance(factor, bool) or not isinstance(factor, (int, float, np.number)) \
+                    or not (math.isfinite(float(factor)) and float(factor) >= 0.0):
+                raise ValueError(f"scaled: factor for {key} must be a finite number >= 0, got {factor!r}")
+            value = getattr(self, key)
+            if value is None:
+                raise ValueError(f"scaled: soil {self.name!r} has no {key} to scale")
+            changes[key] = value * float(factor)
+        if name is None:
+            name = self.name if not factors else \
+                f"{self.name} ({', '.join(f'{k} x {float(f):g}' for k, f in factors.items())})"
+        return dataclasses.replace(self, name=name, **changes)
+
+    # --------------------------------------------------------------- the laws
+    def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+        """Normal pressure p [Pa] and dp/d(sinkage) [Pa/m], elementwise
+        (`exudyn_twt._soil_laws.power_pressure`).
+
+        Parameters
+        ----------
+        sinkage : array_like
+            Sinkage delta [m] (positive into the soil).
+        width : float
+            Track width b [m], > 0.
+
+        Returns
+        -------
+        p : numpy.ndarray
+            Pressure [Pa], 0 where ``sinkage <= 0`` (NaN where sinkage is NaN).
+        dp_dsinkage : numpy.ndarray
+            Slope dp/d(delta) [Pa/m], 0 where ``sinkage <= 0``.
+        """
+        kind, slab = self.compiled_law(width)
+        d = np.asarray(sinkage, dtype=float)
+        p, dp = _laws.pressure_array(kind, np.ascontiguousarray(d).ravel(), slab)
+        return p.reshape(d.shape), dp.reshape(d.shape)
+
+    def shear_stress(
+        self, pressure: np.ndarray, shear_displacement: np.ndarray, sinkage: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Janosi-Hanamoto shear stress and its partial derivatives, elementwise
+        (`exudyn_twt._soil_laws.janosi_hanamoto`).
+
+        Parameters
+        ----------
+        pressure : array_like
+            Normal pressure p [Pa].
+        shear_displacement : array_like
+            Shear displacement j [m].
+        sinkage : array_like
+            Sinkage delta [m] (drives the cohesion ramp).
+
+        Returns
+        -------
+        tau : numpy.ndarray
+            Shear stress [Pa], ``-sgn(j) (c h(delta) + p tan(phi)) (1 - exp(-|j|/K))``.
+        dtau_dpressure : numpy.ndarray
+            d(tau)/dp [-].
+        dtau_dj : numpy.ndarray
+            d(tau)/dj [Pa/m] (slope ``-(c h + p tan(phi))/K`` at j = 0).
+        dtau_dsinkage : numpy.ndarray
+            d(tau)/d(delta) [Pa/m] at fixed pressure (from the cohesion ramp only).
+        """
+        p, j, d = np.broadcast_arrays(np.asarray(pressure, dtype=float),
+                                      np.asarray(shear_displacement, dtype=float),
+                                      np.asarray(sinkage, dtype=float))
+        out = _laws.shear_array(np.ascontiguousarray(p).ravel(), np.ascontiguousarray(j).ravel(),
+                                np.ascontiguousarray(d).ravel(), self.cohesion, math.tan(self.friction_angle),
+                                1.0 / self.shear_modulus, self.onset_sinkage)
+        return tuple(v.reshape(p.shape) for v in out)
+
+    @property
+    def has_repeated_loading(self) -> bool:
+        """True if the soil carries Wong's repeated-loading parameters (k_0, A_u)."""
+        return self.unload_k0 is not None
+
+    def repeated_loading_pressure(
+        self, sinkage: np.ndarray, width: float, max_sinkage: np.ndarray,
+        unload_k0: float | None = None, unload_Au: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pressure of soil loaded before to ``max_sinkage`` (Wong's repeated loading).
+
+        Parameters
+        ----------
+        sinkage : array_like
+            Sinkage delta [m], positive into the soil, from the original surface.
+        width : float
+            Track width b [m], > 0.
+        max_sinkage : array_like
+            Largest sinkage z_max [m] reached before at the same terrain points (0 for
+            virgin soil); broadcast against ``sinkage``.
+        unload_k0, unload_Au : float, optional
+            Override the soil's k_0 [N/m^3] and A_u [N/m^4]; required if the soil has none.
+
+        Returns
+        -------
+        p : numpy.ndarray
+            Pressure [Pa].
+        dp_dsinkage : numpy.ndarray
+            dp/d(delta) [Pa/m] at fixed z_max.
+        dp_dmax : numpy.ndarray
+            dp/d(z_max) [Pa/m] at fixed delta.
+
+        Notes
+        -----
+        With the virgin law p_v (:meth:`pressure`), ``p_max = p_v(z_max)`` and the
+        unloading/reloading stiffness ``k_u = max(k_0 + A_u z_max, p_max / z_max)``:
+
+        - ``delta >= z_max``: virgin, ``p = p_v(delta)``;
+        - ``z_e < delta < z_max``: reload line, ``p = p_max - k_u (z_max - delta)``;
+        - ``delta <= z_e = z_max - p_max / k_u``: ``p = 0`` (the rut left by the rebound).
+
+        The lower bound ``p_max / z_max`` (the secant through the origin) keeps the
+        rebound inside the original surface (z_e >= 0) where Wong's linear fit of k_u,
+        made for plate sinkages of several cm, would be softer than that; the law is
+        then continuous with p = 0 at delta = 0. Every branch is differentiated exactly.
+        """
+        k0 = self.unload_k0 if unload_k0 is None else unload_k0
+        Au = self.unload_Au if unload_Au is None else unload_Au
+        if k0 is None or Au is None:
+            raise ValueError(f"soil {self.name!r} has no repeated-loading parameters: give unload_k0 [N/m^3] "
+                             f"and unload_Au [N/m^4] (models/soils/README.md)")
+        try:
+            _check_unloading(k0, Au)
+        except _ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        d, zm = np.broadcast_arrays(np.asarray(sinkage, dtype=float), np.asarray(max_sinkage, dtype=float))
+        shape = d.shape
+        d = np.ascontiguousarray(d).ravel()
+        zm = np.ascontiguousarray(zm).ravel()
+        pv, dpv = self.pressure(d, width)
+        pm, dpm = self.pressure(zm, width)
+        p, dp, dz = _reload_law(d, zm, pv, dpv, pm, dpm, float(k0), float(Au))
+        return p.reshape(shape), dp.reshape(shape), dz.reshape(shape)
+
+
+
+
 @dataclass(frozen=True)
-class BekkerSoil:
+class BekkerSoil(_PowerLawSoil):
     """Bekker pressure-sinkage law with Janosi-Hanamoto shear (Ma & Perkins Eq. 11-13).
 
     Parameters
@@ -240,313 +504,115 @@ class BekkerSoil:
     unload_k0: float | None = None
     unload_Au: float | None = None
 
+    _PARAMS = _PARAMETERS
+
     def __post_init__(self) -> None:
-        for key in _PARAMETERS:
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-                raise _ParameterError(key, f"{key} must be a real number, got {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise _ParameterError(key, f"{key} must be finite, got {value!r}")
-            object.__setattr__(self, key, value)
-        checks = (
-            ("n", self.n > 0.0, "must be > 0"),
-            ("kc", self.kc >= 0.0, "must be >= 0 [N/m^(n+1)]"),
-            ("kphi", self.kphi >= 0.0, "must be >= 0 [N/m^(n+2)]"),
-            ("cohesion", self.cohesion >= 0.0, "must be >= 0 [Pa]"),
-            (
-                "friction_angle",
-                0.0 <= self.friction_angle < 0.5 * math.pi,
-                "must satisfy 0 <= friction_angle < pi/2 [rad]",
-            ),
-            ("shear_modulus", self.shear_modulus > 0.0, "must be > 0 [m]"),
-            ("onset_sinkage", self.onset_sinkage > 0.0, "must be > 0 [m]"),
-        )
-        for key, ok, what in checks:
-            if not ok:
-                raise _ParameterError(key, f"{key} {what}, got {getattr(self, key)!r}")
+        self._validate()
+
+    def _checks(self) -> tuple:
+        return (("kc", self.kc >= 0.0, "must be >= 0 [N/m^(n+1)]"),
+                ("kphi", self.kphi >= 0.0, "must be >= 0 [N/m^(n+2)]"))
+
+    def _check_coefficients(self) -> None:
         if self.kc + self.kphi <= 0.0:
             raise ValueError(
                 f"kc and kphi must not both be zero (kc/b + kphi > 0 is required), "
                 f"got kc={self.kc!r}, kphi={self.kphi!r}"
             )
-        _check_unloading(self.unload_k0, self.unload_Au)
-        for key in _UNLOAD_PARAMETERS:
-            value = getattr(self, key)
-            if value is not None:
-                object.__setattr__(self, key, float(value))
-        if not isinstance(self.name, str):
-            raise ValueError(f"name must be a string, got {self.name!r}")
-        if not isinstance(self.source, str):
-            raise ValueError(f"source must be a string, got {self.source!r}")
-        if isinstance(self.uncertain, str):
-            raise ValueError(
-                f"uncertain must be a sequence of parameter names, got the string "
-                f"{self.uncertain!r}"
-            )
-        uncertain = tuple(self.uncertain)
-        for key in uncertain:
-            if key not in _PARAMETERS + _UNLOAD_PARAMETERS:
-                raise ValueError(
-                    f"uncertain lists unknown parameter {key!r}; "
-                    f"known parameters: {', '.join(_PARAMETERS + _UNLOAD_PARAMETERS)}"
-                )
-        object.__setattr__(self, "uncertain", uncertain)
-        shipped = _shipped_soil(self.name)
-        if shipped is not None and _differs(self, shipped):
-            object.__setattr__(self, "name", f"{shipped.name} (modified)")
-
-    # ------------------------------------------------------------------ helpers
-    @property
-    def friction_angle_deg(self) -> float:
-        """Internal friction angle phi [deg]."""
-        return math.degrees(self.friction_angle)
-
-    @property
-    def tan_phi(self) -> float:
-        """tan(phi) [-], the friction coefficient of the shear law."""
-        return math.tan(self.friction_angle)
 
     def pressure_coefficient(self, width: float) -> float:
         """Bekker sinkage modulus ``kc/b + kphi`` [N/m^(n+2)] for track width b [m]."""
         return self.kc / _check_width(width) + self.kphi
 
-    def with_onset(self, delta_0: float) -> "BekkerSoil":
-        """Return a copy with onset (regularisation) sinkage ``delta_0`` [m]."""
-        return dataclasses.replace(self, onset_sinkage=delta_0)
 
-    def scaled(self, *, name: str | None = None, **factors: float) -> "BekkerSoil":
-        """A copy with parameters multiplied by factors, e.g. ``soil.scaled(kphi=0.5, cohesion=2)``.
+@dataclass(frozen=True)
+class ReeceSoil(_PowerLawSoil):
+    """Reece's dimensionless pressure-sinkage law with Janosi-Hanamoto shear.
 
-        Parameters
-        ----------
-        name : str, optional
-            Name of the new soil; default the old name with the factors,
-            ``"LETE sand (kphi x 0.5, cohesion x 2)"``.
-        **factors : float
-            Finite factors >= 0 [-] by parameter: ``n``, ``kc``, ``kphi``, ``cohesion``,
-            ``friction_angle`` (the angle in rad, not its tangent), ``shear_modulus``,
-            ``onset_sinkage``, ``unload_k0``, ``unload_Au``.
+    ``p = (c k_c' + gamma b k_phi') (delta / b)^n`` (Reece 1965; Wong, *Theory of Ground
+    Vehicles*, Sec. 2.2): k_c' and k_phi' are dimensionless, so unlike Bekker's k_c and
+    k_phi they do not change units with n, and the law separates the cohesive (c) and the
+    frictional (soil weight gamma b) parts of the bearing capacity. At a fixed width it is
+    the power law ``k delta^n`` with ``k = (c k_c' + gamma b k_phi') / b^n``
+    (`pressure_coefficient`), so it runs on the compiled path exactly as Bekker's, with
+    the same onset quadratic below delta_0 for n < 1 and the same shear law and repeated
+    loading (see `BekkerSoil`, Notes).
 
-        Returns
-        -------
-        BekkerSoil
-            Validated as any soil (a factor that makes a parameter invalid, e.g. ``n=0``,
-            raises ValueError naming it).
-        """
-        known = _PARAMETERS + _UNLOAD_PARAMETERS
-        changes: dict[str, float] = {}
-        for key, factor in factors.items():
-            if key not in known:
-                raise ValueError(f"scaled: unknown soil parameter {key!r}; known: {', '.join(known)}")
-            if isinstance(factor, bool) or not isinstance(factor, (int, float, np.number)) \
-                    or not (math.isfinite(float(factor)) and float(factor) >= 0.0):
-                raise ValueError(f"scaled: factor for {key} must be a finite number >= 0, got {factor!r}")
-            value = getattr(self, key)
-            if value is None:
-                raise ValueError(f"scaled: soil {self.name!r} has no {key} to scale")
-            changes[key] = value * float(factor)
-        if name is None:
-            name = self.name if not factors else \
-                f"{self.name} ({', '.join(f'{k} x {float(f):g}' for k, f in factors.items())})"
-        return dataclasses.replace(self, name=name, **changes)
+    Parameters
+    ----------
+    n : float
+        Sinkage exponent [-], > 0.
+    kc_prime : float
+        Cohesive modulus k_c' [-], >= 0.
+    kphi_prime : float
+        Frictional modulus k_phi' [-], >= 0; ``c kc' + gamma b kphi' > 0``.
+    cohesion : float
+        Cohesion c [Pa], >= 0.
+    friction_angle : float
+        Internal friction angle phi [rad], 0 <= phi < pi/2.
+    shear_modulus : float
+        Shear deformation modulus K [m], > 0.
+    unit_weight : float
+        Soil weight density gamma [N/m^3], >= 0.
+    name, onset_sinkage, source, uncertain, unload_k0, unload_Au : optional (keyword only)
+        As for `BekkerSoil`.
+    """
 
-    # --------------------------------------------------------------- the laws
-    def pressure(self, sinkage: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
-        """Normal pressure p [Pa] and dp/d(sinkage) [Pa/m], elementwise.
+    n: float
+    kc_prime: float
+    kphi_prime: float
+    cohesion: float
+    friction_angle: float
+    shear_modulus: float
+    unit_weight: float
+    _: KW_ONLY
+    name: str = "custom"
+    onset_sinkage: float = 2e-3
+    source: str = ""
+    uncertain: tuple[str, ...] = ()
+    unload_k0: float | None = None
+    unload_Au: float | None = None
 
-        Parameters
-        ----------
-        sinkage : array_like
-            Sinkage delta [m] (positive into the soil).
-        width : float
-            Track width b [m], > 0.
+    _PARAMS = _REECE_PARAMETERS
 
-        Returns
-        -------
-        p : numpy.ndarray
-            Pressure [Pa], 0 where ``sinkage <= 0`` (NaN where sinkage is NaN).
-        dp_dsinkage : numpy.ndarray
-            Slope dp/d(delta) [Pa/m], 0 where ``sinkage <= 0``.
-        """
-        k = self.kc / _check_width(width) + self.kphi
-        d = np.asarray(sinkage, dtype=float)
-        p, dp = _bekker_pressure(np.ascontiguousarray(d).ravel(), k, self.n, self.onset_sinkage)
-        return p.reshape(d.shape), dp.reshape(d.shape)
+    def __post_init__(self) -> None:
+        self._validate()
 
-    def shear_stress(
-        self, pressure: np.ndarray, shear_displacement: np.ndarray, sinkage: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Janosi-Hanamoto shear stress and its partial derivatives, elementwise.
+    def _checks(self) -> tuple:
+        return (("kc_prime", self.kc_prime >= 0.0, "must be >= 0 [-]"),
+                ("kphi_prime", self.kphi_prime >= 0.0, "must be >= 0 [-]"),
+                ("unit_weight", self.unit_weight >= 0.0, "must be >= 0 [N/m^3]"))
 
-        Parameters
-        ----------
-        pressure : array_like
-            Normal pressure p [Pa].
-        shear_displacement : array_like
-            Shear displacement j [m].
-        sinkage : array_like
-            Sinkage delta [m] (drives the cohesion ramp).
+    def _check_coefficients(self) -> None:
+        if self.cohesion * self.kc_prime + self.unit_weight * self.kphi_prime <= 0.0:
+            raise ValueError(
+                f"c kc' + gamma b kphi' must be > 0, got cohesion={self.cohesion!r}, "
+                f"kc_prime={self.kc_prime!r}, unit_weight={self.unit_weight!r}, kphi_prime={self.kphi_prime!r}"
+            )
 
-        Returns
-        -------
-        tau : numpy.ndarray
-            Shear stress [Pa], ``-sgn(j) (c h(delta) + p tan(phi)) (1 - exp(-|j|/K))``.
-        dtau_dpressure : numpy.ndarray
-            d(tau)/dp [-].
-        dtau_dj : numpy.ndarray
-            d(tau)/dj [Pa/m] (slope ``-(c h + p tan(phi))/K`` at j = 0).
-        dtau_dsinkage : numpy.ndarray
-            d(tau)/d(delta) [Pa/m] at fixed pressure (from the cohesion ramp only).
-        """
-        p, j, d = np.broadcast_arrays(np.asarray(pressure, dtype=float),
-                                      np.asarray(shear_displacement, dtype=float),
-                                      np.asarray(sinkage, dtype=float))
-        out = _janosi_hanamoto(np.ascontiguousarray(p).ravel(), np.ascontiguousarray(j).ravel(),
-                               np.ascontiguousarray(d).ravel(), self.cohesion, math.tan(self.friction_angle),
-                               self.shear_modulus, self.onset_sinkage)
-        return tuple(v.reshape(p.shape) for v in out)
-
-    @property
-    def has_repeated_loading(self) -> bool:
-        """True if the soil carries Wong's repeated-loading parameters (k_0, A_u)."""
-        return self.unload_k0 is not None
-
-    def repeated_loading_pressure(
-        self, sinkage: np.ndarray, width: float, max_sinkage: np.ndarray,
-        unload_k0: float | None = None, unload_Au: float | None = None,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pressure of soil loaded before to ``max_sinkage`` (Wong's repeated loading).
-
-        Parameters
-        ----------
-        sinkage : array_like
-            Sinkage delta [m], positive into the soil, from the original surface.
-        width : float
-            Track width b [m], > 0.
-        max_sinkage : array_like
-            Largest sinkage z_max [m] reached before at the same terrain points (0 for
-            virgin soil); broadcast against ``sinkage``.
-        unload_k0, unload_Au : float, optional
-            Override the soil's k_0 [N/m^3] and A_u [N/m^4]; required if the soil has none.
-
-        Returns
-        -------
-        p : numpy.ndarray
-            Pressure [Pa].
-        dp_dsinkage : numpy.ndarray
-            dp/d(delta) [Pa/m] at fixed z_max.
-        dp_dmax : numpy.ndarray
-            dp/d(z_max) [Pa/m] at fixed delta.
-
-        Notes
-        -----
-        With the virgin law p_v (:meth:`pressure`), ``p_max = p_v(z_max)`` and the
-        unloading/reloading stiffness ``k_u = max(k_0 + A_u z_max, p_max / z_max)``:
-
-        - ``delta >= z_max``: virgin, ``p = p_v(delta)``;
-        - ``z_e < delta < z_max``: reload line, ``p = p_max - k_u (z_max - delta)``;
-        - ``delta <= z_e = z_max - p_max / k_u``: ``p = 0`` (the rut left by the rebound).
-
-        The lower bound ``p_max / z_max`` (the secant through the origin) keeps the
-        rebound inside the original surface (z_e >= 0) where Wong's linear fit of k_u,
-        made for plate sinkages of several cm, would be softer than that; the law is
-        then continuous with p = 0 at delta = 0. Every branch is differentiated exactly.
-        """
-        k0 = self.unload_k0 if unload_k0 is None else unload_k0
-        Au = self.unload_Au if unload_Au is None else unload_Au
-        if k0 is None or Au is None:
-            raise ValueError(f"soil {self.name!r} has no repeated-loading parameters: give unload_k0 [N/m^3] "
-                             f"and unload_Au [N/m^4] (models/soils/README.md)")
-        try:
-            _check_unloading(k0, Au)
-        except _ParameterError as exc:
-            raise ValueError(str(exc)) from None
-        d, zm = np.broadcast_arrays(np.asarray(sinkage, dtype=float), np.asarray(max_sinkage, dtype=float))
-        shape = d.shape
-        d = np.ascontiguousarray(d).ravel()
-        zm = np.ascontiguousarray(zm).ravel()
-        pv, dpv = self.pressure(d, width)
-        pm, dpm = self.pressure(zm, width)
-        p, dp, dz = _reload_law(d, zm, pv, dpv, pm, dpm, float(k0), float(Au))
-        return p.reshape(shape), dp.reshape(shape), dz.reshape(shape)
-
-
-@njit(cache=True)
-def _bekker_pressure(d, k, n, d0):
-    """Bekker p = k delta^n, C1 quadratic below delta_0 when n < 1; and dp/ddelta."""
-    p = np.empty_like(d)
-    dp = np.empty_like(d)
-    p0 = k * d0 ** n
-    a = (2.0 - n) * p0 / d0
-    c2 = (n - 1.0) * p0 / (d0 * d0)
-    for i in range(d.size):
-        x = d[i]
-        if math.isnan(x):
-            p[i] = dp[i] = math.nan
-        elif x <= 0.0:
-            p[i] = dp[i] = 0.0
-        elif n < 1.0 and x < d0:
-            p[i] = x * (a + c2 * x)
-            dp[i] = a + 2.0 * c2 * x
-        else:
-            p[i] = k * x ** n
-            dp[i] = n * k * x ** (n - 1.0)
-    return p, dp
+    def pressure_coefficient(self, width: float) -> float:
+        """``(c kc' + gamma b kphi') / b^n`` [N/m^(n+2)] for track width b [m]."""
+        b = _check_width(width)
+        return (self.cohesion * self.kc_prime + self.unit_weight * b * self.kphi_prime) / b ** self.n
 
 
 def _reload_law(d, zm, pv, dpv, pm, dpm, k0, Au):
-    """Wong's unloading/reloading line below z_max, virgin above; p, dp/ddelta, dp/dz_max."""
-    p = pv.copy()
-    dp = dpv.copy()
-    dz = np.zeros_like(d)
-    below = (zm > 0.0) & (d < zm)
-    if not np.any(below):
-        return p, dp, dz
-    zb, db, pmb, dpmb = zm[below], d[below], pm[below], dpm[below]
-    wong = k0 + Au * zb
-    secant = pmb / zb
-    use_wong = wong >= secant
-    ku = np.where(use_wong, wong, secant)
-    dku = np.where(use_wong, Au, (dpmb * zb - pmb) / (zb * zb))
-    gap = zb - db
-    line = pmb - ku * gap
-    on = line > 0.0
-    p[below] = np.where(on, line, 0.0)
-    dp[below] = np.where(on, ku, 0.0)
-    dz[below] = np.where(on, dpmb - ku - dku * gap, 0.0)
-    return p, dp, dz
-
-
-@njit(cache=True)
-def _janosi_hanamoto(p, j, d, cohesion, tan_phi, K, d0):
-    """tau = -sgn(j) (c h(delta) + p tan phi)(1 - exp(-|j|/K)), h the smoothstep cohesion
-    ramp over delta_0; and dtau/dp, dtau/dj, dtau/ddelta (at fixed p)."""
-    tau = np.empty_like(p)
-    t_p = np.empty_like(p)
-    t_j = np.empty_like(p)
-    t_d = np.empty_like(p)
-    for i in range(p.size):
-        x = min(max(d[i] / d0, 0.0), 1.0)
-        h = x * x * (3.0 - 2.0 * x)
-        dh = (6.0 / d0) * x * (1.0 - x)
-        strength = cohesion * h + p[i] * tan_phi
-        u = abs(j[i]) / K
-        decay = math.exp(-u)
-        mob = math.copysign(-math.expm1(-u), j[i])      # sgn(j) (1 - exp(-|j|/K))
-        tau[i] = -strength * mob
-        t_p[i] = -tan_phi * mob
-        t_j[i] = -strength * decay / K                  # slope 1/K at j = 0
-        t_d[i] = -cohesion * dh * mob
-    return tau, t_p, t_j, t_d
+    """Wong's unloading/reloading line below z_max, virgin above (`_soil_laws.reload_line`,
+    elementwise): p, dp/ddelta, dp/dz_max."""
+    return _laws.reload_array(np.ascontiguousarray(d, dtype=float), np.ascontiguousarray(zm, dtype=float),
+                              np.ascontiguousarray(pv, dtype=float), np.ascontiguousarray(dpv, dtype=float),
+                              np.ascontiguousarray(pm, dtype=float), np.ascontiguousarray(dpm, dtype=float),
+                              float(k0), float(Au))
 
 
 # ---------------------------------------------------------------------------
 # Registry of the shipped soils (models/soils/*.toml)
 # ---------------------------------------------------------------------------
 
-_FILE_REQUIRED = ("name", "n", "kc", "kphi", "cohesion", "shear_modulus")
-_FILE_OPTIONAL = ("friction_angle_deg", "friction_angle", "onset_sinkage", "source", "uncertain",
+#: soil file keys by law (the file's ``law`` key, default "bekker")
+_FILE_REQUIRED = {"bekker": ("name", "n", "kc", "kphi", "cohesion", "shear_modulus"),
+                  "reece": ("name", "law", "n", "kc_prime", "kphi_prime", "cohesion", "shear_modulus", "unit_weight")}
+_FILE_OPTIONAL = ("law", "friction_angle_deg", "friction_angle", "onset_sinkage", "source", "uncertain",
                   "unload_k0", "unload_Au")
 
 
@@ -560,8 +626,9 @@ def _normalise(name: str) -> str:
     return re.sub(r"[^0-9a-z]+", "", name.lower())
 
 
-def load(path: str | Path) -> BekkerSoil:
-    """Read one soil file (TOML) and return the :class:`BekkerSoil` it describes.
+def load(path: str | Path) -> BekkerSoil | ReeceSoil:
+    """Read one soil file (TOML) and return the :class:`BekkerSoil` (or :class:`ReeceSoil`)
+    it describes.
 
     Parameters
     ----------
@@ -569,6 +636,8 @@ def load(path: str | Path) -> BekkerSoil:
         The TOML file. Required keys: ``name`` (str), ``n`` [-], ``kc``
         [N/m^(n+1)], ``kphi`` [N/m^(n+2)], ``cohesion`` [Pa], ``shear_modulus`` [m]
         and exactly one of ``friction_angle_deg`` [deg] or ``friction_angle`` [rad].
+        A file with ``law = "reece"`` gives Reece's law: ``kc_prime`` [-], ``kphi_prime``
+        [-] and ``unit_weight`` [N/m^3] instead of ``kc`` and ``kphi``.
         Optional: ``onset_sinkage`` [m], ``source`` (str), ``uncertain`` (list of
         parameter names; ``friction_angle_deg`` is accepted for ``friction_angle``),
         ``unload_k0`` [N/m^3] and ``unload_Au`` [N/m^4] (Wong's repeated loading, both
@@ -576,7 +645,7 @@ def load(path: str | Path) -> BekkerSoil:
 
     Returns
     -------
-    BekkerSoil
+    BekkerSoil or ReeceSoil
 
     Raises
     ------
@@ -593,14 +662,19 @@ def load(path: str | Path) -> BekkerSoil:
     except _toml.TOMLDecodeError as exc:
         raise ValueError(f"{path}: invalid TOML ({exc})") from None
 
-    allowed = _FILE_REQUIRED + _FILE_OPTIONAL
+    law = data.get("law", "bekker")
+    if law not in _FILE_REQUIRED:
+        raise ValueError(f"{path}: key 'law' must be one of {', '.join(map(repr, _FILE_REQUIRED))}, got {law!r}")
+    cls = ReeceSoil if law == "reece" else BekkerSoil
+    required = _FILE_REQUIRED[law]
+    allowed = required + tuple(k for k in _FILE_OPTIONAL if k not in required)
     for key in data:
         if key not in allowed:
             raise ValueError(
                 f"{path}: unknown key {key!r} (value {data[key]!r}); "
                 f"allowed keys: {', '.join(allowed)}"
             )
-    for key in _FILE_REQUIRED:
+    for key in required:
         if key not in data:
             raise ValueError(f"{path}: missing key {key!r}")
     has_deg, has_rad = "friction_angle_deg" in data, "friction_angle" in data
@@ -613,7 +687,8 @@ def load(path: str | Path) -> BekkerSoil:
     for key in ("name", "source"):
         if key in data and not isinstance(data[key], str):
             raise ValueError(f"{path}: key {key!r} must be a string, got {data[key]!r}")
-    numeric = [k for k in _PARAMETERS + _UNLOAD_PARAMETERS + ("friction_angle_deg",) if k in data]
+    params = cls._PARAMS
+    numeric = [k for k in params + _UNLOAD_PARAMETERS + ("friction_angle_deg",) if k in data]
     for key in numeric:
         value = data[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -640,10 +715,10 @@ def load(path: str | Path) -> BekkerSoil:
     uncertain = []
     for u in uncertain_raw:
         u2 = "friction_angle" if u == "friction_angle_deg" else u
-        if u2 not in _PARAMETERS + _UNLOAD_PARAMETERS:
+        if u2 not in params + _UNLOAD_PARAMETERS:
             raise ValueError(
                 f"{path}: key 'uncertain' lists unknown parameter {u!r}; "
-                f"known parameters: {', '.join(_PARAMETERS + _UNLOAD_PARAMETERS)}"
+                f"known parameters: {', '.join(params + _UNLOAD_PARAMETERS)}"
             )
         uncertain.append(u2)
 
@@ -652,13 +727,9 @@ def load(path: str | Path) -> BekkerSoil:
         if key in data:
             kwargs[key] = data[key]
     try:
-        return BekkerSoil(
-            data["n"],
-            data["kc"],
-            data["kphi"],
-            data["cohesion"],
-            phi,
-            data["shear_modulus"],
+        values = {k: (phi if k == "friction_angle" else data[k]) for k in params if k != "onset_sinkage"}
+        return cls(
+            **values,
             name=data["name"],
             source=data.get("source", ""),
             uncertain=tuple(uncertain),
@@ -715,9 +786,11 @@ def _shipped_soil(name: str) -> BekkerSoil | None:
     return table.get(_normalise(name))
 
 
-def _differs(soil: BekkerSoil, shipped: BekkerSoil) -> bool:
-    """Whether ``soil`` has other parameter values than ``shipped``."""
-    return any(getattr(soil, k) != getattr(shipped, k) for k in _PARAMETERS + _UNLOAD_PARAMETERS)
+def _differs(soil: Any, shipped: Any) -> bool:
+    """Whether ``soil`` is another law or has other parameter values than ``shipped``."""
+    if type(soil) is not type(shipped):
+        return True
+    return any(getattr(soil, k) != getattr(shipped, k) for k in type(soil)._PARAMS + _UNLOAD_PARAMETERS)
 
 
 def names() -> list[str]:

@@ -132,11 +132,11 @@ def seeded_memory(x_lo=-0.5, x_hi=2.6, settled=1.0):
     return mem
 
 
-def three_wheels(memory, soil="LETE sand", x0=0.113, depth=(0.03, 0.035, 0.03)):
+def three_wheels(memory, soil="LETE sand", x0=0.113, depth=(0.03, 0.035, 0.03), fast=True):
     track = twt.Track(EA=2e7, mass_per_length=100.0, width=0.635, pitch=0.19)
     q = np.array([[x0 + 0.76 * i, RADIUS - depth[i], 0.0] for i in range(3)])
     seg = twt.TrackSegment([twt.Wheel(RADIUS, 2e8)] * 3, track, q, soil=soil, terrain=Terrain.flat(),
-                           pretension=2e4, soil_memory=memory)
+                           pretension=2e4, soil_memory=memory, fast=fast)
     return seg, q
 
 
@@ -151,7 +151,11 @@ def test_segment_pressure_is_the_repeated_loading_law_at_every_point(lete):
     # all three branches are present: virgin, reload line, rut
     assert np.sum(g.sinkage >= zm) >= 3 and np.sum((g.sinkage < zm) & (g.pressure > 0)) >= 3
     assert np.sum(g.pressure == 0.0) >= 3
-    assert seg.stats.fast == 0 and seg.stats.reference == 1      # memory: the reference path
+    assert seg.stats.fast == 1 and seg.stats.reference == 0      # memory runs compiled
+    # the reference path (LAPACK, continuation) from the same state: the same law, the same shape
+    ref = three_wheels(seeded_memory(), fast=False)[0].solve(q)
+    assert np.allclose(ref.ground.pressure, g.pressure, rtol=1e-9, atol=1e-3)
+    assert np.allclose(ref.forces, sol.forces, rtol=1e-9, atol=1e-6 * np.abs(sol.forces).max())
 
 
 def test_jacobian_with_memory_matches_finite_differences():
@@ -160,6 +164,7 @@ def test_jacobian_with_memory_matches_finite_differences():
     qd = np.zeros_like(q)
     qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
     sol = seg.solve(q, qd, 1e-3)
+    assert seg.stats.fast == 1 and seg.stats.reference == 0      # the compiled path's Jacobian
     J, Dm = fd_jacobians(seg, q, qd, 1e-3)
     # central differences with h = 1e-7 m: truncation and round-off ~1e-6 of the largest
     # entry (measured 2.0e-6; 6e-9 with h = 1e-6 m). The law's kinks (z_max, the rebound
@@ -215,12 +220,16 @@ def test_memory_off_gives_the_old_results(option):
         assert np.array_equal(sol.forces, sol0.forces) and np.array_equal(sol.jacobian, sol0.jacobian)
 
 
-def test_an_empty_memory_is_virgin_soil_bitwise():
+@pytest.mark.parametrize("fast", [False, True])
+def test_an_empty_memory_is_virgin_soil_bitwise(fast):
     q = seven_wheel_states()
     qd = np.zeros_like(q)
     qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
-    a = make_segment(fast=False).solve(q, qd, 2e-3)
-    b = make_segment(soil_memory=SoilMemory()).solve(q, qd, 2e-3)
+    plain = make_segment(fast=fast)
+    with_memory = make_segment(soil_memory=SoilMemory(), fast=fast)
+    a = plain.solve(q, qd, 2e-3)
+    b = with_memory.solve(q, qd, 2e-3)
+    assert plain.stats.fast == with_memory.stats.fast == int(fast)
     # the track's equilibrium is bitwise the same (the law reduces exactly to Bekker's)...
     for key in ("nodes", "tension"):
         assert np.array_equal(getattr(a, key), getattr(b, key))
@@ -230,6 +239,33 @@ def test_an_empty_memory_is_virgin_soil_bitwise():
     # ... and only the end wheels get the entry / exit work of the soil (moving forward:
     # resistance at the leading wheel B, the rebound's push at A)
     assert b.forces[-1, 0] < a.forces[-1, 0] and b.forces[0, 0] > a.forces[0, 0]
+
+
+def test_compiled_and_reference_paths_agree_with_memory_over_a_pass():
+    # 40 committed steps over a seeded record (virgin, reload and rut branches, the leading
+    # wheel's switch-on ramp, the entry/exit work): the compiled solve against the reference
+    # path. They differ by the solvers' rounding only (measured 1.4e-13 of the largest force,
+    # 5.7e-14 of the largest Jacobian entry, z_max 1.4e-17 m).
+    runs = []
+    for fast in (True, False):
+        seg, q = three_wheels(seeded_memory(settled=0.6), fast=fast)
+        q = q.copy()
+        qd = np.zeros_like(q)
+        qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
+        forces, jac = [], []
+        for _ in range(40):
+            q[:, 0] += 2.0 * 1e-3
+            q[:, 2] += -2.2 / RADIUS * 1e-3
+            sol = seg.solve(q, qd, 1e-3)
+            forces.append(sol.forces.copy())
+            jac.append(sol.jacobian.copy())
+            seg.commit(sol)
+        assert seg.stats.fast == (40 if fast else 0)
+        runs.append((np.array(forces), np.array(jac), seg.soil_memory.max_sinkage.copy()))
+    (fa, ja, za), (fb, jb, zb) = runs
+    assert np.abs(fa - fb).max() < 1e-11 * np.abs(fb).max()
+    assert np.abs(ja - jb).max() < 1e-11 * np.abs(jb).max()
+    assert np.abs(za - zb).max() < 1e-12
 
 
 # ------------------------------------------------------------------ passes

@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
+from typing import Any
 
 import numpy as np
 
-from .. import _fast
+from .. import _fast, _soil_laws
 from .laws import _GAUSS_WHEEL
 from .records import (_EMPTY_1D, _EMPTY_2D, _EMPTY_NODES, _EMPTY_Q, SegmentSolution, TrackSolveError, _Base,
                       _FastSolution, _FastState)
@@ -27,7 +29,85 @@ FALLBACK_REASONS: dict[int, str] = {
     _fast.FAIL_NEWTON: "newton",         # the compiled Newton did not converge (the reference path continues)
     _fast.FAIL_PIVOT: "pivot",           # the band LU without pivoting met a small pivot
     _fast.FAIL_CONDENSE: "condense",     # the condensation's LU failed
+    -1: "memory window",                 # the solution left the soil memory's window (it moved > 1 m in a step)
 }
+FAIL_MEMORY_WINDOW = -1
+
+#: Margin of the soil memory's window around the committed track [m]: far more than a step moves it.
+MEMORY_WINDOW_MARGIN = 1.0
+
+
+def compiled_soil_law(soil: Any, width: float) -> tuple[int, np.ndarray] | None:
+    """The soil law as the compiled path takes it (`soils.BekkerSoil.compiled_law`: kind and
+    constants slab at the track width), or None if it has no compiled form of a known kind."""
+    pack = getattr(soil, "compiled_law", None)
+    if pack is None:
+        return None
+    kind, slab = pack(width)
+    if kind not in _soil_laws.KIND_NAMES or np.shape(slab) != (_soil_laws.PRESSURE_SLAB,):
+        return None
+    return int(kind), np.asarray(slab, dtype=float)
+
+
+_WARNED_SOILS: set = set()
+
+
+def _warn_reference_soil(soil: Any) -> None:
+    """Say once per soil type that a soil law without a compiled form runs on the reference path."""
+    key = type(soil)
+    if key in _WARNED_SOILS:
+        return
+    _WARNED_SOILS.add(key)
+    warnings.warn(f"soil {getattr(soil, 'name', soil)!r} ({key.__name__}) has no compiled form (compiled_law): "
+                  f"its segments solve on the Python reference path, about {REFERENCE_PATH_COST} slower than the "
+                  f"compiled path (docs/user-guide.md, 'A soil law of your own')", RuntimeWarning, stacklevel=4)
+
+
+#: Measured cost of the reference path against the compiled path (benchmarks/bench_soil_laws.py).
+REFERENCE_PATH_COST = "10x"
+
+
+class MemoryWindow:
+    """The cells of a `SoilMemory` around the segment, copied behind the terrain in the compiled
+    solve's ``terr`` (z_max, then the settled z_max; `_fast.I_NMEM` cells each), refreshed when
+    the memory or the leading wheel changes (a commit of this or another segment)."""
+
+    def __init__(self, offset: int, cells: int) -> None:
+        self.offset = offset
+        self.cells = cells
+        self.stamp: tuple | None = None
+        self.x_lo = self.x_hi = 0.0
+
+    def refresh(self, segment: Any, cst: np.ndarray, terr: np.ndarray) -> None:
+        mem = segment._memory
+        cm = segment._committed
+        sp = mem.spacing
+        x_lo = float(min(cm.A[0], cm.B[0]) if cm.nodes is None else min(cm.A[0], cm.B[0], np.min(cm.nodes[:, 0])))
+        k_lo = math.floor((x_lo - MEMORY_WINDOW_MARGIN) / sp)
+        n = self.cells
+        o = self.offset
+        full = terr[o:o + n]
+        settled = terr[o + n:o + 2 * n]
+        full[:] = 0.0
+        settled[:] = 0.0
+        a = max(k_lo, mem.first)
+        b = min(k_lo + n, mem.first + mem.max_sinkage.size)
+        if b > a:
+            full[a - k_lo:b - k_lo] = mem.max_sinkage[a - mem.first:b - mem.first]
+            settled[a - k_lo:b - k_lo] = mem.settled_sinkage[a - mem.first:b - mem.first]
+        cst[_fast.C_MFIRST] = k_lo
+        cst[_fast.C_MSP] = sp
+        lead_x, lead_sign = segment._lead
+        cst[_fast.C_LEADX] = lead_x
+        cst[_fast.C_LEADS] = lead_sign
+        cst[_fast.C_RAMP] = segment.radii[-1 if lead_sign > 0 else 0]
+        self.x_lo = k_lo * sp
+        self.x_hi = (k_lo + n - 1) * sp
+        self.stamp = (mem.commits, segment._lead)
+
+    def covers(self, X: np.ndarray) -> bool:
+        """Whether the node positions X [m] lie inside the window (with the ends' wheel room)."""
+        return bool(X.min() > self.x_lo + 0.1 and X.max() < self.x_hi - 0.1)
 
 
 def _free_buffer(pool: list, size: int) -> np.ndarray:
@@ -49,8 +129,12 @@ class CompiledSolve:
 
     def _setup_fast(self) -> None:
         """Constants of the compiled path (`_fast.solve_kernel`), packed once."""
-        from ..soils import BekkerSoil
-        self._fast_ok = self.fast and (not self.has_ground or type(self.soil) is BekkerSoil)
+        law = None
+        if self.has_ground:
+            law = compiled_soil_law(self.soil, self.track.width)
+            if law is None and self.fast:
+                _warn_reference_soil(self.soil)
+        self._fast_ok = self.fast and (not self.has_ground or law is not None)
         if not self._fast_ok:
             return
         tr = self.track
@@ -77,9 +161,11 @@ class CompiledSolve:
         icst[_fast.I_KL] = self._kl
         if self.has_ground:
             soil = self.soil
-            cst[_fast.C_SK] = soil.kc / tr.width + soil.kphi
-            cst[_fast.C_SN] = soil.n
-            cst[_fast.C_SD0] = soil.onset_sinkage
+            kind, slab = law
+            icst[_fast.I_KIND] = kind
+            cst[_fast.C_SK] = slab[_soil_laws.P_K]
+            cst[_fast.C_SN] = slab[_soil_laws.P_N]
+            cst[_fast.C_SD0] = slab[_soil_laws.P_D0]
             cst[_fast.C_COH] = soil.cohesion
             cst[_fast.C_TANPHI] = math.tan(soil.friction_angle)
             cst[_fast.C_SK_SHEAR] = soil.shear_modulus
@@ -100,10 +186,29 @@ class CompiledSolve:
         gauss = np.zeros((4, max(_GAUSS_WHEEL[0].size, _GAUSS_GROUND[0].size)))
         for i, g in enumerate((*_GAUSS_WHEEL, *_GAUSS_GROUND)):
             gauss[i, :g.size] = g
-        self._fast_const = (cst, icst, np.ascontiguousarray(np.stack([self.radii, self.k_wheel])),
-                            np.concatenate(terr), gauss)
+        terr = np.concatenate(terr)
+        self._memory_window = None
+        if self._memory is not None:
+            terr = self._setup_memory_window(cst, icst, terr)
+        self._fast_const = (cst, icst, np.ascontiguousarray(np.stack([self.radii, self.k_wheel])), terr, gauss)
         self._fast_work: dict = {}     # node count -> work arrays, output size and the fields' places
         self._weight_per_length = self.track.mass_per_length * self.gravity
+
+    def _setup_memory_window(self, cst: np.ndarray, icst: np.ndarray, terr: np.ndarray) -> np.ndarray:
+        """Room for the soil memory's window behind the terrain in ``terr``; its constants."""
+        mem = self._memory
+        k0, Au = self._unload
+        cst[_fast.C_K0] = k0
+        cst[_fast.C_AU] = Au
+        q = self.q_ref
+        reach = abs(float(q[-1, 0] - q[0, 0])) + float(self.radii[0] + self.radii[-1])
+        cells = int(math.ceil((1.5 * reach + 2.0 * MEMORY_WINDOW_MARGIN) / mem.spacing)) + 4
+        icst[_fast.I_MEM] = 1
+        icst[_fast.I_NMEM] = cells
+        window = MemoryWindow(terr.size, cells)
+        terr = np.concatenate([terr, np.zeros(2 * cells)])
+        self._memory_window = window
+        return terr
 
     def _solve_fast(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
                     base: _Base | None) -> SegmentSolution | None:
@@ -136,6 +241,9 @@ class CompiledSolve:
             lab_c, nodes_c, vel_c = _EMPTY_1D, _EMPTY_NODES, _EMPTY_NODES
         shear = cm.shear
         cst, icst, wheel, terr, gauss = self._fast_const
+        window = self._memory_window
+        if window is not None and window.stamp != (self._memory.commits, self._lead):
+            window.refresh(self, cst, terr)
         icst[_fast.I_MAXIT] = self.max_iterations      # public attributes, may be changed between solves
         cst[_fast.C_TOL] = self.tolerance
         m = s0.size
@@ -152,6 +260,19 @@ class CompiledSolve:
             if status != _fast.FAIL_WORK:
                 break
             work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
+        if status == _fast.OK and window is not None:
+            a = views["nodes"][0]
+            if not window.covers(out[a:a + 2 * m:2]):
+                status = FAIL_MEMORY_WINDOW
+            else:
+                a, b, _ = views["forces"]
+                F = out[a:b].reshape(self.n_wheels, 3)
+                a, b, shape = views["jacobian"]
+                J = out[a:b].reshape(shape)
+                a, b, shape = views["damping"]
+                Dm = out[a:b].reshape(shape)
+                a, b, _ = views["ground_force"]
+                _fast.memory_end_forces(q, qdot, wheel[0], cst, icst, terr, jacobian, F, J, Dm, out[a:b])
         if status != _fast.OK:
             reason = FALLBACK_REASONS.get(status, f"status {status}")
             fb = self.stats.fallbacks

@@ -197,10 +197,8 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         self._trial: _Base | None = None
         self._trial_serial = -1
         self.stats = FastPathStats()
-        self._setup_fast()
         self._memory = self._setup_memory(soil_memory)
-        if self._memory is not None:
-            self._fast_ok = False        # the compiled path has no soil memory: reference path
+        self._setup_fast()
 
     def _check_q(self, q: Any, name: str) -> np.ndarray:
         return _check_states(q, self.n_wheels, name)

@@ -1,0 +1,260 @@
+"""The soil laws, each written once: compiled scalar functions with their derivatives.
+
+Every user of a soil law calls these: the compiled segment solve (`_fast._soil_contact`,
+`_fast.memory_end_forces`), the reference path through the public law objects
+(`soils.BekkerSoil.pressure`, `soils.ReeceSoil.pressure`, `shear_stress`,
+`repeated_loading_pressure`), the soil memory (`soil_memory`), the drawbar rig and the
+closed-form checks of the ANCF rig. docs/theory.md Sec. 5-7 and 16.
+
+Pressure-sinkage laws reach the kernels as a *kind* plus a constants slab at the track
+width (`PRESSURE_SLAB` entries). Bekker's ``p = (k_c/b + k_phi) z^n`` and Reece's
+``p = (c k_c' + gamma b k_phi') (z/b)^n`` are both power laws in the sinkage at a fixed
+width, so both pack into the kind `KIND_POWER` with ``k`` their coefficient at that width
+(`soils.BekkerSoil.compiled_law`, `soils.ReeceSoil.compiled_law`); a law of another form
+gets a kind of its own in `virgin_pressure`.
+
+All functions are compiled with the FMA contraction of the segment kernels, so that the
+kernels, the reference path and the law objects give bitwise the same numbers for the
+same inputs (tests/test_soil_laws.py). SI units throughout. No Exudyn import.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_CONTRACT = {"contract"}      # as `_fast._CONTRACT`: a * b + c may round once
+
+#: Pressure-sinkage kinds of the compiled path.
+KIND_POWER = 0
+KIND_NAMES = {KIND_POWER: "power law in the sinkage (Bekker, Reece)"}
+
+#: Slab of a power-law pressure at one track width: k [N/m^(n+2)], n [-], the onset sinkage
+#: delta_0 [m] and the onset quadratic's coefficients a [N/m^3], c2 [N/m^4] (`onset_quadratic`).
+P_K, P_N, P_D0, P_A, P_C2 = range(5)
+PRESSURE_SLAB = 5
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def onset_quadratic(k, n, d0):
+    """Coefficients (a, c2) of ``p = a delta + c2 delta^2`` below delta_0, which matches the power
+    law ``k delta^n`` in value and slope at delta_0 (used when n < 1, where the power law's slope
+    is infinite at delta = 0)."""
+    p0 = k * d0 ** n
+    return (2.0 - n) * p0 / d0, (n - 1.0) * p0 / (d0 * d0)
+
+
+def power_slab(k: float, n: float, d0: float) -> np.ndarray:
+    """The constants slab (`PRESSURE_SLAB` floats) of ``p = k delta^n`` with onset sinkage d0 [m]."""
+    a, c2 = onset_quadratic(float(k), float(n), float(d0))
+    slab = np.empty(PRESSURE_SLAB)
+    slab[P_K], slab[P_N], slab[P_D0], slab[P_A], slab[P_C2] = k, n, d0, a, c2
+    return slab
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def power_pressure(z, k, n, d0, a, c2):
+    """Power-law pressure p [Pa] = k z^n and dp/dz [Pa/m] at sinkage z [m]; 0 for z <= 0, NaN for
+    NaN; below d0 the onset quadratic ``z (a + c2 z)`` when n < 1 (C1 at d0)."""
+    if math.isnan(z):
+        return math.nan, math.nan
+    if z <= 0.0:
+        return 0.0, 0.0
+    if n < 1.0 and z < d0:
+        return z * (a + c2 * z), a + 2.0 * c2 * z
+    p = k * z ** n
+    return p, n * p / z                  # n k z^(n - 1)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def virgin_pressure(kind, z, slab):
+    """Virgin pressure p [Pa] and dp/dz [Pa/m] of the law ``kind`` with constants ``slab``."""
+    if kind == KIND_POWER:
+        return power_pressure(z, slab[P_K], slab[P_N], slab[P_D0], slab[P_A], slab[P_C2])
+    return math.nan, math.nan
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def janosi_hanamoto(p, j, z, cohesion, tan_phi, inv_K, d0):
+    """Janosi-Hanamoto shear stress ``tau = -sgn(j) (c h(z) + p tan phi)(1 - exp(-|j|/K))`` [Pa]
+    with the smoothstep cohesion ramp h over the onset sinkage d0 [m]; returns tau, dtau/dp [-],
+    dtau/dj [Pa/m] (slope -(c h + p tan phi)/K at j = 0) and dtau/dz [Pa/m] at fixed p.
+    ``inv_K`` is 1/K [1/m]."""
+    x = min(max(z / d0, 0.0), 1.0)
+    h = x * x * (3.0 - 2.0 * x)
+    dh = (6.0 / d0) * x * (1.0 - x)
+    strength = cohesion * h + p * tan_phi
+    em = math.expm1(-abs(j) * inv_K)      # exp(-|j|/K) - 1
+    mob = math.copysign(-em, j)           # sgn(j) (1 - exp(-|j|/K))
+    return -strength * mob, -tan_phi * mob, -strength * (1.0 + em) * inv_K, -cohesion * dh * mob
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def unloading_stiffness(zm, pm, dpm, k0, Au):
+    """Wong's unloading/reloading stiffness ``k_u = max(k_0 + A_u z_max, p_max / z_max)`` [N/m^3]
+    and dk_u/dz_max [N/m^4] for z_max > 0 (the secant bound keeps the rebound inside the
+    original surface)."""
+    wong = k0 + Au * zm
+    secant = pm / zm
+    if wong >= secant:
+        return wong, Au
+    return secant, (dpm * zm - pm) / (zm * zm)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def reload_line(z, zm, pv, dpv, pm, dpm, k0, Au):
+    """Repeated loading (Wong): p [Pa], dp/dz [Pa/m] and dp/dz_max [Pa/m] at sinkage z of soil
+    loaded before to z_max, given the virgin law's p_v, p_v' at z (pv, dpv) and at z_max (pm,
+    dpm): virgin above z_max, the line ``p_max - k_u (z_max - z)`` below it, 0 in the rut."""
+    if not (zm > 0.0 and z < zm):
+        return pv, dpv, 0.0
+    ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
+    gap = zm - z
+    line = pm - ku * gap
+    if line > 0.0:
+        return line, ku, dpm - ku - dku * gap
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def repeated_loading(kind, z, zm, slab, k0, Au):
+    """`reload_line` on the virgin law ``kind``/``slab``: p [Pa], dp/dz, dp/dz_max [Pa/m]."""
+    pv, dpv = virgin_pressure(kind, z, slab)
+    if not (zm > 0.0 and z < zm):
+        return pv, dpv, 0.0
+    pm, dpm = virgin_pressure(kind, zm, slab)
+    return reload_line(z, zm, pv, dpv, pm, dpm, k0, Au)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def grid_value(values, first, spacing, X):
+    """Linear interpolation of a terrain grid ``values[i]`` at ``x = (first + i) spacing`` [m]:
+    the value at X [m] and its slope d/dX; 0 and 0 outside the grid."""
+    nv = values.size
+    if nv < 2:
+        return 0.0, 0.0
+    t = X / spacing - first
+    if not (t >= 0.0 and t <= nv - 1):
+        return 0.0, 0.0
+    i = int(min(max(math.floor(t), 0.0), nv - 2))
+    v0 = values[i]
+    dv = values[i + 1] - v0
+    return v0 + (t - i) * dv, dv / spacing
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def ramped_max_sinkage(X, full, settled, first, spacing, lead_x, lead_sign, ramp):
+    """z_max [m] the pressure law uses at X [m] and d/dX [-] (`soil_memory.SoilMemory`, Notes):
+    the settled record ahead of the leading wheel's switch-on ramp, the full record behind it,
+    a smoothstep between half a ramp and 1.5 ramps behind the leading tangent point."""
+    zf, dzf = grid_value(full, first, spacing, X)
+    zo, dzo = grid_value(settled, first, spacing, X)
+    u = lead_sign * (lead_x - X) / ramp - 0.5
+    c = min(max(u, 0.0), 1.0)
+    h = c * c * (3.0 - 2.0 * c)
+    dh = -(lead_sign / ramp) * 6.0 * c * (1.0 - c)
+    return zo + h * (zf - zo), dzo + h * (dzf - dzo) + dh * (zf - zo)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def power_work(z, k, n, d0, a, c2):
+    """integral_0^z of `power_pressure` [J/m^2], closed form (z > 0)."""
+    if not z > 0.0:
+        return 0.0
+    if n >= 1.0:
+        return k * z ** (n + 1.0) / (n + 1.0)
+    if z <= d0:
+        return 0.5 * a * z * z + c2 * z ** 3 / 3.0
+    return 0.5 * a * d0 * d0 + c2 * d0 ** 3 / 3.0 + k * (z ** (n + 1.0) - d0 ** (n + 1.0)) / (n + 1.0)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def virgin_work(kind, z, slab):
+    """integral_0^z p_v dz [J/m^2] of the law ``kind``/``slab``."""
+    if kind == KIND_POWER:
+        return power_work(z, slab[P_K], slab[P_N], slab[P_D0], slab[P_A], slab[P_C2])
+    return math.nan
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def end_work_of(z, zm, entry, pz, dpz, pm, dpm, wz, wzm, k0, Au):
+    """Soil-memory work per unit area at a segment end [J/m^2] and its derivatives by z and z_max
+    (`soil_memory.end_work`), given the virgin law at z (p, p') and at z_max, and its work
+    integrals wz, wzm from 0 to z and to z_max: at the leading end (``entry``) the work of
+    pressing the soil from its rut to z along the repeated-loading law, at the trailing end
+    the elastic energy ``p^2 / (2 k_u)`` the soil still holds (z > 0, z_max >= 0)."""
+    if z <= 0.0:
+        return 0.0, 0.0, 0.0
+    if entry:
+        if zm <= 0.0:
+            return wz, pz, 0.0
+        ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
+        if z > zm:
+            return pm * pm / (2.0 * ku) + wz - wzm, pz, pm * dpm / ku - pm * pm * dku / (2.0 * ku * ku) - pm
+    elif z >= zm:
+        ku, dku = unloading_stiffness(z, pz, dpz, k0, Au)
+        return pz * pz / (2.0 * ku), pz * dpz / ku - pz * pz * dku / (2.0 * ku * ku), 0.0
+    else:
+        ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
+    p = pm - ku * (zm - z)
+    if p <= 0.0:
+        return 0.0, 0.0, 0.0
+    dp_dz = dpm - ku - dku * (zm - z)
+    return p * p / (2.0 * ku), p, p * dp_dz / ku - p * p * dku / (2.0 * ku * ku)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def end_work(kind, z, zm, entry, slab, k0, Au):
+    """`end_work_of` on the law ``kind``/``slab``: (w [J/m^2], dw/dz, dw/dz_max)."""
+    if z <= 0.0:
+        return 0.0, 0.0, 0.0
+    pz, dpz = virgin_pressure(kind, z, slab)
+    pm, dpm = virgin_pressure(kind, zm, slab)
+    wz = virgin_work(kind, z, slab) if entry else 0.0
+    wzm = virgin_work(kind, zm, slab) if entry else 0.0
+    return end_work_of(z, zm, entry, pz, dpz, pm, dpm, wz, wzm, k0, Au)
+
+
+# ------------------------------------------------------------------ elementwise forms (law objects)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def pressure_array(kind, z, slab):
+    """`virgin_pressure` over a 1-D array of sinkages: (p, dp/dz)."""
+    p = np.empty_like(z)
+    dp = np.empty_like(z)
+    for i in range(z.size):
+        p[i], dp[i] = virgin_pressure(kind, z[i], slab)
+    return p, dp
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def shear_array(p, j, z, cohesion, tan_phi, inv_K, d0):
+    """`janosi_hanamoto` over 1-D arrays: (tau, dtau/dp, dtau/dj, dtau/dz)."""
+    tau = np.empty_like(p)
+    t_p = np.empty_like(p)
+    t_j = np.empty_like(p)
+    t_d = np.empty_like(p)
+    for i in range(p.size):
+        tau[i], t_p[i], t_j[i], t_d[i] = janosi_hanamoto(p[i], j[i], z[i], cohesion, tan_phi, inv_K, d0)
+    return tau, t_p, t_j, t_d
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au):
+    """`reload_line` over 1-D arrays: (p, dp/dz, dp/dz_max)."""
+    p = np.empty_like(z)
+    dp = np.empty_like(z)
+    dz = np.empty_like(z)
+    for i in range(z.size):
+        p[i], dp[i], dz[i] = reload_line(z[i], zm[i], pv[i], dpv[i], pm[i], dpm[i], k0, Au)
+    return p, dp, dz
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def ramped_max_sinkage_array(X, full, settled, first, spacing, lead_x, lead_sign, ramp):
+    """`ramped_max_sinkage` over a 1-D array of positions: (z_max, dz_max/dX)."""
+    z = np.empty_like(X)
+    dz = np.empty_like(X)
+    for i in range(X.size):
+        z[i], dz[i] = ramped_max_sinkage(X[i], full, settled, first, spacing, lead_x, lead_sign, ramp)
+    return z, dz
