@@ -45,13 +45,16 @@ SPACING = float(np.diff(np.sort([a.wheel_centre[0] for a in _M1A1.stations_rear_
 CLOCK = time.thread_time
 
 
-def make(pitch, elements, fast=True, track_options=None, soil=True):
+def make(pitch, elements, fast=True, track_options=None, soil=True, memory=False):
     """The benchmark's segment and its wheel states; ``track_options``: extra `Track` keywords,
-    ``soil=False``: no ground contact (`bench_floors.py`)."""
+    ``soil=False``: no ground contact (`bench_floors.py`), ``memory``: a soil memory (Wong's
+    repeated loading, LETE sand's unloading stiffness)."""
     track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=pitch, **(track_options or {}))
     wheels = [twt.Wheel(RADIUS, 2e8) for _ in range(7)]
     q = np.column_stack([np.arange(7) * SPACING, np.full(7, RADIUS - 0.012), np.zeros(7)])
     ground = {"soil": soils.get("LETE sand"), "terrain": Terrain.trapezoid(2.0, 0.02, 1.0, 1.0)} if soil else {}
+    if memory:
+        ground["soil_memory"] = True
     seg = twt.TrackSegment(wheels, track, q, elements=elements, pretension=5e4, fast=fast, **ground)
     return seg, q
 
@@ -130,6 +133,10 @@ def main(argv=None):
     ap.add_argument("--reference", action="store_true", help="also time the Python reference path")
     ap.add_argument("--compile", action="store_true", help="only report the first-call time of this process")
     ap.add_argument("--wall", action="store_true", help="wall-clock time instead of this thread's CPU time")
+    ap.add_argument("--soil-memory", action="store_true",
+                    help="also time each mesh with a soil memory (Wong's repeated loading)")
+    ap.add_argument("--cases", default="pitch24,band20,band150,band600",
+                    help="comma-separated meshes to time (default all: pitch24,band20,band150,band600)")
     args = ap.parse_args(argv)
     global CLOCK
     CLOCK = time.perf_counter if args.wall else time.thread_time
@@ -137,15 +144,20 @@ def main(argv=None):
         wall, cpu = compile_time()
         print(f"first warm solve incl. compilation / cache load: {wall:.2f} s ({cpu:.2f} s CPU)")
         return
-    cases = [("pitch 24 (adaptive)", 0.19, 24), ("band 20", None, 20), ("band 150", None, 150),
-             ("band 600", None, 600)]
+    known = {"pitch24": ("pitch 24 (adaptive)", 0.19, 24), "band20": ("band 20", None, 20),
+             "band150": ("band 150", None, 150), "band600": ("band 600", None, 600)}
+    try:
+        cases = [known[c.strip()] for c in args.cases.split(",")]
+    except KeyError as exc:
+        ap.error(f"--cases: unknown mesh {exc.args[0]!r}; known: {', '.join(known)}")
     out = {}
     paths = (True, False) if args.reference else (True,)
+    variants = (False, True) if args.soil_memory else (False,)
     print(f"{'mesh':<22}{'path':>10}{'elements':>9}{'us/solve':>10}{'us/commit':>10}{'median':>8}{'median':>8}"
           f"{'Newton it':>11}{'min T [kN]':>12}{'fallbacks':>10}")
-    for label, pitch, n in cases:
-        for fast in paths:
-            runs = [run(pitch, n, args.steps, fast=fast) for _ in range(args.repeat if fast else 1)]
+    for (label0, pitch, n), memory, fast in ((c, m, f) for c in cases for m in variants for f in paths):
+            label = label0 + (" memory" if memory else "")
+            runs = [run(pitch, n, args.steps, fast=fast, memory=memory) for _ in range(args.repeat if fast else 1)]
             us = min(r[0] for r in runs)
             uc = min(r[1] for r in runs)
             ms = min(r[6] for r in runs)
@@ -157,8 +169,9 @@ def main(argv=None):
                   f"{it:>11.2f}"
                   f"{tmin / 1e3:>12.1f}{fb if fast else '-':>10}")
     print(f"free span (TrackSpan.solve): {min(span_us() for _ in range(args.repeat)):.2f} us")
-    print(f"cost ratio band 150 / pitch 24: {out['band 150'] / out['pitch 24 (adaptive)']:.2f}")
-    print(f"cost ratio band 600 / band 150: {out['band 600'] / out['band 150']:.2f}  (linear: 4.0)")
+    for a, b, what in (("band 150", "pitch 24 (adaptive)", ""), ("band 600", "band 150", "  (linear: 4.0)")):
+        if a in out and b in out:
+            print(f"cost ratio {a} / {b}: {out[a] / out[b]:.2f}{what}")
 
 
 if __name__ == "__main__":

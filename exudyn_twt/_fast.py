@@ -2153,51 +2153,65 @@ def input_check(q, qdot, q_trial, q_commit):
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 7 (commit of j)
 @njit(cache=True, error_model="numpy")
-def commit_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, tx, tslope, tx0, tz0):
-    """New shear field at commit (core/history.py, `MeshHistory.commit`): grid points in ground contact
-    advance by their slip v_t dt, points off the ground reset to zero. Returns (first, values)."""
-    k0 = math.floor(sigA / sp) - 1
-    k1 = math.ceil((sigA + L) / sp) + 1
-    nk = k1 - k0 + 1
-    out = np.zeros(nk)
+def advance_labels(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, k0, tx, tslope, tx0, tz0, X, contact, jc):
+    """Material grid labels k0, k0 + 1, ... (as many as ``X`` holds) advanced over a committed
+    step (`core.soil.SoilContact._advanced_shear`, the reference): their position X on the
+    polygon (clamped to its ends), whether they are in ground contact, and their committed j
+    plus the slip of the rim along the terrain over dt (docs/theory.md Sec. 7). In place."""
     nv = svals.size
-    nb = tx.size
     nn = s_nodes.size
     jn = 0
-    for ii in range(nk):
+    for ii in range(X.size):
         k = k0 + ii
-        sg = k * sp
-        si = sg - sigA
-        inside = si <= L * (1.0 + 1e-9)       # a grid point at B (within round-off) stays on the track
-        if not inside:
-            continue
+        si = k * sp - sigA
         # linear interpolation along the polygon (np.interp, the labels ascend with ii)
         while jn < nn - 2 and s_nodes[jn + 1] <= si:
             jn += 1
         if si <= s_nodes[0]:
-            X = nodes[0, 0]
+            Xi = nodes[0, 0]
             Z = nodes[0, 1]
         elif si >= s_nodes[nn - 1]:
-            X = nodes[nn - 1, 0]
+            Xi = nodes[nn - 1, 0]
             Z = nodes[nn - 1, 1]
         else:
             w = (si - s_nodes[jn]) / (s_nodes[jn + 1] - s_nodes[jn])
-            X = nodes[jn, 0] + w * (nodes[jn + 1, 0] - nodes[jn, 0])
+            Xi = nodes[jn, 0] + w * (nodes[jn + 1, 0] - nodes[jn, 0])
             Z = nodes[jn, 1] + w * (nodes[jn + 1, 1] - nodes[jn, 1])
-        pc = np.searchsorted(tx, X, side="right")
-        h = tz0[pc] + tslope[pc] * (X - tx0[pc])
-        if not h - Z > 0.0:
+        X[ii] = Xi
+        contact[ii] = False
+        jc[ii] = 0.0
+        if not si <= L * (1.0 + 1e-9):       # a grid point at B (within round-off) stays on the track
             continue
+        pc = np.searchsorted(tx, Xi, side="right")
+        h = tz0[pc] + tslope[pc] * (Xi - tx0[pc])
         idx = k - sfirst
-        jc = svals[idx] if (nv and idx >= 0 and idx < nv) else 0.0
+        j = svals[idx] if (nv and idx >= 0 and idx < nv) else 0.0
         if dt:
             sl = tslope[pc]
             iv = 1.0 / math.sqrt(1.0 + sl * sl)
             ratio = min(max(si / L, 0.0), 1.0)
             vs0 = (1.0 - ratio) * vA[0] + ratio * vB[0]
             vs1 = (1.0 - ratio) * vA[1] + ratio * vB[1]
-            jc = jc + (vs0 + sl * vs1) * iv * dt
-        out[ii] = jc
+            j = j + (vs0 + sl * vs1) * iv * dt
+        jc[ii] = j
+        contact[ii] = h - Z > 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def commit_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, tx, tslope, tx0, tz0):
+    """New shear field at commit (core/history.py, `MeshHistory.commit`): grid points in ground contact
+    advance by their slip v_t dt (`advance_labels`), points off the ground reset to zero. Returns
+    (first, values)."""
+    k0 = math.floor(sigA / sp) - 1
+    k1 = math.ceil((sigA + L) / sp) + 1
+    nk = k1 - k0 + 1
+    X = np.empty(nk)
+    contact = np.empty(nk, dtype=np.bool_)
+    out = np.empty(nk)
+    advance_labels(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, k0, tx, tslope, tx0, tz0, X, contact, out)
+    for ii in range(nk):
+        if not contact[ii]:
+            out[ii] = 0.0
     return k0, out
 
 
@@ -2331,18 +2345,23 @@ ENTRY_SPEED = 0.1     # m/s: the entry/exit forces fade in as tanh(v / ENTRY_SPE
 
 
 @njit(cache=True, error_model="numpy")
-def memory_end_forces(q, qdot, radii, cst, icst, terr, jac, F, J, Dm, G):
+def memory_end_forces(q, qdot, radii, cst, icst, terr, jac, F, J, Dm, G, Y, x_lo, x_hi):
     """Soil memory: the work done on the soil outside the segment as horizontal forces on the
     end wheels (`core.soil.SoilContact._entry_exit`, the reference), added to the compiled
     solve's outputs F (N, 3), J, Dm (3N, 3N) (if ``jac``) and the ground force G (2,) in place.
     The leading end gets -s b w_entry, the trailing end +s b w_exit (`_soil_laws.end_work`),
-    s = tanh(v / ENTRY_SPEED), v the mean X velocity of the end wheels."""
+    s = tanh(v / ENTRY_SPEED), v the mean X velocity of the end wheels. Returns False (and adds
+    nothing) if a node of the solution Y lies outside (x_lo, x_hi) [m], the memory window the
+    solve read."""
+    for i in range(Y.shape[0]):
+        if not (x_lo < Y[i, 0] < x_hi):
+            return False
     N = q.shape[0]
     nq = 3 * N
     v = 0.5 * (qdot[0, 0] + qdot[N - 1, 0])
     sv = math.tanh(v / ENTRY_SPEED)
     if sv == 0.0:
-        return
+        return True
     ds = 0.5 * (1.0 - sv * sv) / ENTRY_SPEED
     r1 = radii[0]
     rN = radii[N - 1]
@@ -2398,3 +2417,4 @@ def memory_end_forces(q, qdot, radii, cst, icst, terr, jac, F, J, Dm, G):
             fv = sign * ds * b * e
             Dm[3 * w, 0] += fv
             Dm[3 * w, nq - 3] += fv
+    return True

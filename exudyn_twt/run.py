@@ -744,9 +744,8 @@ class VehicleRun:
         inp, veh, track = self.inputs, self.vehicle, self.track
         self._t_wall0 = _time.perf_counter()
         course = self.course
-        if not self.soil_memory:          # soil memory solves on the reference path: compile lazily
-            from .precompile import ensure_compiled
-            self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"))
+        from .precompile import ensure_compiled
+        self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"))
         self.progress.message(f"twt run: building the {veh.name} model ({track} track, {self.soil_name}, course "
                               f"{course if isinstance(course, (str, Path)) else 'custom'}) ...")
         try:

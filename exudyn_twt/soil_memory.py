@@ -26,6 +26,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from . import _soil_laws as _laws
 from . import soils as _soils
@@ -105,6 +106,7 @@ class SoilMemory:
         self.shear_displacement = np.zeros(0)
         self.settled_sinkage = np.zeros(0)
         self.commits = 0
+        self._dirty: tuple[int, int] | None = None    # grid indices written and not yet settled
 
     # ------------------------------------------------------------------ queries
     @property
@@ -171,9 +173,12 @@ class SoilMemory:
 
     def activate(self, lead_x: float, lead_sign: float, ramp: float) -> None:
         """Settle the record where the switch-on ramp of the leading wheel is complete."""
-        if self.max_sinkage.size:
-            done = lead_sign * (lead_x - self.x) >= 1.5 * ramp
-            self.settled_sinkage[done] = self.max_sinkage[done]
+        # only cells written since they were last settled can differ (``_dirty``, grid indices)
+        if self._dirty is None:
+            return
+        lo, hi = _settle(self.settled_sinkage, self.max_sinkage, self.first, self.spacing, *self._dirty,
+                         float(lead_x), float(lead_sign), float(ramp))
+        self._dirty = None if lo > hi else (lo, hi)
 
     def shear_at(self, X: Any) -> np.ndarray:
         """Recorded shear displacement j [m] at positions X [m] (0 outside the record)."""
@@ -187,6 +192,7 @@ class SoilMemory:
         new.shear_displacement = self.shear_displacement.copy()
         new.settled_sinkage = self.settled_sinkage.copy()
         new.commits = self.commits
+        new._dirty = self._dirty
         return new
 
     # ------------------------------------------------------------------ update
@@ -227,36 +233,97 @@ class SoilMemory:
             Positions X [m] of material grid points of the track in ground contact and
             their shear displacement j [m]; the record takes j there.
         """
-        X = np.asarray(nodes[:, 0], float)
-        Z = np.asarray(nodes[:, 1], float)
+        X = np.ascontiguousarray(nodes[:, 0], dtype=float)
+        Z = np.ascontiguousarray(nodes[:, 1], dtype=float)
         k_lo = math.ceil(float(X.min()) / self.spacing)
         k_hi = math.floor(float(X.max()) / self.spacing)
         self.commits += 1
         if k_hi < k_lo:
             return
-        k = np.arange(k_lo, k_hi + 1)
-        xg = k * self.spacing
-        # lowest track point over each grid point (the polygon may fold back on itself)
-        Xa, Xb, Za, Zb = X[:-1, None], X[1:, None], Z[:-1, None], Z[1:, None]
-        lo, hi = np.minimum(Xa, Xb), np.maximum(Xa, Xb)
-        cover = (xg[None, :] >= lo) & (xg[None, :] <= hi) & (hi > lo)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = (xg[None, :] - Xa) / (Xb - Xa)
-        Zt = np.where(cover, Za + t * (Zb - Za), np.inf)
-        ztrack = Zt.min(axis=0)
-        sink = np.asarray(terrain.height(xg), float) - ztrack
-        loaded = np.isfinite(sink) & (sink > 0.0)
-        if not np.any(loaded):
-            return
-        self._ensure(int(k[loaded][0]), int(k[loaded][-1]))
-        idx = k[loaded] - self.first
-        zm = self.max_sinkage
-        zm[idx] = np.maximum(zm[idx], sink[loaded])
-        if material_x is not None and material_x.size:
-            order = np.argsort(material_x, kind="stable")
-            mx, mj = material_x[order], material_j[order]
-            inside = (xg[loaded] >= mx[0]) & (xg[loaded] <= mx[-1])
-            self.shear_displacement[idx[inside]] = np.interp(xg[loaded][inside], mx, mj)
+        self._ensure(k_lo, k_hi)
+        if material_x is None:
+            material_x = material_j = _NO_POINTS
+        lo, hi = _record(X, Z, k_lo, k_hi, self.spacing, np.asarray(terrain.x, float),
+                         np.asarray(terrain.piece_slope, float), np.asarray(terrain._x0, float),
+                         np.asarray(terrain._z0, float), self.max_sinkage, self.shear_displacement, self.first,
+                         np.ascontiguousarray(material_x, dtype=float), np.ascontiguousarray(material_j, dtype=float))
+        if lo <= hi:
+            self._dirty = (lo, hi) if self._dirty is None else (min(lo, self._dirty[0]), max(hi, self._dirty[1]))
+
+
+_NO_POINTS = np.zeros(0)
+
+
+@njit(cache=True, error_model="numpy")
+def _record(X, Z, k_lo, k_hi, sp, tx, tslope, tx0, tz0, zmax, shear, first, mx, mj):
+    """`SoilMemory.record` on the grid cells k_lo..k_hi (stored): the sinkage under the lowest
+    track point over each cell (the polygon X, Z may fold back on itself) raises z_max there,
+    and the loaded cells take the shear displacement of the material points (mx, mj) over
+    them (linear between the points). Returns the first and last loaded cell (lo > hi: none)."""
+    n = k_hi - k_lo + 1
+    ztrack = np.full(n, np.inf)
+    for e in range(X.size - 1):
+        a = min(X[e], X[e + 1])
+        b = max(X[e], X[e + 1])
+        if not b > a:
+            continue
+        dX = X[e + 1] - X[e]
+        dZ = Z[e + 1] - Z[e]
+        for i in range(max(math.ceil(a / sp) - k_lo, 0), n):
+            x = (k_lo + i) * sp
+            if x > b:
+                break
+            if x < a:
+                continue
+            z = Z[e] + (x - X[e]) / dX * dZ
+            if z < ztrack[i]:
+                ztrack[i] = z
+    order = np.argsort(mx, kind="mergesort")
+    xs = mx[order]
+    js = mj[order]
+    m = 0
+    lo = k_hi + 1
+    hi = k_lo - 1
+    for i in range(n):
+        x = (k_lo + i) * sp
+        pc = np.searchsorted(tx, x, side="right")
+        sink = tz0[pc] + tslope[pc] * (x - tx0[pc]) - ztrack[i]
+        if not (math.isfinite(sink) and sink > 0.0):
+            continue
+        k = k_lo + i
+        lo = min(lo, k)
+        hi = max(hi, k)
+        c = k - first
+        if sink > zmax[c]:
+            zmax[c] = sink
+        if xs.size and xs[0] <= x <= xs[xs.size - 1]:
+            while m < xs.size - 2 and xs[m + 1] <= x:
+                m += 1
+            if xs.size == 1 or x <= xs[0]:
+                shear[c] = js[0]
+            elif x >= xs[xs.size - 1]:
+                shear[c] = js[xs.size - 1]
+            else:
+                w = (x - xs[m]) / (xs[m + 1] - xs[m])
+                shear[c] = js[m] + w * (js[m + 1] - js[m])
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _settle(settled, zmax, first, sp, lo, hi, lead_x, lead_sign, ramp):
+    """`SoilMemory.activate` on the cells lo..hi (grid indices) written since they were last
+    settled: those 1.5 ramps or more behind the leading tangent point take their z_max.
+    Returns the first and last cell still unsettled (lo > hi: none)."""
+    nlo = hi + 1
+    nhi = lo - 1
+    for k in range(lo, hi + 1):
+        c = k - first
+        if lead_sign * (lead_x - k * sp) >= 1.5 * ramp:
+            settled[c] = zmax[c]
+        else:
+            nlo = min(nlo, k)
+            nhi = max(nhi, k)
+    return nlo, nhi
 
 
 def repeated_loading_pressure(soil: Any, sinkage: np.ndarray, width: float, max_sinkage: np.ndarray,

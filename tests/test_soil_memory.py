@@ -129,6 +129,7 @@ def seeded_memory(x_lo=-0.5, x_hi=2.6, settled=1.0):
     x = mem.x
     mem.max_sinkage[:] = np.clip(0.03 + 0.015 * np.sin(7.0 * x), 0.0, None) * ((x > x_lo) & (x < x_hi))
     mem.settled_sinkage[:] = settled * mem.max_sinkage
+    mem._dirty = (mem.first, mem.first + mem.x.size - 1)     # written outside record(): all cells may settle
     return mem
 
 
@@ -337,3 +338,18 @@ def test_main_job_option_is_checked_before_anything_is_written(tmp_path, lete):
     with pytest.raises(InputError, match="unload_k0"):
         run_mod.run(soil=bare, out=out, duration=0.1, soil_memory=True, progress=False)
     assert not out.exists()
+
+
+def test_a_solve_beyond_the_memory_window_falls_back_and_says_so():
+    # the compiled solve reads a window of the record around the committed track (1 m margin);
+    # a trial state 3 m away is solved by the reference path, counted as "memory window"
+    seg, q = three_wheels(seeded_memory())
+    seg.commit(seg.solve(q))
+    far = q.copy()
+    far[:, 0] += 3.0
+    sol = seg.solve(far)
+    ref = three_wheels(seeded_memory(), fast=False)[0]
+    ref.commit(ref.solve(q))
+    expected = ref.solve(far)
+    assert seg.stats.fallbacks == {"memory window": 1}
+    assert np.allclose(sol.forces, expected.forces, rtol=1e-9, atol=1e-6 * np.abs(expected.forces).max())

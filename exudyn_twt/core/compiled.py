@@ -105,10 +105,6 @@ class MemoryWindow:
         self.x_hi = (k_lo + n - 1) * sp
         self.stamp = (mem.commits, segment._lead)
 
-    def covers(self, X: np.ndarray) -> bool:
-        """Whether the node positions X [m] lie inside the window (with the ends' wheel room)."""
-        return bool(X.min() > self.x_lo + 0.1 and X.max() < self.x_hi - 0.1)
-
 
 def _free_buffer(pool: list, size: int) -> np.ndarray:
     """An output array of the compiled solve: one of ``pool`` that nothing references any more
@@ -261,18 +257,18 @@ class CompiledSolve:
                 break
             work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
         if status == _fast.OK and window is not None:
-            a = views["nodes"][0]
-            if not window.covers(out[a:a + 2 * m:2]):
+            a, b, _ = views["forces"]
+            F = out[a:b].reshape(self.n_wheels, 3)
+            a, b, shape = views["jacobian"]
+            J = out[a:b].reshape(shape)
+            a, b, shape = views["damping"]
+            Dm = out[a:b].reshape(shape)
+            a, b, shape = views["nodes"]
+            Y = out[a:b].reshape(shape)
+            g = views["ground_force"][0]
+            if not _fast.memory_end_forces(q, qdot, wheel[0], cst, icst, terr, jacobian, F, J, Dm, out[g:g + 2], Y,
+                                           window.x_lo + 0.1, window.x_hi - 0.1):
                 status = FAIL_MEMORY_WINDOW
-            else:
-                a, b, _ = views["forces"]
-                F = out[a:b].reshape(self.n_wheels, 3)
-                a, b, shape = views["jacobian"]
-                J = out[a:b].reshape(shape)
-                a, b, shape = views["damping"]
-                Dm = out[a:b].reshape(shape)
-                a, b, _ = views["ground_force"]
-                _fast.memory_end_forces(q, qdot, wheel[0], cst, icst, terr, jacobian, F, J, Dm, out[a:b])
         if status != _fast.OK:
             reason = FALLBACK_REASONS.get(status, f"status {status}")
             fb = self.stats.fallbacks

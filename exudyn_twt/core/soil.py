@@ -10,8 +10,10 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
-from .. import _kernels
+from .. import _fast, _kernels
+from .._soil_laws import grid_value
 from ..mesh import ShearField
 from .laws import _element_sums
 from .records import GroundSamples, SegmentSolution, _Context, _GroundLoads, _GroundPoints
@@ -237,19 +239,29 @@ class SoilContact:
         wheel or pass left it.
         """
         margin = 4                       # cells beyond the ends: room for the track laid in the next step
-        k = shear.labels_covering(ctx.sigma_A, ctx.sigma_A + ctx.L)
-        k = np.arange(k[0] - margin, k[-1] + margin + 1)
-        s, X, contact, jc = self._advanced_shear(ctx, sol, shear, k)
-        self._memory.record(sol.nodes, self.terrain, X[contact], jc[contact])
+        sp = shear.spacing
+        sigma_A, L = float(ctx.sigma_A), float(ctx.L)
+        k0 = math.floor(sigma_A / sp) - 1 - margin
+        nk = math.ceil((sigma_A + L) / sp) + 1 + margin - k0 + 1
+        mem = self._memory
+        if self._fast_ok:
+            X, contact, jc = np.empty(nk), np.empty(nk, dtype=bool), np.empty(nk)
+            _fast.advance_labels(sigma_A, L, float(ctx.dt), np.asarray(ctx.vA, float), np.asarray(ctx.vB, float),
+                                 sol.s, sol.nodes, sp, shear.first, shear.values, k0, *self._commit_terrain, X,
+                                 contact, jc)
+        else:
+            _, X, contact, jc = self._advanced_shear(ctx, sol, shear, np.arange(k0, k0 + nk))
+        mem.record(sol.nodes, self.terrain, X[contact], jc[contact])
         # the leading wheel: the last one moving towards +X, else the first (SoilMemory, Notes)
         advance = 0.5 * (ctx.A[0] + ctx.B[0]) - 0.5 * (self._committed.A[0] + self._committed.B[0])
         sign = self._lead[1] if advance == 0.0 else math.copysign(1.0, advance)
         self._lead = (float(ctx.B[0] if sign > 0 else ctx.A[0]), sign)
-        self._memory.activate(*self._lead, self.radii[-1 if sign > 0 else 0])
-        # where the material is (or will be laid / was lifted): unrolled beyond A and B
-        X_off = np.where(s < 0.0, ctx.A[0] + s, np.where(s > ctx.L, ctx.B[0] + (s - ctx.L), X))
-        jnew = np.where(contact, jc, self._memory.shear_at(X_off))
-        return ShearField(shear.spacing, int(k[0]), jnew)
+        mem.activate(*self._lead, self.radii[-1 if sign > 0 else 0])
+        # off the ground (and where the material will be laid / was lifted, unrolled beyond A
+        # and B): the j the memory holds for the ground beneath
+        jnew = shear_from_memory(k0, sp, sigma_A, L, float(ctx.A[0]), float(ctx.B[0]), X, contact, jc,
+                                 mem.shear_displacement, float(mem.first), mem.spacing)
+        return ShearField._of(sp, k0, jnew)
 
     def _advanced_shear(self, ctx, sol: SegmentSolution, shear, k: np.ndarray):
         """Material labels ``k`` of the shear grid advanced over the step: their position X,
@@ -275,3 +287,19 @@ class SoilContact:
             vt = (vs[:, 0] + sl * vs[:, 1]) * inv
             jc = jc + vt * ctx.dt
         return s, X, contact, jc
+
+
+@njit(cache=True, error_model="numpy")
+def shear_from_memory(k0, sp, sigma_A, L, A0, B0, X, contact, jc, recorded, first, spacing):
+    """The shear field of the next step with soil memory (`SoilContact._commit_memory`): labels
+    k0, k0 + 1, ... in ground contact keep their advanced j (``jc``); the others take the j the
+    memory records at their position X, unrolled beyond A and B (s < 0, s > L)."""
+    out = np.empty(X.size)
+    for i in range(X.size):
+        if contact[i]:
+            out[i] = jc[i]
+            continue
+        s = (k0 + i) * sp - sigma_A
+        x = A0 + s if s < 0.0 else (B0 + (s - L) if s > L else X[i])
+        out[i] = grid_value(recorded, first, spacing, x)[0]
+    return out
