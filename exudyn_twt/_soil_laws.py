@@ -13,9 +13,13 @@ width, so both pack into the kind `KIND_POWER` with ``k`` their coefficient at t
 (`soils.BekkerSoil.compiled_law`, `soils.ReeceSoil.compiled_law`); a law of another form
 gets a kind of its own in `virgin_pressure`.
 
-All functions are compiled with the FMA contraction of the segment kernels, so that the
-kernels, the reference path and the law objects give bitwise the same numbers for the
-same inputs (tests/test_soil_laws.py). SI units throughout. No Exudyn import.
+The functions are compiled without FMA contraction (unlike the heavy kernels, `_fast._CONTRACT`):
+each operation rounds on its own wherever the law is inlined, so the kernels, the reference
+path and the law objects give bitwise the same numbers for the same inputs
+(tests/test_soil_laws.py). ``fastmath=False`` is explicit on purpose: numba compiles a callee
+whose decorator does not say otherwise with its first caller's fastmath flags and keeps that
+version for every later caller, so the rounding of a law would depend on which kernel happened
+to compile it first. SI units throughout. No Exudyn import.
 """
 from __future__ import annotations
 
@@ -23,8 +27,6 @@ import math
 
 import numpy as np
 from numba import njit
-
-_CONTRACT = {"contract"}      # as `_fast._CONTRACT`: a * b + c may round once
 
 #: Pressure-sinkage kinds of the compiled path.
 KIND_POWER = 0
@@ -36,7 +38,7 @@ P_K, P_N, P_D0, P_A, P_C2 = range(5)
 PRESSURE_SLAB = 5
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def onset_quadratic(k, n, d0):
     """Coefficients (a, c2) of ``p = a delta + c2 delta^2`` below delta_0, which matches the power
     law ``k delta^n`` in value and slope at delta_0 (used when n < 1, where the power law's slope
@@ -53,7 +55,7 @@ def power_slab(k: float, n: float, d0: float) -> np.ndarray:
     return slab
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def power_pressure(z, k, n, d0, a, c2):
     """Power-law pressure p [Pa] = k z^n and dp/dz [Pa/m] at sinkage z [m]; 0 for z <= 0, NaN for
     NaN; below d0 the onset quadratic ``z (a + c2 z)`` when n < 1 (C1 at d0)."""
@@ -67,7 +69,7 @@ def power_pressure(z, k, n, d0, a, c2):
     return p, n * p / z                  # n k z^(n - 1)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def virgin_pressure(kind, z, slab):
     """Virgin pressure p [Pa] and dp/dz [Pa/m] of the law ``kind`` with constants ``slab``."""
     if kind == KIND_POWER:
@@ -75,7 +77,7 @@ def virgin_pressure(kind, z, slab):
     return math.nan, math.nan
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def janosi_hanamoto(p, j, z, cohesion, tan_phi, inv_K, d0):
     """Janosi-Hanamoto shear stress ``tau = -sgn(j) (c h(z) + p tan phi)(1 - exp(-|j|/K))`` [Pa]
     with the smoothstep cohesion ramp h over the onset sinkage d0 [m]; returns tau, dtau/dp [-],
@@ -90,7 +92,7 @@ def janosi_hanamoto(p, j, z, cohesion, tan_phi, inv_K, d0):
     return -strength * mob, -tan_phi * mob, -strength * (1.0 + em) * inv_K, -cohesion * dh * mob
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def unloading_stiffness(zm, pm, dpm, k0, Au):
     """Wong's unloading/reloading stiffness ``k_u = max(k_0 + A_u z_max, p_max / z_max)`` [N/m^3]
     and dk_u/dz_max [N/m^4] for z_max > 0 (the secant bound keeps the rebound inside the
@@ -102,7 +104,7 @@ def unloading_stiffness(zm, pm, dpm, k0, Au):
     return secant, (dpm * zm - pm) / (zm * zm)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def reload_line(z, zm, pv, dpv, pm, dpm, k0, Au):
     """Repeated loading (Wong): p [Pa], dp/dz [Pa/m] and dp/dz_max [Pa/m] at sinkage z of soil
     loaded before to z_max, given the virgin law's p_v, p_v' at z (pv, dpv) and at z_max (pm,
@@ -117,7 +119,7 @@ def reload_line(z, zm, pv, dpv, pm, dpm, k0, Au):
     return 0.0, 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def repeated_loading(kind, z, zm, slab, k0, Au):
     """`reload_line` on the virgin law ``kind``/``slab``: p [Pa], dp/dz, dp/dz_max [Pa/m]."""
     pv, dpv = virgin_pressure(kind, z, slab)
@@ -127,7 +129,7 @@ def repeated_loading(kind, z, zm, slab, k0, Au):
     return reload_line(z, zm, pv, dpv, pm, dpm, k0, Au)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def grid_value(values, first, spacing, X):
     """Linear interpolation of a terrain grid ``values[i]`` at ``x = (first + i) spacing`` [m]:
     the value at X [m] and its slope d/dX; 0 and 0 outside the grid."""
@@ -143,7 +145,7 @@ def grid_value(values, first, spacing, X):
     return v0 + (t - i) * dv, dv / spacing
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def ramped_max_sinkage(X, full, settled, first, spacing, lead_x, lead_sign, ramp):
     """z_max [m] the pressure law uses at X [m] and d/dX [-] (`soil_memory.SoilMemory`, Notes):
     the settled record ahead of the leading wheel's switch-on ramp, the full record behind it,
@@ -157,7 +159,7 @@ def ramped_max_sinkage(X, full, settled, first, spacing, lead_x, lead_sign, ramp
     return zo + h * (zf - zo), dzo + h * (dzf - dzo) + dh * (zf - zo)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def power_work(z, k, n, d0, a, c2):
     """integral_0^z of `power_pressure` [J/m^2], closed form (z > 0)."""
     if not z > 0.0:
@@ -169,7 +171,7 @@ def power_work(z, k, n, d0, a, c2):
     return 0.5 * a * d0 * d0 + c2 * d0 ** 3 / 3.0 + k * (z ** (n + 1.0) - d0 ** (n + 1.0)) / (n + 1.0)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def virgin_work(kind, z, slab):
     """integral_0^z p_v dz [J/m^2] of the law ``kind``/``slab``."""
     if kind == KIND_POWER:
@@ -177,7 +179,7 @@ def virgin_work(kind, z, slab):
     return math.nan
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def end_work_of(z, zm, entry, pz, dpz, pm, dpm, wz, wzm, k0, Au):
     """Soil-memory work per unit area at a segment end [J/m^2] and its derivatives by z and z_max
     (`soil_memory.end_work`), given the virgin law at z (p, p') and at z_max, and its work
@@ -204,7 +206,7 @@ def end_work_of(z, zm, entry, pz, dpz, pm, dpm, wz, wzm, k0, Au):
     return p * p / (2.0 * ku), p, p * dp_dz / ku - p * p * dku / (2.0 * ku * ku)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def end_work(kind, z, zm, entry, slab, k0, Au):
     """`end_work_of` on the law ``kind``/``slab``: (w [J/m^2], dw/dz, dw/dz_max)."""
     if z <= 0.0:
@@ -217,7 +219,7 @@ def end_work(kind, z, zm, entry, slab, k0, Au):
 
 
 # ------------------------------------------------------------------ elementwise forms (law objects)
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def pressure_array(kind, z, slab):
     """`virgin_pressure` over a 1-D array of sinkages: (p, dp/dz)."""
     p = np.empty_like(z)
@@ -227,7 +229,7 @@ def pressure_array(kind, z, slab):
     return p, dp
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def shear_array(p, j, z, cohesion, tan_phi, inv_K, d0):
     """`janosi_hanamoto` over 1-D arrays: (tau, dtau/dp, dtau/dj, dtau/dz)."""
     tau = np.empty_like(p)
@@ -239,7 +241,7 @@ def shear_array(p, j, z, cohesion, tan_phi, inv_K, d0):
     return tau, t_p, t_j, t_d
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au):
     """`reload_line` over 1-D arrays: (p, dp/dz, dp/dz_max)."""
     p = np.empty_like(z)
@@ -250,7 +252,7 @@ def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au):
     return p, dp, dz
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=False)
 def ramped_max_sinkage_array(X, full, settled, first, spacing, lead_x, lead_sign, ramp):
     """`ramped_max_sinkage` over a 1-D array of positions: (z_max, dz_max/dX)."""
     z = np.empty_like(X)

@@ -54,14 +54,18 @@ def _finite(name: str, value: float) -> float:
 
 
 def _bekker_k(soil, width: float) -> float:
-    """kc/b + kphi [N/m^(n+2)]."""
+    """k of ``p = k z^n`` at width b [N/m^(n+2)]: Bekker's kc/b + kphi, or for Reece's law
+    (a soil with ``kc_prime``, ``kphi_prime``, ``unit_weight``) (c kc' + gamma b kphi') / b^n."""
+    if hasattr(soil, "kc_prime"):
+        return (soil.cohesion * soil.kc_prime + soil.unit_weight * width * soil.kphi_prime) / width ** soil.n
     return soil.kc / width + soil.kphi
 
 
 def plate_sinkage(soil, load: float, width: float, length: float) -> float:
-    """Static sinkage of a rigid rectangular plate on Bekker soil.
+    """Static sinkage of a rigid rectangular plate on Bekker soil (or Reece's law).
 
-    ``z0 = (W / (b l) / (kc/b + kphi))^(1/n)`` (plain Bekker, no regularisation).
+    ``z0 = (W / (b l) / (kc/b + kphi))^(1/n)`` (plain Bekker, no regularisation); for Reece's
+    law ``z0 = b (W / (b l) / (c kc' + gamma b kphi'))^(1/n)``.
 
     Parameters
     ----------

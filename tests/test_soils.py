@@ -302,7 +302,7 @@ SPEC_TABLE = {
 
 
 def test_registry_names():
-    assert sorted(soils.names()) == sorted(SPEC_TABLE)
+    assert sorted(soils.names()) == sorted([*SPEC_TABLE, "LETE sand (Reece)"])
 
 
 @pytest.mark.parametrize("name", list(SPEC_TABLE))
