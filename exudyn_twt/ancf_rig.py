@@ -156,14 +156,14 @@ class AncfStaticResult:
 
 
 def _bekker_symbolic(delta, soil: BekkerSoil, width: float):
-    """Bekker p(delta) [Pa] as an Exudyn symbolic expression, with BekkerSoil's C1 onset blend."""
-    k = soil.kc / width + soil.kphi
-    n, d0 = soil.n, soil.onset_sinkage
+    """The soil's pressure p(delta) [Pa] as an Exudyn symbolic expression: the power law with its
+    C1 onset quadratic, with the constants of the compiled law (`soils.BekkerSoil.compiled_law`,
+    `exudyn_twt._soil_laws.power_pressure`). Exudyn's C++ user function cannot call the compiled
+    law; tests/test_ancf_rig.py checks that the two agree."""
+    _, slab = soil.compiled_law(width)
+    k, n, d0, a, c2 = (float(v) for v in slab)
     pos = esym.max(delta, 0.0)
     if n < 1.0:
-        p0 = k * d0 ** n
-        a = (2.0 - n) * p0 / d0
-        c2 = (n - 1.0) * p0 / (d0 * d0)
         # the power branch is evaluated on max(delta, d0) so that it stays finite where it is unused
         return esym.IfThenElse(pos < d0, pos * (a + c2 * pos), k * esym.pow(esym.max(pos, d0), n))
     return k * esym.pow(pos, n)
@@ -232,8 +232,9 @@ class AncfTwoWheelRig:
             raise ValueError(f"AncfTwoWheelRig: wheel_bottom must be a finite height in m, got {wheel_bottom!r}")
         if isinstance(ground_points, bool) or not isinstance(ground_points, (int, np.integer)) or ground_points < 0:
             raise ValueError(f"AncfTwoWheelRig: ground_points must be an integer >= 0, got {ground_points!r}")
-        if soil is not None and not isinstance(soil, BekkerSoil):
-            raise ValueError(f"AncfTwoWheelRig: soil must be a BekkerSoil or None, got {type(soil).__name__}")
+        if soil is not None and not hasattr(soil, "compiled_law"):
+            raise ValueError(f"AncfTwoWheelRig: soil must be a BekkerSoil, a ReeceSoil or None, got "
+                             f"{type(soil).__name__}")
         if wheel_motion is not None and not callable(wheel_motion):
             raise ValueError("AncfTwoWheelRig: wheel_motion must be callable t -> dZ [m] or None")
         self.params = p = params if params is not None else AncfRigParameters()
@@ -698,7 +699,11 @@ def normal_only(soil: BekkerSoil) -> BekkerSoil:
 
     The node ground law of the ANCF rig carries no shear; the super-element shears the soil
     where the track moves along it (with the wheels moving vertically: on the bump's ramps).
+    Reece's law is refused: its pressure depends on the cohesion.
     """
+    if not isinstance(soil, BekkerSoil):
+        raise ValueError(f"normal_only: {soil.name!r} is a {type(soil).__name__}, whose pressure depends on the "
+                         f"cohesion; only a BekkerSoil can drop its shear this way")
     return dataclasses.replace(soil, cohesion=0.0, friction_angle=0.0, name=f"{soil.name}, normal law only")
 
 

@@ -81,15 +81,13 @@ def wong_thrust_at_points(soil: Any, width: float, pressure: np.ndarray, sinkage
     float
         Thrust [N] (positive for i > 0).
     """
-    d0 = getattr(soil, "onset_sinkage", 0.0) or 0.0
-    if d0 > 0.0:
-        s = np.clip(np.asarray(sinkage) / d0, 0.0, 1.0)
-        ramp = s * s * (3.0 - 2.0 * s)
-    else:
-        ramp = (np.asarray(sinkage) > 0.0).astype(float)
-    strength = soil.cohesion * ramp + np.asarray(pressure) * math.tan(soil.friction_angle)
-    mob = -np.expm1(-abs(slip) * np.asarray(distance_from_front) / soil.shear_modulus)
-    return float(math.copysign(1.0, slip) * width * np.sum(np.asarray(weight) * strength * mob)) if slip else 0.0
+    if not slip:
+        return 0.0
+    # Janosi-Hanamoto at j = -i x (the track slides backwards under a driven wheel): the soil law
+    # itself (`soils.BekkerSoil.shear_stress`), whose tau opposes j
+    tau = soil.shear_stress(np.asarray(pressure, float), -slip * np.asarray(distance_from_front, float),
+                            np.asarray(sinkage, float))[0]
+    return float(width * np.sum(np.asarray(weight) * tau))
 
 
 @dataclass(frozen=True)
@@ -247,8 +245,9 @@ class DrawbarRig:
             SoilMemory().stiffness(_soils.get(soil) if isinstance(soil, str) else soil)   # the parameters exist
 
         self.soil = _soils.get(soil) if isinstance(soil, str) else soil
-        if not isinstance(self.soil, _soils.BekkerSoil):
-            raise ValueError(f"soil must be a BekkerSoil or a registered soil name, got {type(soil).__name__}")
+        if not isinstance(self.soil, (_soils.BekkerSoil, _soils.ReeceSoil)):
+            raise ValueError(f"soil must be a BekkerSoil, a ReeceSoil or a registered soil name, got "
+                             f"{type(soil).__name__}")
         if track not in TRACK_CHOICES:
             raise ValueError(f"track must be one of {', '.join(TRACK_CHOICES)}, got {track!r}")
         self.vehicle = load_vehicle(vehicle)

@@ -22,7 +22,8 @@ def check_soil_carries(soil, load: float, width: float, length: float, radius: f
     ValueError
         Naming the soil, the sinkage and the radius.
     """
-    if not all(hasattr(soil, a) for a in ("n", "kc", "kphi")):
+    if not (all(hasattr(soil, a) for a in ("n", "kc", "kphi"))
+            or all(hasattr(soil, a) for a in ("n", "kc_prime", "kphi_prime", "unit_weight"))):
         return
     try:
         z0 = plate_sinkage(soil, load, width, length)

@@ -1109,6 +1109,13 @@ class Vehicle:
             table: dict[str, Any] = {"name": soil}
         elif isinstance(soil, Mapping):
             table = dict(soil)
+        elif dataclasses.is_dataclass(soil) and not hasattr(soil, "kc"):
+            from . import soils
+            if soils._shipped_soil(soil.name) != soil:
+                raise ValueError(f"{self.source}: soil = {soil.name!r}: a vehicle's inline [soil] table holds a "
+                                 f"Bekker soil; put this {type(soil).__name__} in a soil file "
+                                 f"(models/soils/README.md) and give its name")
+            table = {"name": soil.name}
         elif dataclasses.is_dataclass(soil):
             table = {"name": soil.name, "n": soil.n, "kc": soil.kc, "kphi": soil.kphi,
                      "cohesion": soil.cohesion, "friction_angle": soil.friction_angle,
