@@ -74,6 +74,7 @@ N_ICST = 12
 
 
 FAIL_WORK = 7          # the work arrays are too small for the ground points (grow and call again)
+FAIL_MEMORY_WINDOW = 8  # (core/compiled.py) the solution left the soil memory's window the solve read
 
 # Integer constants passed to compiled callees. A Python literal argument (0, 2, True) makes numba
 # compile one specialisation of the callee per value (Literal[int](0), Literal[int](2), ...); numpy

@@ -1364,6 +1364,8 @@ def _summarise(d, model, veh, status, error, duration, track, course, step, sett
         max_internal_iterations=int(loop.stats.max_iterations),
         segment_fast_solves=int(seg.stats.fast),
         segment_reference_solves=int(seg.stats.reference),
+        # why compiled solves handed over to the reference path (core.compiled.FALLBACK_REASONS)
+        segment_fallbacks={str(k): int(v) for k, v in sorted(seg.stats.fallbacks.items())},
         segment_stability_checks=int(seg.stats.stability_checks),
         segment_saddles_left=int(seg.stats.saddles_left),
     )

@@ -195,7 +195,9 @@ def test_warm_start_from_the_last_trial():
     assert a.converged
 
 
-def test_other_soil_laws_use_the_reference_path():
+def test_other_soil_laws_use_the_reference_path(monkeypatch):
+    from exudyn_twt.core import compiled
+    monkeypatch.setattr(compiled, "_WARNED_SOILS", set())
     sand = soils.get("LETE sand")
 
     class Wrapped:                   # a custom SoilLaw (same numbers, not a BekkerSoil)
@@ -208,7 +210,8 @@ def test_other_soil_laws_use_the_reference_path():
         def shear_stress(self, p, j, sinkage):
             return sand.shear_stress(p, j, sinkage)
 
-    fast, ref = pair(soil=Wrapped())
+    with pytest.warns(RuntimeWarning, match="'wrapped' .* no compiled form"):
+        fast, ref = pair(soil=Wrapped())
     q = seven_wheel_states()
     sol = fast.solve(q)
     assert fast.stats.fast == 0 and fast.stats.reference == 1

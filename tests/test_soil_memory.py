@@ -342,7 +342,7 @@ def test_main_job_option_is_checked_before_anything_is_written(tmp_path, lete):
 
 def test_a_solve_beyond_the_memory_window_falls_back_and_says_so():
     # the compiled solve reads a window of the record around the committed track (1 m margin);
-    # a trial state 3 m away is solved by the reference path, counted as "memory window"
+    # a trial state 3 m away is solved by the reference path, counted as "memory_window"
     seg, q = three_wheels(seeded_memory())
     seg.commit(seg.solve(q))
     far = q.copy()
@@ -351,5 +351,5 @@ def test_a_solve_beyond_the_memory_window_falls_back_and_says_so():
     ref = three_wheels(seeded_memory(), fast=False)[0]
     ref.commit(ref.solve(q))
     expected = ref.solve(far)
-    assert seg.stats.fallbacks == {"memory window": 1}
+    assert seg.stats.fallbacks == {"memory_window": 1}
     assert np.allclose(sol.forces, expected.forces, rtol=1e-9, atol=1e-6 * np.abs(expected.forces).max())

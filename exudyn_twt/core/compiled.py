@@ -29,9 +29,9 @@ FALLBACK_REASONS: dict[int, str] = {
     _fast.FAIL_NEWTON: "newton",         # the compiled Newton did not converge (the reference path continues)
     _fast.FAIL_PIVOT: "pivot",           # the band LU without pivoting met a small pivot
     _fast.FAIL_CONDENSE: "condense",     # the condensation's LU failed
-    -1: "memory window",                 # the solution left the soil memory's window (it moved > 1 m in a step)
+    _fast.FAIL_MEMORY_WINDOW: "memory_window",  # the solution left the soil memory's window (moved > 1 m)
 }
-FAIL_MEMORY_WINDOW = -1
+FAIL_MEMORY_WINDOW = _fast.FAIL_MEMORY_WINDOW
 
 #: Margin of the soil memory's window around the committed track [m]: far more than a step moves it.
 MEMORY_WINDOW_MARGIN = 1.0
@@ -269,6 +269,7 @@ class CompiledSolve:
             if not _fast.memory_end_forces(q, qdot, wheel[0], cst, icst, terr, jacobian, F, J, Dm, out[g:g + 2], Y,
                                            window.x_lo + 0.1, window.x_hi - 0.1):
                 status = FAIL_MEMORY_WINDOW
+        self._newton_failed = status == _fast.FAIL_NEWTON
         if status != _fast.OK:
             reason = FALLBACK_REASONS.get(status, f"status {status}")
             fb = self.stats.fallbacks

@@ -313,8 +313,11 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             raise ValueError(f"dt must be a finite non-negative step size in s, got {dt!r}")
         jacobian = bool(jacobian)
         base = self._base(q, dists)
+        newton_failed = False
         if self._fast_ok:
+            self._newton_failed = False
             sol = self._solve_fast(q, qdot, dt, jacobian, base)
+            newton_failed = self._newton_failed
             if sol is not None:
                 self.stats.fast += 1
                 if not self._bend or sol._tmin > -1e-4 * self.track.EA:     # `_stable`'s cheap test
@@ -328,7 +331,12 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         m = Y.shape[0]
         shear = cm.shear
         Y0 = Y
-        Y, ev, converged, it, res = self._newton(Y0, ctx, shear)
+        if newton_failed and m > 2:
+            # the compiled Newton from the same start, on the same laws, did not converge: the
+            # reference Newton would retrace it (about half the cost of a fallback); continue
+            ev, converged, it, res = None, False, 0, math.inf
+        else:
+            Y, ev, converged, it, res = self._newton(Y0, ctx, shear)
         if not converged and m > 2:
             Yc, evc, converged_c, it_c, res_c = self._continuation(Y0, ctx, shear)
             it += it_c
