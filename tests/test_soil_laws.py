@@ -138,3 +138,41 @@ def test_a_law_without_a_compiled_form_says_so_once(monkeypatch):
     sol = seg.solve(q)
     assert seg.stats.reference == 1 and seg.stats.fast == 0 and sol.converged
     assert math.isfinite(sol.forces.sum())
+
+
+class MyPowerLaw:
+    """A user's own power law p = k0 (1 + b) z^n (not a shipped class): compiled through
+    `compiled_law`, as docs/user-guide.md "A soil law of your own" describes."""
+
+    name = "my power law"
+    n, cohesion, friction_angle, shear_modulus, onset_sinkage = 1.0, 800.0, 0.5, 0.02, 2e-3
+
+    def compiled_law(self, width):
+        from exudyn_twt import _soil_laws
+        return _soil_laws.KIND_POWER, _soil_laws.power_slab(3e6 * (1.0 + width), self.n, self.onset_sinkage)
+
+    def pressure(self, sinkage, width):
+        from exudyn_twt import _soil_laws
+        kind, slab = self.compiled_law(width)
+        return _soil_laws.pressure_array(kind, np.ascontiguousarray(sinkage, dtype=float), slab)
+
+    def shear_stress(self, p, j, z):
+        from exudyn_twt import _soil_laws
+        return _soil_laws.shear_array(p, j, z, self.cohesion, math.tan(self.friction_angle),
+                                      1.0 / self.shear_modulus, self.onset_sinkage)
+
+
+def test_a_users_power_law_runs_compiled_with_an_exact_jacobian():
+    q = seven_wheel_states()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # no "no compiled form" warning
+        fast, _ = seven_wheels(MyPowerLaw())
+    ref, _ = seven_wheels(MyPowerLaw(), fast=False)
+    a = fast.solve(q, qd, 1e-3)
+    r = ref.solve(q, qd, 1e-3)
+    assert fast.stats.fast == 1 and fast.stats.reference == 0
+    assert np.abs(a.forces - r.forces).max() < 1e-9 * np.abs(r.forces).max()
+    J, _ = fd_jacobians(fast, q, qd, 1e-3)
+    assert np.abs(a.jacobian - J).max() < 5e-6 * np.abs(a.jacobian).max()
