@@ -744,9 +744,8 @@ class VehicleRun:
         inp, veh, track = self.inputs, self.vehicle, self.track
         self._t_wall0 = _time.perf_counter()
         course = self.course
-        if not self.soil_memory:          # soil memory solves on the reference path: compile lazily
-            from .precompile import ensure_compiled
-            self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"))
+        from .precompile import ensure_compiled
+        self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"))
         self.progress.message(f"twt run: building the {veh.name} model ({track} track, {self.soil_name}, course "
                               f"{course if isinstance(course, (str, Path)) else 'custom'}) ...")
         try:
@@ -1365,6 +1364,8 @@ def _summarise(d, model, veh, status, error, duration, track, course, step, sett
         max_internal_iterations=int(loop.stats.max_iterations),
         segment_fast_solves=int(seg.stats.fast),
         segment_reference_solves=int(seg.stats.reference),
+        # why compiled solves handed over to the reference path (core.compiled.FALLBACK_REASONS)
+        segment_fallbacks={str(k): int(v) for k, v in sorted(seg.stats.fallbacks.items())},
         segment_stability_checks=int(seg.stats.stability_checks),
         segment_saddles_left=int(seg.stats.saddles_left),
     )
