@@ -146,6 +146,22 @@ def grid_value(values, first, spacing, X):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
+def shear_from_memory(k0, sp, sigma_A, L, A0, B0, X, contact, jc, recorded, first, spacing):
+    """The shear field of the next step with soil memory (`core.soil.SoilContact._commit_memory`): labels
+    k0, k0 + 1, ... in ground contact keep their advanced j (``jc``); the others take the j the
+    memory records at their position X, unrolled beyond A and B (s < 0, s > L)."""
+    out = np.empty(X.size)
+    for i in range(X.size):
+        if contact[i]:
+            out[i] = jc[i]
+            continue
+        s = (k0 + i) * sp - sigma_A
+        x = A0 + s if s < 0.0 else (B0 + (s - L) if s > L else X[i])
+        out[i] = grid_value(recorded, first, spacing, x)[0]
+    return out
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
 def ramped_max_sinkage(X, full, settled, first, spacing, lead_x, lead_sign, ramp):
     """z_max [m] the pressure law uses at X [m] and d/dX [-] (`soil_memory.SoilMemory`, Notes):
     the settled record ahead of the leading wheel's switch-on ramp, the full record behind it,

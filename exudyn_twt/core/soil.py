@@ -10,10 +10,9 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from .. import _fast, _kernels
-from .._soil_laws import grid_value
+from .._soil_laws import shear_from_memory
 from ..mesh import ShearField
 from .laws import _element_sums
 from .records import GroundSamples, SegmentSolution, _Context, _GroundLoads, _GroundPoints
@@ -287,19 +286,3 @@ class SoilContact:
             vt = (vs[:, 0] + sl * vs[:, 1]) * inv
             jc = jc + vt * ctx.dt
         return s, X, contact, jc
-
-
-@njit(cache=True, error_model="numpy")
-def shear_from_memory(k0, sp, sigma_A, L, A0, B0, X, contact, jc, recorded, first, spacing):
-    """The shear field of the next step with soil memory (`SoilContact._commit_memory`): labels
-    k0, k0 + 1, ... in ground contact keep their advanced j (``jc``); the others take the j the
-    memory records at their position X, unrolled beyond A and B (s < 0, s > L)."""
-    out = np.empty(X.size)
-    for i in range(X.size):
-        if contact[i]:
-            out[i] = jc[i]
-            continue
-        s = (k0 + i) * sp - sigma_A
-        x = A0 + s if s < 0.0 else (B0 + (s - L) if s > L else X[i])
-        out[i] = grid_value(recorded, first, spacing, x)[0]
-    return out
