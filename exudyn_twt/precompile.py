@@ -304,8 +304,9 @@ def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: boo
 # -------------------------------------------------------------------- writing the plan
 
 def write_plan(path: str | None = None) -> int:
-    """Run the main job for 0.05 s on an empty cache and write the kernels it compiled (in
-    compile order, callees first) to ``exudyn_twt/_kernel_plan.py``. Returns their number."""
+    """Run the main job for 0.05 s on an empty cache, then again with soil memory, and write the
+    kernels they compiled (in compile order, callees first) to ``exudyn_twt/_kernel_plan.py``.
+    Returns their number."""
     from pathlib import Path
 
     if path is None:
@@ -327,6 +328,9 @@ def write_plan(path: str | None = None) -> int:
                 "precompile.ensure_compiled = lambda *a, **k: precompile.CompileReport()\n"
                 f"rc = cli.main(['run', '--duration', '0.05', '--out', {out!r}, '--overwrite', '--no-gif', "
                 "'--no-paper-snapshots', '--quiet'])\n"
+                # then with soil memory, whose commit and end-work kernels the plain run does not call
+                f"rc = rc or cli.main(['run', '--duration', '0.05', '--soil-memory', '--out', {out!r}, "
+                "'--overwrite', '--no-gif', '--no-paper-snapshots', '--quiet'])\n"
                 "print(json.dumps(rows))\n"
                 "sys.exit(rc)\n")
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
