@@ -358,21 +358,11 @@ def _theta_hessian(loc, o, h00, h01, h11):
             loc[r0 + 1, c0 + 1] += sgn * h11
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
-def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
-              svals, sfirst, bk, bscr, sm):
-    """Nodal forces P with their 2x2 position-derivative blocks, written into the slot ``ev``
-    (string, kink springs, inertia, wheel contact, soil quadrature in one pass), plus the
-    per-pair and per-point data the condensation needs. isc = (status, pairs, points, any T < 0)."""
-    (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
-     isc) = ev
-    m = Y.shape[0]
+@njit(cache=True, error_model="numpy")
+def _clear_slot(P, D, U, Lo, U2, Lo2, kneg, psi, grad, E, gforce, isc):
+    """Zero the sums of one evaluation slot (`_evaluate`) and its status record isc."""
+    m = P.shape[0]
     n = m - 1
-    N = radii.size
-    EA = cst[C_EA]
-    eps = cst[C_EPS]
-    wtr = cst[C_WIDTH_TR]
-    weight = cst[C_WEIGHT]
     for i in range(m):
         P[i, 0] = 0.0
         P[i, 1] = 0.0
@@ -399,7 +389,23 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
     isc[1] = 0
     isc[2] = 0
     isc[3] = 0
-    # --- string (Sec. 3) and radial wheel contact (Sec. 4): _kernels.string_and_wheels
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T, Tp, lam, unit, kneg, pe, pw,
+                        Fa, Fb, Ga, Gb, isc):
+    """The string block of `_evaluate` (docs/theory.md Sec. 3-5): element pulls with their
+    stiffness, self weight, and the radial wheel contact of every element-wheel pair (Gauss points
+    on the chord inside the rim), added to P, D, U, Lo; the pairs' loads and stiffness sums in
+    pe, pw, Fa, Fb, Ga, Gb (isc[1] their number, isc[3] = 1 if an element is in compression;
+    isc[0] = e + 1 for an element e of zero length, the evaluation then stops)."""
+    m = Y.shape[0]
+    n = m - 1
+    N = radii.size
+    EA = cst[C_EA]
+    eps = cst[C_EPS]
+    wtr = cst[C_WIDTH_TR]
+    weight = cst[C_WEIGHT]
     ngw = icst[I_NGW]
     npair = 0
     anyneg = False
@@ -565,156 +571,192 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
             npair += 1
     isc[1] = npair
     isc[3] = 1 if anyneg else 0
-    # --- kink springs (Sec. 13): _kernels.bending
-    if icst[I_BEND]:
-        tx = cx[X_T0]
-        tz = cx[X_T1]
-        for e in range(n):
-            dx = Y[e + 1, 0] - Y[e, 0]
-            dz = Y[e + 1, 1] - Y[e, 1]
-            l2 = dx * dx + dz * dz
-            ln = math.sqrt(l2)
-            bscr[e, 5] = dx / ln
-            bscr[e, 6] = dz / ln
-            bscr[e, 0] = -dz / l2
-            bscr[e, 1] = dx / l2
-            l4 = l2 * l2
-            bscr[e, 2] = 2.0 * dx * dz / l4
-            bscr[e, 3] = (dz * dz - dx * dx) / l4
-            bscr[e, 4] = -2.0 * dx * dz / l4
-        loc = sm[:36].reshape((6, 6))
-        a = sm[36:42]
-        for i in range(m):
-            if kb[i] == 0.0:
-                continue
-            if 0 < i < m - 1:
-                # interior node: the generic assembly below unrolled (same values, same order per entry)
-                p = i - 1
-                ps = math.atan2(bscr[p, 5] * bscr[i, 6] - bscr[p, 6] * bscr[i, 5],
-                                bscr[p, 5] * bscr[i, 5] + bscr[p, 6] * bscr[i, 6])
-                a0 = bscr[p, 0]
-                a1 = bscr[p, 1]
-                a2 = -bscr[p, 0] - bscr[i, 0]
-                a3 = -bscr[p, 1] - bscr[i, 1]
-                a4 = bscr[i, 0]
-                a5 = bscr[i, 1]
-                psi[i] = ps
-                grad[i, 0, 0] = a0
-                grad[i, 0, 1] = a1
-                grad[i, 1, 0] = a2
-                grad[i, 1, 1] = a3
-                grad[i, 2, 0] = a4
-                grad[i, 2, 1] = a5
-                kk = kb[i]
-                P[i - 1, 0] -= kk * ps * a0
-                P[i - 1, 1] -= kk * ps * a1
-                P[i, 0] -= kk * ps * a2
-                P[i, 1] -= kk * ps * a3
-                P[i + 1, 0] -= kk * ps * a4
-                P[i + 1, 1] -= kk * ps * a5
-                # local Hessian blocks: _theta_hessian(loc, 2, h_i) then _theta_hessian(loc, 0, -h_p)
-                hi0 = bscr[i, 2]
-                hi1 = bscr[i, 3]
-                hi2 = bscr[i, 4]
-                hp0 = -bscr[p, 2]
-                hp1 = -bscr[p, 3]
-                hp2 = -bscr[p, 4]
-                # block (1, 1): both elements, the first added first
-                m00 = (0.0 + 1.0 * hi0) + 1.0 * hp0
-                m01 = (0.0 + 1.0 * hi1) + 1.0 * hp1
-                m11 = (0.0 + 1.0 * hi2) + 1.0 * hp2
-                _kadd(D, i - 1, kk, ps, a0, a1, a0, a1, 0.0 + 1.0 * hp0, 0.0 + 1.0 * hp1, 0.0 + 1.0 * hp1,
-                      0.0 + 1.0 * hp2)
-                _kadd(U, i - 1, kk, ps, a0, a1, a2, a3, 0.0 + -1.0 * hp0, 0.0 + -1.0 * hp1, 0.0 + -1.0 * hp1,
-                      0.0 + -1.0 * hp2)
-                _kadd(U2, i - 1, kk, ps, a0, a1, a4, a5, 0.0, 0.0, 0.0, 0.0)
-                _kadd(Lo, i - 1, kk, ps, a2, a3, a0, a1, 0.0 + -1.0 * hp0, 0.0 + -1.0 * hp1, 0.0 + -1.0 * hp1,
-                      0.0 + -1.0 * hp2)
-                _kadd(D, i, kk, ps, a2, a3, a2, a3, m00, m01, m01, m11)
-                _kadd(U, i, kk, ps, a2, a3, a4, a5, 0.0 + -1.0 * hi0, 0.0 + -1.0 * hi1, 0.0 + -1.0 * hi1,
-                      0.0 + -1.0 * hi2)
-                _kadd(Lo2, i - 1, kk, ps, a4, a5, a0, a1, 0.0, 0.0, 0.0, 0.0)
-                _kadd(Lo, i, kk, ps, a4, a5, a2, a3, 0.0 + -1.0 * hi0, 0.0 + -1.0 * hi1, 0.0 + -1.0 * hi1,
-                      0.0 + -1.0 * hi2)
-                _kadd(D, i + 1, kk, ps, a4, a5, a4, a5, 0.0 + 1.0 * hi0, 0.0 + 1.0 * hi1, 0.0 + 1.0 * hi1,
-                      0.0 + 1.0 * hi2)
-                continue
-            for r in range(6):
-                a[r] = 0.0
-                for c in range(6):
-                    loc[r, c] = 0.0
-            if i == 0:
-                ps = math.atan2(tx * bscr[0, 6] - tz * bscr[0, 5], tx * bscr[0, 5] + tz * bscr[0, 6])
-                a[2] = -bscr[0, 0]
-                a[3] = -bscr[0, 1]
-                a[4] = bscr[0, 0]
-                a[5] = bscr[0, 1]
-                _theta_hessian(loc, _I2, bscr[0, 2], bscr[0, 3], bscr[0, 4])
-            elif i == m - 1:
-                e = n - 1
-                ps = math.atan2(bscr[e, 5] * tz - bscr[e, 6] * tx, bscr[e, 5] * tx + bscr[e, 6] * tz)
-                a[0] = bscr[e, 0]
-                a[1] = bscr[e, 1]
-                a[2] = -bscr[e, 0]
-                a[3] = -bscr[e, 1]
-                _theta_hessian(loc, _I0, -bscr[e, 2], -bscr[e, 3], -bscr[e, 4])
-            else:
-                p = i - 1
-                ps = math.atan2(bscr[p, 5] * bscr[i, 6] - bscr[p, 6] * bscr[i, 5],
-                                bscr[p, 5] * bscr[i, 5] + bscr[p, 6] * bscr[i, 6])
-                a[0] = bscr[p, 0]
-                a[1] = bscr[p, 1]
-                a[2] = -bscr[p, 0] - bscr[i, 0]
-                a[3] = -bscr[p, 1] - bscr[i, 1]
-                a[4] = bscr[i, 0]
-                a[5] = bscr[i, 1]
-                _theta_hessian(loc, _I2, bscr[i, 2], bscr[i, 3], bscr[i, 4])
-                _theta_hessian(loc, _I0, -bscr[p, 2], -bscr[p, 3], -bscr[p, 4])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _kink_springs(Y, cx, kb, P, D, U, Lo, U2, Lo2, psi, grad, bscr, sm):
+    """The kink springs' block of `_evaluate` (docs/theory.md Sec. 13): the kink angle psi and its
+    gradient grad per node (the end nodes against the rim tangent), -k psi dpsi/dy added to P and
+    its derivative to D, U, Lo and the second-neighbour blocks U2, Lo2 (bscr, sm: scratch)."""
+    m = Y.shape[0]
+    n = m - 1
+    tx = cx[X_T0]
+    tz = cx[X_T1]
+    for e in range(n):
+        dx = Y[e + 1, 0] - Y[e, 0]
+        dz = Y[e + 1, 1] - Y[e, 1]
+        l2 = dx * dx + dz * dz
+        ln = math.sqrt(l2)
+        bscr[e, 5] = dx / ln
+        bscr[e, 6] = dz / ln
+        bscr[e, 0] = -dz / l2
+        bscr[e, 1] = dx / l2
+        l4 = l2 * l2
+        bscr[e, 2] = 2.0 * dx * dz / l4
+        bscr[e, 3] = (dz * dz - dx * dx) / l4
+        bscr[e, 4] = -2.0 * dx * dz / l4
+    loc = sm[:36].reshape((6, 6))
+    a = sm[36:42]
+    for i in range(m):
+        if kb[i] == 0.0:
+            continue
+        if 0 < i < m - 1:
+            # interior node: the generic assembly below unrolled (same values, same order per entry)
+            p = i - 1
+            ps = math.atan2(bscr[p, 5] * bscr[i, 6] - bscr[p, 6] * bscr[i, 5],
+                            bscr[p, 5] * bscr[i, 5] + bscr[p, 6] * bscr[i, 6])
+            a0 = bscr[p, 0]
+            a1 = bscr[p, 1]
+            a2 = -bscr[p, 0] - bscr[i, 0]
+            a3 = -bscr[p, 1] - bscr[i, 1]
+            a4 = bscr[i, 0]
+            a5 = bscr[i, 1]
             psi[i] = ps
-            for b3 in range(3):
-                grad[i, b3, 0] = a[2 * b3]
-                grad[i, b3, 1] = a[2 * b3 + 1]
+            grad[i, 0, 0] = a0
+            grad[i, 0, 1] = a1
+            grad[i, 1, 0] = a2
+            grad[i, 1, 1] = a3
+            grad[i, 2, 0] = a4
+            grad[i, 2, 1] = a5
             kk = kb[i]
-            for b3 in range(3):
-                node = i - 1 + b3
-                if node < 0 or node > n:
+            P[i - 1, 0] -= kk * ps * a0
+            P[i - 1, 1] -= kk * ps * a1
+            P[i, 0] -= kk * ps * a2
+            P[i, 1] -= kk * ps * a3
+            P[i + 1, 0] -= kk * ps * a4
+            P[i + 1, 1] -= kk * ps * a5
+            # local Hessian blocks: _theta_hessian(loc, 2, h_i) then _theta_hessian(loc, 0, -h_p)
+            hi0 = bscr[i, 2]
+            hi1 = bscr[i, 3]
+            hi2 = bscr[i, 4]
+            hp0 = -bscr[p, 2]
+            hp1 = -bscr[p, 3]
+            hp2 = -bscr[p, 4]
+            # block (1, 1): both elements, the first added first
+            m00 = (0.0 + 1.0 * hi0) + 1.0 * hp0
+            m01 = (0.0 + 1.0 * hi1) + 1.0 * hp1
+            m11 = (0.0 + 1.0 * hi2) + 1.0 * hp2
+            _kadd(D, i - 1, kk, ps, a0, a1, a0, a1, 0.0 + 1.0 * hp0, 0.0 + 1.0 * hp1, 0.0 + 1.0 * hp1,
+                  0.0 + 1.0 * hp2)
+            _kadd(U, i - 1, kk, ps, a0, a1, a2, a3, 0.0 + -1.0 * hp0, 0.0 + -1.0 * hp1, 0.0 + -1.0 * hp1,
+                  0.0 + -1.0 * hp2)
+            _kadd(U2, i - 1, kk, ps, a0, a1, a4, a5, 0.0, 0.0, 0.0, 0.0)
+            _kadd(Lo, i - 1, kk, ps, a2, a3, a0, a1, 0.0 + -1.0 * hp0, 0.0 + -1.0 * hp1, 0.0 + -1.0 * hp1,
+                  0.0 + -1.0 * hp2)
+            _kadd(D, i, kk, ps, a2, a3, a2, a3, m00, m01, m01, m11)
+            _kadd(U, i, kk, ps, a2, a3, a4, a5, 0.0 + -1.0 * hi0, 0.0 + -1.0 * hi1, 0.0 + -1.0 * hi1,
+                  0.0 + -1.0 * hi2)
+            _kadd(Lo2, i - 1, kk, ps, a4, a5, a0, a1, 0.0, 0.0, 0.0, 0.0)
+            _kadd(Lo, i, kk, ps, a4, a5, a2, a3, 0.0 + -1.0 * hi0, 0.0 + -1.0 * hi1, 0.0 + -1.0 * hi1,
+                  0.0 + -1.0 * hi2)
+            _kadd(D, i + 1, kk, ps, a4, a5, a4, a5, 0.0 + 1.0 * hi0, 0.0 + 1.0 * hi1, 0.0 + 1.0 * hi1,
+                  0.0 + 1.0 * hi2)
+            continue
+        for r in range(6):
+            a[r] = 0.0
+            for c in range(6):
+                loc[r, c] = 0.0
+        if i == 0:
+            ps = math.atan2(tx * bscr[0, 6] - tz * bscr[0, 5], tx * bscr[0, 5] + tz * bscr[0, 6])
+            a[2] = -bscr[0, 0]
+            a[3] = -bscr[0, 1]
+            a[4] = bscr[0, 0]
+            a[5] = bscr[0, 1]
+            _theta_hessian(loc, _I2, bscr[0, 2], bscr[0, 3], bscr[0, 4])
+        elif i == m - 1:
+            e = n - 1
+            ps = math.atan2(bscr[e, 5] * tz - bscr[e, 6] * tx, bscr[e, 5] * tx + bscr[e, 6] * tz)
+            a[0] = bscr[e, 0]
+            a[1] = bscr[e, 1]
+            a[2] = -bscr[e, 0]
+            a[3] = -bscr[e, 1]
+            _theta_hessian(loc, _I0, -bscr[e, 2], -bscr[e, 3], -bscr[e, 4])
+        else:
+            p = i - 1
+            ps = math.atan2(bscr[p, 5] * bscr[i, 6] - bscr[p, 6] * bscr[i, 5],
+                            bscr[p, 5] * bscr[i, 5] + bscr[p, 6] * bscr[i, 6])
+            a[0] = bscr[p, 0]
+            a[1] = bscr[p, 1]
+            a[2] = -bscr[p, 0] - bscr[i, 0]
+            a[3] = -bscr[p, 1] - bscr[i, 1]
+            a[4] = bscr[i, 0]
+            a[5] = bscr[i, 1]
+            _theta_hessian(loc, _I2, bscr[i, 2], bscr[i, 3], bscr[i, 4])
+            _theta_hessian(loc, _I0, -bscr[p, 2], -bscr[p, 3], -bscr[p, 4])
+        psi[i] = ps
+        for b3 in range(3):
+            grad[i, b3, 0] = a[2 * b3]
+            grad[i, b3, 1] = a[2 * b3 + 1]
+        kk = kb[i]
+        for b3 in range(3):
+            node = i - 1 + b3
+            if node < 0 or node > n:
+                continue
+            P[node, 0] -= kk * ps * a[2 * b3]
+            P[node, 1] -= kk * ps * a[2 * b3 + 1]
+        # dP/dz = -k (a a^T + psi d2psi)
+        for bi in range(3):
+            ni = i - 1 + bi
+            if ni < 0 or ni > n:
+                continue
+            for bj in range(3):
+                nj = i - 1 + bj
+                if nj < 0 or nj > n:
                     continue
-                P[node, 0] -= kk * ps * a[2 * b3]
-                P[node, 1] -= kk * ps * a[2 * b3 + 1]
-            # dP/dz = -k (a a^T + psi d2psi)
-            for bi in range(3):
-                ni = i - 1 + bi
-                if ni < 0 or ni > n:
-                    continue
-                for bj in range(3):
-                    nj = i - 1 + bj
-                    if nj < 0 or nj > n:
-                        continue
-                    for r in range(2):
-                        for c in range(2):
-                            v = -kk * (a[2 * bi + r] * a[2 * bj + c] + ps * loc[2 * bi + r, 2 * bj + c])
-                            if nj == ni:
-                                D[ni, r, c] += v
-                            elif nj == ni + 1:
-                                U[ni, r, c] += v
-                            elif nj == ni - 1:
-                                Lo[nj, r, c] += v
-                            elif nj == ni + 2:
-                                U2[ni, r, c] += v
-                            else:
-                                Lo2[nj, r, c] += v
+                for r in range(2):
+                    for c in range(2):
+                        v = -kk * (a[2 * bi + r] * a[2 * bj + c] + ps * loc[2 * bi + r, 2 * bj + c])
+                        if nj == ni:
+                            D[ni, r, c] += v
+                        elif nj == ni + 1:
+                            U[ni, r, c] += v
+                        elif nj == ni - 1:
+                            Lo[nj, r, c] += v
+                        elif nj == ni + 2:
+                            U2[ni, r, c] += v
+                        else:
+                            Lo2[nj, r, c] += v
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _inertia_forces(Y, istiff, yhat, P, D):
+    """The inertia block of `_evaluate` (docs/theory.md Sec. 15): -m_i / dt^2 (y_i - y_hat_i) on
+    the free nodes, added to P and its derivative to D."""
+    m = Y.shape[0]
+    for i in range(1, m - 1):
+        P[i, 0] -= istiff[i] * (Y[i, 0] - yhat[i, 0])
+        P[i, 1] -= istiff[i] * (Y[i, 1] - yhat[i, 1])
+        D[i, 0, 0] -= istiff[i]
+        D[i, 1, 1] -= istiff[i]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
+              svals, sfirst, bk, bscr, sm):
+    """Nodal forces P with their 2x2 position-derivative blocks, written into the slot ``ev``
+    (string and wheel contact, kink springs, inertia, soil quadrature: one compiled function
+    each), plus the per-pair and per-point data the condensation needs.
+    isc = (status, pairs, points, any T < 0)."""
+    (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
+     isc) = ev
+    _clear_slot(P, D, U, Lo, U2, Lo2, kneg, psi, grad, E, gforce, isc)
+    # --- string (Sec. 3) and radial wheel contact (Sec. 4)
+    _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T, Tp, lam, unit, kneg, pe, pw,
+                        Fa, Fb, Ga, Gb, isc)
+    if isc[0] != 0:
+        return
+    # --- kink springs (Sec. 13)
+    if icst[I_BEND]:
+        _kink_springs(Y, cx, kb, P, D, U, Lo, U2, Lo2, psi, grad, bscr, sm)
     # --- track inertia (Sec. 15)
     if inertia:
-        for i in range(1, m - 1):
-            P[i, 0] -= istiff[i] * (Y[i, 0] - yhat[i, 0])
-            P[i, 1] -= istiff[i] * (Y[i, 1] - yhat[i, 1])
-            D[i, 0, 0] -= istiff[i]
-            D[i, 1, 1] -= istiff[i]
+        _inertia_forces(Y, istiff, yhat, P, D)
     if not icst[I_GROUND]:
         return
-    # --- soil contact (Sec. 5-7): `_soil_contact`
-    _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, icst, terr, gauss, svals, sfirst,
-                  bk, sm)
+    # --- soil contact (Sec. 5-7)
+    _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, Y.shape[0] - 1, d, s, cx, dt, cst, icst, terr, gauss,
+                  svals, sfirst, bk, sm)
+
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
@@ -1286,31 +1328,14 @@ def _axpy_fux(G, R, nact, jrow, node, c, val, m):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
-def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
-              icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
-    """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the
-    free nodes (core/laws.py `_sensitivities`, core/condensation.py `_finish`), by the implicit function theorem.
-    All q-derivatives of the context live in the six end columns; the wheel contact adds the
-    X, Z columns of its wheel. Only the non-zero right-hand sides are solved. Returns a status."""
-    (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
-     isc) = ev
-    (dPdd, Pe, Pd, Pn, C4, Rf, cmap, cinv, Gf) = cw
-    m = Y.shape[0]
-    n_el = m - 1
+def _wheel_forces(P, kb, psi, pw, Fa, Fb, npair, n0, n1, radii, bend, F, C):
+    """Forces F (N, 3) on the wheels (`_condense`'s first stage): the radial contact C (N, 2) of the
+    npair element-wheel pairs and, on the first and last wheel, the end-node loads P[0], P[m - 1]
+    with their torque about the wheel centre (n: the tangent's normal) and the end kink springs'."""
+    m = P.shape[0]
     N = radii.size
-    nq = 3 * N
-    bend = icst[I_BEND] != 0
-    reach = 2 if bend else 1
     r1 = radii[0]
     rN = radii[N - 1]
-    nb = m - 2
-    nf = 2 * nb
-    npair = isc[1]
-    npt = isc[2]
-    n0 = cx[X_N0]
-    n1 = cx[X_N1]
-    L = cx[X_L]
-    # --- forces on the wheels: radial contact C and the end-node loads with their torque
     for w in range(N):
         C[w, 0] = 0.0
         C[w, 1] = 0.0
@@ -1331,8 +1356,19 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
     if bend:
         F[0, 2] += kb[0] * psi[0]
         F[N - 1, 2] += -kb[m - 1] * psi[m - 1]
-    if not jac:
-        return OK
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _direct_partials(Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, npair, E, dPdd, Pe, Pd, Pn, J, Dm):
+    """The direct sensitivities at fixed node positions (core/laws.py, `_sensitivities`): J, Dm,
+    Pe, Pd, Pn zeroed; dPdd (n, 2, 2) = dP of each element's two nodes / d(element length) of the
+    string, self weight, wheel contact and soil; the wheel contact's dC/dq in J (its X, Z rows) and
+    its dP/dq of the end wheels' columns in Pe (middle wheels' in Pn). Returns whether a middle
+    wheel touches the track."""
+    m = Pe.shape[0]
+    n_el = m - 1
+    nq = J.shape[0]
+    N = nq // 3
     for r in range(3 * N):
         for col in range(nq):
             J[r, col] = 0.0
@@ -1395,121 +1431,142 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
         for r in range(2):
             dPdd[e, 0, r] += E[e, r] / d[e]
             dPdd[e, 1, r] += E[e, 2 + r] / d[e]
-    anyd = False
-    if npt:
-        # per node (not per element end): the soil's coefficients of the six context rows of ce
-        Cn = C4.reshape(n_el * 24)[:12 * m].reshape((m, 2, 6))
-        for i in range(m):
-            for a in range(2):
-                for c in range(6):
-                    Cn[i, a, c] = 0.0
-        # the points come element by element: each element's sums are kept in registers (the
-        # arrays are views of one work buffer) and added to its two nodes when the element ends
-        ecur = -1           # element of the sums held in registers
-        p00 = p01 = p02 = p03 = p04 = p05 = 0.0
-        p10 = p11 = p12 = p13 = p14 = p15 = 0.0
-        q00 = q01 = q02 = q03 = q04 = q05 = 0.0
-        q10 = q11 = q12 = q13 = q14 = q15 = 0.0
-        for g in range(npt):
-            e = gi[g]
-            if e != ecur:
-                p00 = p01 = p02 = p03 = p04 = p05 = 0.0
-                p10 = p11 = p12 = p13 = p14 = p15 = 0.0
-                q00 = q01 = q02 = q03 = q04 = q05 = 0.0
-                q10 = q11 = q12 = q13 = q14 = q15 = 0.0
-                ecur = e
-            x = gf[g, G_XI]
-            sl = gf[g, G_SLOPE]
-            iv = 1.0 / math.sqrt(1.0 + sl * sl)
-            sv = sl * iv
-            jsl = gf[g, G_JSLOPE]
-            dvt = gf[g, G_DVT]
-            alpha = (1.0 - x) * ma[e] + x * ma[e + 1]
-            betac = (1.0 - x) * mb[e] + x * mb[e + 1]
-            s_g = s[e] + x * d[e]
-            ratio = s_g / L
-            c0 = jsl * alpha + dt * dvt * (alpha / L - s_g / L ** 2)
-            c1 = jsl * (1.0 + betac) + dt * dvt * betac / L
-            wA = dt * (1.0 - ratio)
-            wB = dt * ratio
-            c2 = wA * iv
-            c3 = wA * sv
-            c4 = wB * iv
-            c5 = wB * sv
-            Wg = gf[g, G_W]
-            w0 = Wg * gf[g, G_FJ0]
-            w1 = Wg * gf[g, G_FJ1]
-            wv = (1.0 - x) * w0
-            p00 += wv * c0
-            p01 += wv * c1
-            p02 += wv * c2
-            p03 += wv * c3
-            p04 += wv * c4
-            p05 += wv * c5
-            wv = (1.0 - x) * w1
-            p10 += wv * c0
-            p11 += wv * c1
-            p12 += wv * c2
-            p13 += wv * c3
-            p14 += wv * c4
-            p15 += wv * c5
-            wv = x * w0
-            q00 += wv * c0
-            q01 += wv * c1
-            q02 += wv * c2
-            q03 += wv * c3
-            q04 += wv * c4
-            q05 += wv * c5
-            wv = x * w1
-            q10 += wv * c0
-            q11 += wv * c1
-            q12 += wv * c2
-            q13 += wv * c3
-            q14 += wv * c4
-            q15 += wv * c5
-            if g + 1 == npt or gi[g + 1] != e:     # the element's last point: add its sums
-                Cn[ecur, 0, 0] += p00
-                Cn[ecur, 0, 1] += p01
-                Cn[ecur, 0, 2] += p02
-                Cn[ecur, 0, 3] += p03
-                Cn[ecur, 0, 4] += p04
-                Cn[ecur, 0, 5] += p05
-                Cn[ecur, 1, 0] += p10
-                Cn[ecur, 1, 1] += p11
-                Cn[ecur, 1, 2] += p12
-                Cn[ecur, 1, 3] += p13
-                Cn[ecur, 1, 4] += p14
-                Cn[ecur, 1, 5] += p15
-                Cn[ecur + 1, 0, 0] += q00
-                Cn[ecur + 1, 0, 1] += q01
-                Cn[ecur + 1, 0, 2] += q02
-                Cn[ecur + 1, 0, 3] += q03
-                Cn[ecur + 1, 0, 4] += q04
-                Cn[ecur + 1, 0, 5] += q05
-                Cn[ecur + 1, 1, 0] += q10
-                Cn[ecur + 1, 1, 1] += q11
-                Cn[ecur + 1, 1, 2] += q12
-                Cn[ecur + 1, 1, 3] += q13
-                Cn[ecur + 1, 1, 4] += q14
-                Cn[ecur + 1, 1, 5] += q15
-        anyd = dt != 0.0
-        for node in range(m):
-            for r in range(2):
-                c0 = Cn[node, r, 0]
-                c1 = Cn[node, r, 1]
-                c2 = Cn[node, r, 2]
-                c3 = Cn[node, r, 3]
-                c4 = Cn[node, r, 4]
-                c5 = Cn[node, r, 5]
-                if c0 == 0.0 and c1 == 0.0 and c2 == 0.0 and c3 == 0.0 and c4 == 0.0 and c5 == 0.0:
-                    continue
-                for j in range(6):
-                    Pe[node, r, j] += (c0 * ce[E_DL, j] + c1 * ce[E_DSIG, j] + c2 * ce[E_DVA, j]
-                                       + c3 * ce[E_DVA + 1, j] + c4 * ce[E_DVB, j] + c5 * ce[E_DVB + 1, j])
-                    if anyd:
-                        Pd[node, r, j] += (c2 * ce[E_DVAD, j] + c3 * ce[E_DVAD + 1, j]
-                                           + c4 * ce[E_DVBD, j] + c5 * ce[E_DVBD + 1, j])
-    # prescribed end nodes A, B (core/condensation.py, `_finish`)
+    return has_mid
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _soil_coefficients(gi, gf, npt, s, d, ma, mb, L, dt, ce, C4, Pe, Pd):
+    """The soil's share of dP/dq and dP/dqdot in the end columns (docs/theory.md Sec. 7, 10): per
+    node, the coefficients of the six context rows of ce (L, sigma_A and the rim velocities through
+    the shear displacement j) summed over the npt ground points (gi, gf), then multiplied out into
+    Pe and (dt != 0) Pd. C4: scratch."""
+    m = Pe.shape[0]
+    n_el = m - 1
+    # per node (not per element end): the soil's coefficients of the six context rows of ce
+    Cn = C4.reshape(n_el * 24)[:12 * m].reshape((m, 2, 6))
+    for i in range(m):
+        for a in range(2):
+            for c in range(6):
+                Cn[i, a, c] = 0.0
+    # the points come element by element: each element's sums are kept in registers (the
+    # arrays are views of one work buffer) and added to its two nodes when the element ends
+    ecur = -1           # element of the sums held in registers
+    p00 = p01 = p02 = p03 = p04 = p05 = 0.0
+    p10 = p11 = p12 = p13 = p14 = p15 = 0.0
+    q00 = q01 = q02 = q03 = q04 = q05 = 0.0
+    q10 = q11 = q12 = q13 = q14 = q15 = 0.0
+    for g in range(npt):
+        e = gi[g]
+        if e != ecur:
+            p00 = p01 = p02 = p03 = p04 = p05 = 0.0
+            p10 = p11 = p12 = p13 = p14 = p15 = 0.0
+            q00 = q01 = q02 = q03 = q04 = q05 = 0.0
+            q10 = q11 = q12 = q13 = q14 = q15 = 0.0
+            ecur = e
+        x = gf[g, G_XI]
+        sl = gf[g, G_SLOPE]
+        iv = 1.0 / math.sqrt(1.0 + sl * sl)
+        sv = sl * iv
+        jsl = gf[g, G_JSLOPE]
+        dvt = gf[g, G_DVT]
+        alpha = (1.0 - x) * ma[e] + x * ma[e + 1]
+        betac = (1.0 - x) * mb[e] + x * mb[e + 1]
+        s_g = s[e] + x * d[e]
+        ratio = s_g / L
+        c0 = jsl * alpha + dt * dvt * (alpha / L - s_g / L ** 2)
+        c1 = jsl * (1.0 + betac) + dt * dvt * betac / L
+        wA = dt * (1.0 - ratio)
+        wB = dt * ratio
+        c2 = wA * iv
+        c3 = wA * sv
+        c4 = wB * iv
+        c5 = wB * sv
+        Wg = gf[g, G_W]
+        w0 = Wg * gf[g, G_FJ0]
+        w1 = Wg * gf[g, G_FJ1]
+        wv = (1.0 - x) * w0
+        p00 += wv * c0
+        p01 += wv * c1
+        p02 += wv * c2
+        p03 += wv * c3
+        p04 += wv * c4
+        p05 += wv * c5
+        wv = (1.0 - x) * w1
+        p10 += wv * c0
+        p11 += wv * c1
+        p12 += wv * c2
+        p13 += wv * c3
+        p14 += wv * c4
+        p15 += wv * c5
+        wv = x * w0
+        q00 += wv * c0
+        q01 += wv * c1
+        q02 += wv * c2
+        q03 += wv * c3
+        q04 += wv * c4
+        q05 += wv * c5
+        wv = x * w1
+        q10 += wv * c0
+        q11 += wv * c1
+        q12 += wv * c2
+        q13 += wv * c3
+        q14 += wv * c4
+        q15 += wv * c5
+        if g + 1 == npt or gi[g + 1] != e:     # the element's last point: add its sums
+            Cn[ecur, 0, 0] += p00
+            Cn[ecur, 0, 1] += p01
+            Cn[ecur, 0, 2] += p02
+            Cn[ecur, 0, 3] += p03
+            Cn[ecur, 0, 4] += p04
+            Cn[ecur, 0, 5] += p05
+            Cn[ecur, 1, 0] += p10
+            Cn[ecur, 1, 1] += p11
+            Cn[ecur, 1, 2] += p12
+            Cn[ecur, 1, 3] += p13
+            Cn[ecur, 1, 4] += p14
+            Cn[ecur, 1, 5] += p15
+            Cn[ecur + 1, 0, 0] += q00
+            Cn[ecur + 1, 0, 1] += q01
+            Cn[ecur + 1, 0, 2] += q02
+            Cn[ecur + 1, 0, 3] += q03
+            Cn[ecur + 1, 0, 4] += q04
+            Cn[ecur + 1, 0, 5] += q05
+            Cn[ecur + 1, 1, 0] += q10
+            Cn[ecur + 1, 1, 1] += q11
+            Cn[ecur + 1, 1, 2] += q12
+            Cn[ecur + 1, 1, 3] += q13
+            Cn[ecur + 1, 1, 4] += q14
+            Cn[ecur + 1, 1, 5] += q15
+    anyd = dt != 0.0
+    for node in range(m):
+        for r in range(2):
+            c0 = Cn[node, r, 0]
+            c1 = Cn[node, r, 1]
+            c2 = Cn[node, r, 2]
+            c3 = Cn[node, r, 3]
+            c4 = Cn[node, r, 4]
+            c5 = Cn[node, r, 5]
+            if c0 == 0.0 and c1 == 0.0 and c2 == 0.0 and c3 == 0.0 and c4 == 0.0 and c5 == 0.0:
+                continue
+            for j in range(6):
+                Pe[node, r, j] += (c0 * ce[E_DL, j] + c1 * ce[E_DSIG, j] + c2 * ce[E_DVA, j]
+                                   + c3 * ce[E_DVA + 1, j] + c4 * ce[E_DVB, j] + c5 * ce[E_DVB + 1, j])
+                if anyd:
+                    Pd[node, r, j] += (c2 * ce[E_DVAD, j] + c3 * ce[E_DVAD + 1, j]
+                                       + c4 * ce[E_DVBD, j] + c5 * ce[E_DVBD + 1, j])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _node_partials(Y, D, U, Lo, U2, Lo2, psi, grad, kb, dkb, dPdd, dd, ce, bend, is_pitch, inertia, istiff,
+                   dstiff, yhat, dyhat, Pe):
+    """The rest of dP/dq at fixed free nodes in the end columns, added to Pe: the prescribed end
+    nodes A, B (core/condensation.py, `_finish`) through dA/dq, dB/dq; the kink springs' (a band's
+    EI / l_bar follows the element lengths; the end springs act against the rim tangent); the
+    inertia's (predicted positions and lumped masses follow q); and dPdd through the element
+    lengths' dd."""
+    m = Pe.shape[0]
+    n_el = m - 1
+    reach = 2 if bend else 1
     for kk in range(2):
         k = 0 if kk == 0 else m - 1
         rowd = E_DA if kk == 0 else E_DB
@@ -1521,7 +1578,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                 Pe[jn, 0, j] += b00 * ce[rowd, j] + b01 * ce[rowd + 1, j]
                 Pe[jn, 1, j] += b10 * ce[rowd, j] + b11 * ce[rowd + 1, j]
     if bend:
-        if not icst[I_PITCH]:            # EI / l_bar follows the element lengths
+        if not is_pitch:            # EI / l_bar follows the element lengths
             for i in range(m):
                 for c in range(2):
                     for b3 in range(3):
@@ -1554,6 +1611,18 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                 ddq = dd[e, j]
                 Pe[e, r, j] += a0 * ddq
                 Pe[e + 1, r, j] += a1 * ddq
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _wheel_partials(P, Pe, Pd, Pn, psi, grad, kb, dkb, ce, n0, n1, radii, bend, J, Dm):
+    """The wheel forces' derivatives at fixed free nodes: the end nodes' loads (Pe, Pd of nodes 0
+    and m - 1, with the middle wheels' Pn) into the first and last wheel's rows of J and Dm, their
+    torques (with the normal's turn), and the end kink springs' reaction torques."""
+    m = Pe.shape[0]
+    N = radii.size
+    nq = 3 * N
+    r1 = radii[0]
+    rN = radii[N - 1]
     # --- forces on the wheels: partial derivatives at fixed free nodes
     for j in range(6):
         col = _ecol(j, nq)
@@ -1599,9 +1668,18 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                 elif node == m - 1:
                     for j in range(6):
                         J[3 * w + 2, _ecol(j, nq)] += kw * (g0 * ce[E_DB, j] + g1 * ce[E_DB + 1, j])
-    if nb == 0:
-        return OK
-    # --- right-hand sides: the non-zero columns of [dP/dq, dP/dqdot] of the free nodes
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _right_hand_sides(Pe, Pd, pe, pw, Ga, Gb, npair, has_mid, anyd, nq, cmap, cinv, Rf):
+    """The condensation's right-hand sides: the non-zero columns of [dP/dq, dP/dqdot] of the free
+    nodes (the six end columns, the X, Z columns of the contacted middle wheels, the six damping
+    columns if anyd), their q-column numbers in cmap (cinv: the inverse, -1 elsewhere), written
+    into Rf as a (2 (m - 2), nact) array. Returns nact."""
+    m = Pe.shape[0]
+    N = nq // 3
+    nb = m - 2
+    nf = 2 * nb
     for c in range(2 * nq):
         cinv[c] = -1
     nact = _I0           # not the literal 0: see _I0
@@ -1648,10 +1726,14 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                         R[2 * (e - 1) + r, jc] -= Ga[k, r, c]
                     if e + 1 <= m - 2:
                         R[2 * e + r, jc] -= Gb[k, r, c]
-    kscale = _kband(D, U, Lo, U2, Lo2, kneg, np.bool_(False), bend, K, nb)
-    if not _block_lu(K, nb, reach, kscale, np.bool_(False)):
-        return FAIL_CONDENSE
-    _block_solve(K, nb, reach, R, nact)
+    return nact
+
+
+@njit(cache=True, error_model="numpy")
+def _scatter_sensitivities(R, cmap, nact, nq, Xq, Xd):
+    """The solved columns R (2 (m - 2), nact) scattered into du/dq (Xq) and du/dqdot (Xd) of the
+    free nodes (zeros in the columns nothing depends on)."""
+    nf = Xq.shape[0]
     for row in range(nf):
         for col in range(nq):
             Xq[row, col] = 0.0
@@ -1662,6 +1744,19 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                 Xq[row, col] = R[row, j]
             else:
                 Xd[row, col - nq] = R[row, j]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _add_fu_x(D, U, Lo, U2, Lo2, grad, kb, pe, pw, Ga, Gb, npair, n0, n1, radii, bend, R, cmap, nact, Gf, J, Dm):
+    """J += F_u X, Dm += F_u X with X = du/d(q, qdot) the solved columns R (F_u: the wheels' loads'
+    dependence on the free nodes: wheel contact, end-node blocks with their torque, end kink
+    springs), summed in G (Gf) over the non-zero columns of X, then scattered."""
+    m = D.shape[0]
+    N = radii.size
+    nq = 3 * N
+    r1 = radii[0]
+    rN = radii[N - 1]
+    reach = 2 if bend else 1
     # --- J += F_u X, Dm += F_u X (F_u: the wheels' loads' dependence on the free nodes), summed in
     # G over the non-zero columns of X, then scattered
     G = Gf[:nq * nact].reshape((nq, nact))
@@ -1708,7 +1803,58 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                 J[r, col] += G[r, j]
             else:
                 Dm[r, col - nq] += G[r, j]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
+              icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
+    """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the
+    free nodes (core/laws.py `_sensitivities`, core/condensation.py `_finish`), by the implicit function theorem.
+    All q-derivatives of the context live in the six end columns; the wheel contact adds the
+    X, Z columns of its wheel. Only the non-zero right-hand sides are solved. Each stage is a
+    compiled function of its own. Returns a status."""
+    (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
+     isc) = ev
+    (dPdd, Pe, Pd, Pn, C4, Rf, cmap, cinv, Gf) = cw
+    m = Y.shape[0]
+    nq = 3 * radii.size
+    bend = icst[I_BEND] != 0
+    reach = 2 if bend else 1
+    nb = m - 2
+    nf = 2 * nb
+    npair = isc[1]
+    npt = isc[2]
+    n0 = cx[X_N0]
+    n1 = cx[X_N1]
+    # --- forces on the wheels: radial contact C and the end-node loads with their torque
+    _wheel_forces(P, kb, psi, pw, Fa, Fb, npair, n0, n1, radii, bend, F, C)
+    if not jac:
+        return OK
+    # --- direct sensitivities at fixed node positions; the soil's through the context (Sec. 7, 10)
+    has_mid = _direct_partials(Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, npair, E, dPdd, Pe, Pd, Pn,
+                               J, Dm)
+    anyd = False
+    if npt:
+        _soil_coefficients(gi, gf, npt, s, d, ma, mb, cx[X_L], dt, ce, C4, Pe, Pd)
+        anyd = dt != 0.0
+    _node_partials(Y, D, U, Lo, U2, Lo2, psi, grad, kb, dkb, dPdd, dd, ce, bend, icst[I_PITCH] != 0, inertia, istiff,
+                   dstiff, yhat, dyhat, Pe)
+    # --- forces on the wheels: partial derivatives at fixed free nodes
+    _wheel_partials(P, Pe, Pd, Pn, psi, grad, kb, dkb, ce, n0, n1, radii, bend, J, Dm)
+    if nb == 0:
+        return OK
+    # --- right-hand sides, the LU of the free nodes' K and the solve, du/dq and du/dqdot
+    nact = _right_hand_sides(Pe, Pd, pe, pw, Ga, Gb, npair, has_mid, anyd, nq, cmap, cinv, Rf)
+    R = Rf[:nf * nact].reshape((nf, nact))
+    kscale = _kband(D, U, Lo, U2, Lo2, kneg, np.bool_(False), bend, K, nb)
+    if not _block_lu(K, nb, reach, kscale, np.bool_(False)):
+        return FAIL_CONDENSE
+    _block_solve(K, nb, reach, R, nact)
+    _scatter_sensitivities(R, cmap, nact, nq, Xq, Xd)
+    # --- J += F_u X, Dm += F_u X
+    _add_fu_x(D, U, Lo, U2, Lo2, grad, kb, pe, pw, Ga, Gb, npair, n0, n1, radii, bend, R, cmap, nact, Gf, J, Dm)
     return OK
+
 
 
 
