@@ -95,11 +95,18 @@ def run(pitch, elements, steps, dt=1e-3, speed=5.0, slip=0.002, fast=True, **mak
             float(np.median(t_commit)) * 1e6)
 
 
-def span_us(calls=20000):
-    """Microseconds per `TrackSpan.solve` (forces and Jacobian of a free span)."""
+def make_span(fast=True):
+    """The benchmark's free span (an idler to a return roller) and its wheel states."""
     track = twt.Track(EA=8e7, mass_per_length=190.0, width=1.27, pitch=0.19)
     q = np.array([[3.1, 0.5, 0.0], [1.0, 0.75, 0.0]])
     span = twt.TrackSpan(twt.Wheel(0.32, 3e8), twt.Wheel(0.12, 3e8), track, q, pretension=4e4)
+    span.fast = fast
+    return span, q
+
+
+def span_us(calls=20000):
+    """Microseconds per `TrackSpan.solve` (forces and Jacobian of a free span)."""
+    span, q = make_span()
     span.solve(q)
     t0 = CLOCK()
     for _ in range(calls):

@@ -9,7 +9,10 @@ one forces-only solve at a perturbed trial state and one full solve that is comm
 keeps the forces, Jacobian, damping, nodes, tension, ground force and ground samples of
 every solve (and its Newton iterations and residual). ``--compare`` checks every field with
 `np.array_equal` (NaNs equal) and prints the first one that differs, with its largest
-relative change. A third case, the pitch track with its inertia, covers the inertia block.
+relative change. A third case, the pitch track with its inertia, covers the inertia block;
+the pitch and band cases again on the Python reference path (``fast=False``, without the
+forces-only solves) and a free span
+(`TrackSpan`, compiled and reference, at 40 states) cover the other callers of the element laws.
 
     python benchmarks/check_bitwise.py --save /tmp/before.npz      # on the old code
     python benchmarks/check_bitwise.py --compare /tmp/before.npz   # on the new code
@@ -33,7 +36,9 @@ STEPS = 60
 DT = 1e-3
 SPEED = 5.0
 SLIP = 0.002
-CASES = (("pitch24", 0.19, 24, False), ("band150", None, 150, False), ("pitch24_inertia", 0.19, 24, True))
+CASES = (("pitch24", 0.19, 24, False, True), ("band150", None, 150, False, True),
+         ("pitch24_inertia", 0.19, 24, True, True), ("pitch24_reference", 0.19, 24, True, False),
+         ("band150_reference", None, 150, False, False))
 FIELDS = ("forces", "jacobian", "damping", "nodes", "tension", "ground_force", "s", "wheel_contact_forces")
 GROUND = ("x", "z", "sinkage", "pressure", "shear", "shear_displacement", "weight", "element")
 
@@ -52,8 +57,8 @@ def capture(steps: int = STEPS) -> dict[str, np.ndarray]:
     """Every solve's outputs of the cases, as flat arrays keyed '<case>/<field>' (each field's
     solves concatenated, with '<case>/<field>_sizes' their lengths)."""
     out: dict[str, np.ndarray] = {}
-    for label, pitch, elements, inertia in CASES:
-        seg, q = bench_segment.make(pitch, elements)
+    for label, pitch, elements, inertia, fast in CASES:
+        seg, q = bench_segment.make(pitch, elements, fast=fast)
         seg.inertia = inertia
         qd = np.zeros_like(q)
         qd[:, 0] = SPEED
@@ -64,8 +69,9 @@ def capture(steps: int = STEPS) -> dict[str, np.ndarray]:
         seg.commit(sol)
         for k in range(steps):
             q = q + qd * DT
-            trial = seg.solve(q + 1e-5 * np.sin(np.arange(q.size) + k).reshape(q.shape), qd, DT, jacobian=False)
-            _record(rows, trial, False)
+            if fast:      # the reference path's full solve after a forces-only one fails across a re-mesh
+                trial = seg.solve(q + 1e-5 * np.sin(np.arange(q.size) + k).reshape(q.shape), qd, DT, jacobian=False)
+                _record(rows, trial, False)
             sol = seg.solve(q, qd, DT)
             _record(rows, sol, True)
             seg.commit(sol)
@@ -73,7 +79,18 @@ def capture(steps: int = STEPS) -> dict[str, np.ndarray]:
             out[f"{label}/{name}"] = np.concatenate([p.ravel() for p in parts])
             out[f"{label}/{name}_sizes"] = np.array([p.size for p in parts])
         out[f"{label}/reference_solves"] = np.array([seg.stats.reference])
+    for fast in (True, False):
+        label = "span" if fast else "span_reference"
+        span, q = bench_segment.make_span(fast)
+        rows = {}
+        for k in range(40):
+            qk = q + 0.01 * np.sin(np.arange(q.size) * (k + 1)).reshape(q.shape)
+            _record(rows, span.solve(qk), True)
+        for name, parts in rows.items():
+            out[f"{label}/{name}"] = np.concatenate([p.ravel() for p in parts])
+            out[f"{label}/{name}_sizes"] = np.array([p.size for p in parts])
     return out
+
 
 
 def compare(saved: dict, now: dict) -> list[str]:

@@ -37,6 +37,16 @@ import math
 import numpy as np
 from numba import njit
 
+from ._law_modules import refresh_kernel_cache
+
+# the law modules the kernels below call: numba's cache of this file is refreshed when one of them
+# is newer (exudyn_twt/_law_modules.py), before the kernels are declared
+_LAW_MODULES = ("_element_laws",)
+refresh_kernel_cache(__file__, _LAW_MODULES)
+
+from ._element_laws import (  # noqa: E402
+    kink_moment, kink_stiffness, node_inertia, predicted_position, string_pull, wheel_contact_point)
+
 
 # The heavy kernels may contract a * b + c into one fused multiply-add (LLVM's "contract" flag
 # only: no reassociation, no approximate functions, NaN and inf kept). Each contraction rounds
@@ -282,59 +292,38 @@ def _node_lengths(d, dd, lbar, dlbar):
 
 @njit(cache=True, error_model="numpy")
 def _kinks(lbar, dlbar, bend, is_pitch, EI, pin, kb, dkb):
-    """Kink spring stiffness per node: the pin stiffness (pitch) or EI / l_bar (band)."""
+    """Kink spring stiffness per node (`_element_laws.kink_stiffness`: the pin stiffness of a pitch
+    track, EI / l_bar of a band; 0 without bending) and its end-column derivative."""
     for i in range(lbar.size):
         if not bend:
             kb[i] = 0.0
             f = 0.0
-        elif is_pitch:
-            kb[i] = pin
-            f = 0.0
         else:
-            kb[i] = EI / lbar[i]
-            f = -EI / lbar[i] ** 2
+            kb[i], f = kink_stiffness(is_pitch, EI, pin, lbar[i])
         for c in range(6):
             dkb[i, c] = f * dlbar[i, c]
 
 
 @njit(cache=True, error_model="numpy")
 def _inertia(s, ma, mb, sigA, ce, lbar, dlbar, dt, mu, lab_c, nodes_c, vel_c, stiff, dstiff, yhat, dyhat):
-    """Backward-Euler node stiffness m_i / dt^2 and predicted positions y_hat (core/laws.py, `_inertia`)."""
+    """Backward-Euler node stiffness m_i / dt^2 and predicted positions y_hat with their end-column
+    derivatives (`_element_laws.node_inertia`, `_element_laws.predicted_position`)."""
     m = s.size
-    nc = lab_c.size
-    h2 = dt ** 2
     for i in range(m):
-        lab = sigA + s[i]
-        k = np.searchsorted(lab_c, lab, side="right") - 1
-        k = min(max(k, 0), nc - 2)
-        span = lab_c[k + 1] - lab_c[k]
-        tt = (lab - lab_c[k]) / span
-        inside = tt >= 0.0 and tt <= 1.0
-        t = min(max(tt, 0.0), 1.0)
-        for c in range(2):
-            p0 = nodes_c[k, c] + dt * vel_c[k, c]
-            p1 = nodes_c[k + 1, c] + dt * vel_c[k + 1, c]
-            yhat[i, c] = (1.0 - t) * p0 + t * p1
-            sl = (p1 - p0) / span if inside else 0.0
-            for col in range(6):
-                dyhat[i, c, col] = sl * (ma[i] * ce[E_DL, col] + (1.0 + mb[i]) * ce[E_DSIG, col])
-        stiff[i] = mu * lbar[i] / h2
+        y0, y1, sl0, sl1 = predicted_position(sigA + s[i], lab_c, nodes_c, vel_c, dt)
+        yhat[i, 0] = y0
+        yhat[i, 1] = y1
         for col in range(6):
-            dstiff[i, col] = (mu / h2) * dlbar[i, col]
+            dyhat[i, 0, col] = sl0 * (ma[i] * ce[E_DL, col] + (1.0 + mb[i]) * ce[E_DSIG, col])
+        for col in range(6):
+            dyhat[i, 1, col] = sl1 * (ma[i] * ce[E_DL, col] + (1.0 + mb[i]) * ce[E_DSIG, col])
+        k, dk = node_inertia(mu, lbar[i], dt)
+        stiff[i] = k
+        for col in range(6):
+            dstiff[i, col] = dk * dlbar[i, col]
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 3-7, 13 (one evaluation)
-@njit(cache=True, error_model="numpy")
-def _tension(lm, EA, eps, width):
-    """Tension-only law with a C1 compression blend (Sec. 3, _kernels.tension_law)."""
-    e = lm - 1.0
-    if e >= 0.0:
-        return EA * e, EA
-    if e > -width:
-        return EA * (e + (1.0 - eps) * e * e / (2.0 * width)), EA * (1.0 + (1.0 - eps) * e / width)
-    return EA * (eps * (e + width) - width * (1.0 + eps) / 2.0), eps * EA
-
-
 @njit(cache=True, error_model="numpy")
 def _kadd(B, idx, kk, ps, ar0, ar1, ac0, ac1, l00, l01, l10, l11):
     """B[idx] += -k (a_r a_c^T + psi loc) for one 2x2 block of a kink spring."""
@@ -412,14 +401,10 @@ def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T
     for e in range(n):
         dx = Y[e + 1, 0] - Y[e, 0]
         dz = Y[e + 1, 1] - Y[e, 1]
-        ln = math.sqrt(dx * dx + dz * dz)
+        ln, ex, ez, lm, t, tp, k00, k01, k11, kg00, kg01, kg11 = string_pull(dx, dz, d[e], EA, eps, wtr)
         if ln <= 0.0:
             isc[0] = e + 1
             return
-        ex = dx / ln
-        ez = dz / ln
-        lm = ln / d[e]
-        t, tp = _tension(lm, EA, eps, wtr)
         T[e] = t
         Tp[e] = tp
         lam[e] = lm
@@ -429,11 +414,6 @@ def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T
         P[e, 1] += t * ez
         P[e + 1, 0] -= t * ex
         P[e + 1, 1] -= t * ez
-        ax = tp / d[e]
-        tr = t / ln
-        k00 = ax * ex * ex + tr * (1.0 - ex * ex)
-        k01 = ax * ex * ez - tr * ex * ez
-        k11 = ax * ez * ez + tr * (1.0 - ez * ez)
         D[e, 0, 0] -= k00
         D[e, 0, 1] -= k01
         D[e, 1, 0] -= k01
@@ -452,10 +432,10 @@ def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T
         Lo[e, 1, 1] += k11
         if t < 0.0:
             anyneg = True
-            kneg[e, 0, 0] = tr * (1.0 - ex * ex)
-            kneg[e, 0, 1] = -tr * ex * ez
-            kneg[e, 1, 0] = -tr * ex * ez
-            kneg[e, 1, 1] = tr * (1.0 - ez * ez)
+            kneg[e, 0, 0] = kg00
+            kneg[e, 0, 1] = kg01
+            kneg[e, 1, 0] = kg01
+            kneg[e, 1, 1] = kg11
         if weight != 0.0:
             P[e, 1] -= 0.5 * weight * d[e]
             P[e + 1, 1] -= 0.5 * weight * d[e]
@@ -500,20 +480,7 @@ def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T
             for k in range(ngw):
                 xi = x1 + half * (1.0 + gauss[0, k])
                 Wk = half * d[e] * gauss[1, k]
-                rx = rax + xi * dx
-                rz = raz + xi * dz
-                rho = math.sqrt(rx * rx + rz * rz)
-                erx = rx / rho
-                erz = rz / rho
-                pen = radii[w] - rho
-                kp = kw * pen
-                iso = kp / rho
-                an = kw + iso
-                f0 = Wk * kp * erx
-                f1 = Wk * kp * erz
-                g00 = Wk * (iso - an * erx * erx)
-                g01 = -Wk * an * erx * erz
-                g11 = Wk * (iso - an * erz * erz)
+                f0, f1, g00, g01, g11 = wheel_contact_point(kw, radii[w], rax + xi * dx, raz + xi * dz, Wk)
                 pa = 1.0 - xi
                 fs0 += f0
                 fs1 += f1
@@ -618,13 +585,13 @@ def _kink_springs(Y, cx, kb, P, D, U, Lo, U2, Lo2, psi, grad, bscr, sm):
             grad[i, 1, 1] = a3
             grad[i, 2, 0] = a4
             grad[i, 2, 1] = a5
-            kk = kb[i]
-            P[i - 1, 0] -= kk * ps * a0
-            P[i - 1, 1] -= kk * ps * a1
-            P[i, 0] -= kk * ps * a2
-            P[i, 1] -= kk * ps * a3
-            P[i + 1, 0] -= kk * ps * a4
-            P[i + 1, 1] -= kk * ps * a5
+            mo, kk = kink_moment(kb[i], ps)
+            P[i - 1, 0] -= mo * a0
+            P[i - 1, 1] -= mo * a1
+            P[i, 0] -= mo * a2
+            P[i, 1] -= mo * a3
+            P[i + 1, 0] -= mo * a4
+            P[i + 1, 1] -= mo * a5
             # local Hessian blocks: _theta_hessian(loc, 2, h_i) then _theta_hessian(loc, 0, -h_p)
             hi0 = bscr[i, 2]
             hi1 = bscr[i, 3]
@@ -687,13 +654,13 @@ def _kink_springs(Y, cx, kb, P, D, U, Lo, U2, Lo2, psi, grad, bscr, sm):
         for b3 in range(3):
             grad[i, b3, 0] = a[2 * b3]
             grad[i, b3, 1] = a[2 * b3 + 1]
-        kk = kb[i]
+        mo, kk = kink_moment(kb[i], ps)
         for b3 in range(3):
             node = i - 1 + b3
             if node < 0 or node > n:
                 continue
-            P[node, 0] -= kk * ps * a[2 * b3]
-            P[node, 1] -= kk * ps * a[2 * b3 + 1]
+            P[node, 0] -= mo * a[2 * b3]
+            P[node, 1] -= mo * a[2 * b3 + 1]
         # dP/dz = -k (a a^T + psi d2psi)
         for bi in range(3):
             ni = i - 1 + bi
@@ -2403,16 +2370,7 @@ def span_kernel(q, radii, phi_ref0, phi_ref1, beta_ref, Lref, EA, eps, width_tr,
     dL[5] = -r1
     ddx = Bx - Ax
     ddz = Bz - Az
-    ln = math.sqrt(ddx * ddx + ddz * ddz)
-    e0 = ddx / ln
-    e1 = ddz / ln
-    lam = ln / L
-    T, Tp = _tension(lam, EA, eps, width_tr)
-    a = Tp / L
-    b = T / ln
-    k00 = a * e0 * e0 + b * (1.0 - e0 * e0)
-    k01 = a * e0 * e1 - b * e0 * e1
-    k11 = a * e1 * e1 + b * (1.0 - e1 * e1)
+    ln, e0, e1, lam, T, Tp, k00, k01, k11, _, _, _ = string_pull(ddx, ddz, L, EA, eps, width_tr)
     wz = -half_w * L
     out[84] = T
     out[86] = 2.0 * wz

@@ -4,7 +4,9 @@ The element runs thousands of times per simulated second; written as numpy array
 expressions its cost is dominated by per-call overhead (about 150 small array
 operations per Newton iterate). These loops do the same arithmetic element by element.
 The soil law stays a Python object (pluggable), called once per iterate on all
-quadrature points between `ground_parts` and `ground_assemble`.
+quadrature points between `ground_parts` and `ground_assemble`. The element's laws (track
+law, wheel contact, kink springs) are those of `exudyn_twt._element_laws`, which the compiled
+path calls too; these loops are the reference path's own.
 
 Conventions as in `segment.py`: P (m, 2) nodal forces; D[k] = dP_k/dy_k, U[e] =
 dP_e/dy_{e+1}, Lo[e] = dP_{e+1}/dy_e (2x2 blocks); element e joins nodes e and e + 1.
@@ -16,16 +18,13 @@ import math
 import numpy as np
 from numba import njit
 
+from ._law_modules import refresh_kernel_cache
 
-@njit(cache=True, error_model="numpy")
-def tension_law(lam, EA, eps, width):
-    """Tension-only law with a C1 compression blend (see docs/theory.md, Sec. 3)."""
-    e = lam - 1.0
-    if e >= 0.0:
-        return EA * e, EA
-    if e > -width:
-        return EA * (e + (1.0 - eps) * e * e / (2.0 * width)), EA * (1.0 + (1.0 - eps) * e / width)
-    return EA * (eps * (e + width) - width * (1.0 + eps) / 2.0), eps * EA
+# the law modules the kernels below call (numba's cache of this file is refreshed when one is newer)
+_LAW_MODULES = ("_element_laws",)
+refresh_kernel_cache(__file__, _LAW_MODULES)
+
+from ._element_laws import kink_moment, string_pull, wheel_contact_point  # noqa: E402
 
 
 @njit(cache=True, error_model="numpy")
@@ -62,14 +61,10 @@ def string_and_wheels(Y, d, EA, eps, width, weight, centres, radii, kwheel, gx, 
     for e in range(n):
         dx = Y[e + 1, 0] - Y[e, 0]
         dz = Y[e + 1, 1] - Y[e, 1]
-        ln = math.sqrt(dx * dx + dz * dz)
+        ln, ex, ez, lm, t, tp, k00, k01, k11, kg00, kg01, kg11 = string_pull(dx, dz, d[e], EA, eps, width)
         if ln <= 0.0:
             status = e + 1
             break
-        ex = dx / ln
-        ez = dz / ln
-        lm = ln / d[e]
-        t, tp = tension_law(lm, EA, eps, width)
         T[e] = t
         Tp[e] = tp
         lam[e] = lm
@@ -79,11 +74,6 @@ def string_and_wheels(Y, d, EA, eps, width, weight, centres, radii, kwheel, gx, 
         P[e, 1] += t * ez
         P[e + 1, 0] -= t * ex
         P[e + 1, 1] -= t * ez
-        ax = tp / d[e]
-        tr = t / ln
-        k00 = ax * ex * ex + tr * (1.0 - ex * ex)
-        k01 = ax * ex * ez - tr * ex * ez
-        k11 = ax * ez * ez + tr * (1.0 - ez * ez)
         D[e, 0, 0] -= k00
         D[e, 0, 1] -= k01
         D[e, 1, 0] -= k01
@@ -102,10 +92,10 @@ def string_and_wheels(Y, d, EA, eps, width, weight, centres, radii, kwheel, gx, 
         Lo[e, 1, 1] += k11
         if t < 0.0:
             any_negative = True
-            kneg[e, 0, 0] = tr * (1.0 - ex * ex)
-            kneg[e, 0, 1] = -tr * ex * ez
-            kneg[e, 1, 0] = -tr * ex * ez
-            kneg[e, 1, 1] = tr * (1.0 - ez * ez)
+            kneg[e, 0, 0] = kg00
+            kneg[e, 0, 1] = kg01
+            kneg[e, 1, 0] = kg01
+            kneg[e, 1, 1] = kg11
         if weight != 0.0:
             P[e, 1] -= 0.5 * weight * d[e]
             P[e + 1, 1] -= 0.5 * weight * d[e]
@@ -132,20 +122,7 @@ def string_and_wheels(Y, d, EA, eps, width, weight, centres, radii, kwheel, gx, 
             for k in range(ng):
                 xi = x1 + half * (1.0 + gx[k])
                 Wk = half * d[e] * gw[k]
-                rx = rax + xi * dx
-                rz = raz + xi * dz
-                rho = math.sqrt(rx * rx + rz * rz)
-                erx = rx / rho
-                erz = rz / rho
-                pen = radii[w] - rho
-                kp = kw * pen
-                iso = kp / rho
-                an = kw + iso
-                f0 = Wk * kp * erx
-                f1 = Wk * kp * erz
-                g00 = Wk * (iso - an * erx * erx)
-                g01 = -Wk * an * erx * erz
-                g11 = Wk * (iso - an * erz * erz)
+                f0, f1, g00, g01, g11 = wheel_contact_point(kw, radii[w], rax + xi * dx, raz + xi * dz, Wk)
                 pa = 1.0 - xi
                 fs0 += f0
                 fs1 += f1
@@ -518,13 +495,13 @@ def bending(Y, k, tx, tz, P, D, U, Lo):
         for b in range(3):
             grad[i, b, 0] = a[2 * b]
             grad[i, b, 1] = a[2 * b + 1]
-        kk = k[i]
+        mo, kk = kink_moment(k[i], ps)
         for b in range(3):
             node = i - 1 + b
             if node < 0 or node > n:
                 continue
-            P[node, 0] -= kk * ps * a[2 * b]
-            P[node, 1] -= kk * ps * a[2 * b + 1]
+            P[node, 0] -= mo * a[2 * b]
+            P[node, 1] -= mo * a[2 * b + 1]
         # dP/dz = -k (a a^T + psi d2psi)
         for bi in range(3):
             ni = i - 1 + bi

@@ -43,7 +43,7 @@ __all__ = ["CompileReport", "ensure_compiled", "plan", "WORKER_KERNELS", "add_ar
 
 WORKER_BEFORE = frozenset({
     "_predict", "_interp", "_condense", "_ecol", "_kband", "_block_lu", "_block_solve", "_block", "_axpy_fux",
-    "_slot", "_take", "_inertia", "_wheel_forces", "_direct_partials", "_soil_coefficients", "_node_partials",
+    "_slot", "_take", "_inertia", "node_inertia", "predicted_position", "_wheel_forces", "_direct_partials", "_soil_coefficients", "_node_partials",
     "_wheel_partials", "_right_hand_sides", "_scatter_sensitivities", "_add_fu_x",
 })
 """Kernels the worker process compiles before `solve_kernel` can start (names in

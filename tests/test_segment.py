@@ -305,10 +305,10 @@ def test_track_bridges_a_ditch(lete):
 
 
 def test_tension_only_law_is_c1_and_soft_in_compression():
-    from exudyn_twt._kernels import tension_law
+    from exudyn_twt._element_laws import tension
 
     def _tension_law(lam, EA, eps, width):
-        out = np.array([tension_law(float(v), EA, eps, width) for v in np.atleast_1d(lam)])
+        out = np.array([tension(float(v), EA, eps, width) for v in np.atleast_1d(lam)])
         return out[:, 0], out[:, 1]
 
     EA, eps, width = 1e7, 1e-3, 1e-4

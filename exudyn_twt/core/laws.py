@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _kernels
+from .._element_laws import kink_stiffness, node_inertia, predicted_position
 from ..mesh import NodeCoordinates, ShearField
 from .records import TrackSolveError, _Context, _Evaluation, _Inertia
 
@@ -45,26 +46,26 @@ class StringWheelLaws:
 
     def _inertia(self, coords: NodeCoordinates, sigma_A: float, dL: np.ndarray, dsig: np.ndarray,
                  d: np.ndarray, dd_dq: np.ndarray, dt: float) -> _Inertia:
-        """Lumped node masses and the backward-Euler predicted positions of this step."""
+        """Lumped node masses and the backward-Euler predicted positions of this step
+        (`_element_laws.node_inertia`, `_element_laws.predicted_position` per node)."""
         cm = self._committed
         mu = self.track.mass_per_length
         m = d.size + 1
         lbar, dlbar = _node_lengths(d), _node_lengths(dd_dq)
         labels = sigma_A + coords.s
         dlabel = (coords.a[:, None] * dL[None, :] + (1.0 + coords.b)[:, None] * dsig[None, :])
-        lab_c = cm.labels
-        pred = cm.nodes + dt * cm.velocities           # y_c + dt v_c at the committed labels
+        lab_c = np.ascontiguousarray(cm.labels, dtype=float)
+        nodes_c = np.ascontiguousarray(cm.nodes, dtype=float)
+        vel_c = np.ascontiguousarray(cm.velocities, dtype=float)
         yhat = np.empty((m, 2))
         slope = np.empty((m, 2))
-        k = np.clip(np.searchsorted(lab_c, labels, side="right") - 1, 0, lab_c.size - 2)
-        span = lab_c[k + 1] - lab_c[k]
-        t = np.clip((labels - lab_c[k]) / span, 0.0, 1.0)       # clamped beyond the committed ends
-        inside = ((labels - lab_c[k]) / span >= 0.0) & ((labels - lab_c[k]) / span <= 1.0)
-        for c in range(2):
-            yhat[:, c] = (1.0 - t) * pred[k, c] + t * pred[k + 1, c]
-            slope[:, c] = np.where(inside, (pred[k + 1, c] - pred[k, c]) / span, 0.0)
-        stiff = mu * lbar / dt ** 2
-        return _Inertia(stiffness=stiff, dstiffness_dq=(mu / dt ** 2) * dlbar, yhat=yhat,
+        stiff = np.empty(m)
+        dstiff = np.empty(m)
+        for i in range(m):
+            yhat[i, 0], yhat[i, 1], slope[i, 0], slope[i, 1] = predicted_position(float(labels[i]), lab_c, nodes_c,
+                                                                                  vel_c, dt)
+            stiff[i], dstiff[i] = node_inertia(mu, float(lbar[i]), dt)
+        return _Inertia(stiffness=stiff, dstiffness_dq=dstiff[:, None] * dlbar, yhat=yhat,
                         dyhat_dq=slope[:, :, None] * dlabel[:, None, :])
 
     def _kink_stiffness(self, d: np.ndarray, dd_dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -75,12 +76,12 @@ class StringWheelLaws:
         the discrete elastica.
         """
         tr = self.track
-        m = d.size + 1
-        if tr.is_pitch:
-            return np.full(m, tr.pin_stiffness), np.zeros((m, dd_dq.shape[1]))
         lbar, dlbar = _node_lengths(d), _node_lengths(dd_dq)
-        EI = tr.bending_stiffness
-        return EI / lbar, (-EI / lbar ** 2)[:, None] * dlbar
+        k = np.empty(lbar.size)
+        dk = np.empty(lbar.size)
+        for i in range(lbar.size):
+            k[i], dk[i] = kink_stiffness(tr.is_pitch, tr.bending_stiffness, tr.pin_stiffness, float(lbar[i]))
+        return k, dk[:, None] * dlbar
 
     def _evaluate(self, Y: np.ndarray, ctx: _Context, shear: ShearField) -> _Evaluation:
         """Nodal forces P (m, 2) with their position derivatives as 2x2 blocks.

@@ -8,7 +8,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .. import _fast, _kernels
+from .. import _fast
+from .._element_laws import string_pull
 from ..geometry import lower_tangent, wrap_angle
 from ..mesh import UniformMesh
 from ..track import STRING_COMPRESSION_RATIO, Track, Wheel
@@ -138,13 +139,11 @@ class TrackSpan:
         dDelta[0, 3] += 1.0
         dDelta[1, 4] += 1.0
         delta = tan.B - tan.A
-        ln = tan.chord
-        e = delta / ln
-        lam = ln / L
-        T, Tp = _kernels.tension_law(lam, self.track.EA, self.track.compression_ratio,
-                                     self.track.compression_transition)
-        ee = np.outer(e, e)
-        ke = (Tp / L) * ee + (T / ln) * (np.eye(2) - ee)
+        _, e0, e1, lam, T, Tp, k00, k01, k11 = string_pull(
+            float(delta[0]), float(delta[1]), L, self.track.EA, self.track.compression_ratio,
+            self.track.compression_transition)[:9]
+        e = np.array([e0, e1])
+        ke = np.array([[k00, k01], [k01, k11]])
         half_w = 0.5 * self.track.mass_per_length * self.gravity
         weight = np.array([0.0, -half_w * L])
         pull = T * e
