@@ -2165,14 +2165,11 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         if it >= maxit:
             break
         it += 1
-        if cur == 0:
-            stn, want, accepted, mu, mu_unit = _newton_step(
-                evA, YA, evB, YB, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
-                kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm)
-        else:
-            stn, want, accepted, mu, mu_unit = _newton_step(
-                evB, YB, evA, YA, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
-                kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm)
+        evt = evB if cur == 0 else evA
+        Yt = YB if cur == 0 else YA
+        stn, want, accepted, mu, mu_unit = _newton_step(
+            ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
+            kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm)
         if stn == FAIL_PIVOT:
             return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
         if stn == FAIL_WORK:

@@ -47,9 +47,11 @@ WORKER_BEFORE = frozenset({
     "_wheel_partials", "_right_hand_sides", "_scatter_sensitivities", "_add_fu_x",
 })
 """Kernels the worker process compiles before `solve_kernel` can start (names in
-`exudyn_twt._fast`): the predictor, the condensation with its LU, the work-array slots and the
-inertia, about 17 s of CPU on the 2-core reference machine; this process meanwhile compiles
-the evaluation (its soil block first), the context and the Newton iteration, about 17 s."""
+`exudyn_twt._fast`, `exudyn_twt._element_laws`): the predictor, the condensation's blocks with
+its LU, the work-array slots and the inertia with its laws, 21.0 s of CPU measured with the
+other core busy; this process meanwhile compiles the context, the evaluation's blocks (string
+and contact, kink springs, soil) and the Newton iteration, 21.3 s (then `solve_kernel` 13.1 s,
+while the worker's `WORKER_AFTER` take 8.9 s)."""
 
 WORKER_AFTER = frozenset({"span_kernel", "commit_shear", "input_check", "_spans_forces", "_assemble_blocks"})
 """Kernels the worker compiles while this process compiles `solve_kernel` (the free span,
