@@ -54,6 +54,12 @@ def _repeat(fn, args, R):
 
 
 @njit
+def _call(fn, args):
+    """fn(*args) for a kernel without a Python entry (_fast's internal kernels: no_cpython_wrapper)."""
+    return fn(*args)
+
+
+@njit
 def _newton_solve(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, KF, nb, bw, P, du2):
     """The Newton matrix of `_newton_step`, its block LU and one solve."""
     ks = _fast._kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, KF, nb)
@@ -130,6 +136,7 @@ def kernel_views(args: list) -> dict:
     check = next(i for i, line in enumerate(lines) if line.startswith("    if wf.size < nfl"))
     del lines[check:check + 2]                     # the size check and its return
     ns = dict(vars(_fast))
+    ns.update(_slot=lambda *a: _call(_fast._slot, a), _take=lambda *a: _call(_fast._take, a))
     ns.update(zip(_PARAMETERS, args))
     exec(compile(textwrap.dedent("\n".join(lines)), "<solve_kernel's views>", "exec"), ns)
     return ns
@@ -154,14 +161,14 @@ class Blocks:
         YA[:] = Yo
         self.evaluate = (YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
                          svals, sfirst, bk, bscr, sm)
-        _fast._evaluate(*self.evaluate)
+        _call(_fast._evaluate, self.evaluate)
         (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
          isc) = evA
         if not np.array_equal(T, v["To"]):          # the views are the kernel's: its tensions again
             raise RuntimeError("bench_kernel_parts: the re-evaluated tensions differ from the solve's")
         self.condense = (YA, evA, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii,
                          cst, icst, jac, F, J, Dm, Co, Xq, Xd, cw, K)
-        _fast._condense(*self.condense)
+        _call(_fast._condense, self.condense)
         dPdd, Pe, Pd, Pn, C4, Rf, cmap, cinv, Gf = cw
         bend = icst[_fast.I_BEND] != 0
         bw = 2 if bend else 1
@@ -170,11 +177,11 @@ class Blocks:
         n0, n1 = cx[_fast.X_N0], cx[_fast.X_N1]
         nq = 3 * N
         # the stages' own results that the next ones take (as _condense passes them on)
-        has_mid = _fast._direct_partials(Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, isc[1], E, dPdd, Pe,
-                                         Pd, Pn, J, Dm)
+        has_mid = _call(_fast._direct_partials, (Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, isc[1], E,
+                                                 dPdd, Pe, Pd, Pn, J, Dm))
         self.restore()
         anyd = np.bool_(npt > 0 and dt != 0.0)
-        nact = _fast._right_hand_sides(Pe, Pd, pe, pw, Ga, Gb, isc[1], has_mid, anyd, nq, cmap, cinv, Rf)
+        nact = _call(_fast._right_hand_sides, (Pe, Pd, pe, pw, Ga, Gb, isc[1], has_mid, anyd, nq, cmap, cinv, Rf))
         R0 = Rf[:2 * nb * nact].reshape((2 * nb, nact)).copy()      # the right-hand sides
         R = np.empty_like(R0)
         self.restore()
@@ -229,8 +236,8 @@ class Blocks:
 
     def restore(self) -> None:
         """The converged slot and the condensation's scratch as the captured solve left them."""
-        _fast._evaluate(*self.evaluate)
-        _fast._condense(*self.condense)
+        _call(_fast._evaluate, self.evaluate)
+        _call(_fast._condense, self.condense)
 
 
 def per_call(fn, args, R: int = 100, repeats: int = 120, before=None) -> float:

@@ -75,6 +75,11 @@ N_ICST = 9
 
 FAIL_WORK = 7          # the work arrays are too small for the ground points (grow and call again)
 
+# Kernels only compiled code calls are declared with no_cpython_wrapper=True: numba then builds no
+# Python entry for them (unboxing their many array arguments cost about 15 % of their compile
+# time, 3 s of a first compilation); their machine code is the same. Call them from Python
+# through a compiled function (tests/test_element_laws.py, benchmarks/bench_kernel_parts.py).
+
 # Integer constants passed to compiled callees. A Python literal argument (0, 2, True) makes numba
 # compile one specialisation of the callee per value (Literal[int](0), Literal[int](2), ...); numpy
 # scalars type as plain int64 / bool, so each callee compiles once (a cold compile spends about
@@ -93,12 +98,12 @@ E_DN, E_DA, E_DB, E_DBETA, E_DL, E_DSIG, E_DVA, E_DVB, E_DVAD, E_DVBD = 0, 2, 4,
 N_CE = 17
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _wrap_angle(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _ecol(j, nq):
     """Full q column of end column j (0-2: wheel 1, 3-5: wheel N)."""
     return j if j < 3 else nq - 6 + j
@@ -135,14 +140,14 @@ def out_layout(m, N, cap):
     return o
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _take(w, o, n):
     return w[o:o + n], o + n
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 1-2 (context)
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _lower_tangent(dx, dz, dr):
     """Normal n of the lower common external tangent of two circles (geometry.lower_tangent)
     for centre offset d = (dx, dz) and radius difference dr = r_first - r_last, with
@@ -174,7 +179,7 @@ def _lower_tangent(dx, dz, dr):
     return ok, nx, nz, dn00, dn01, dn10, dn11
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _context(q, qdot, radii, cst, s0, ma, mb, cx, ce, s, d, dd):
     """Tangent points A, B and normal (geometry.lower_tangent), L, sigma_A, the node material
     coordinates s = s0 + a L + b sigma_A and the element lengths d, with their derivatives in
@@ -275,7 +280,7 @@ def _context(q, qdot, radii, cst, s0, ma, mb, cx, ce, s, d, dd):
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 13, 15 (kink springs, inertia)
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _node_lengths(d, dd, lbar, dlbar):
     """l_bar per node (half the end elements at A and B) and its end-column derivative."""
     m = d.size + 1
@@ -290,7 +295,7 @@ def _node_lengths(d, dd, lbar, dlbar):
             dlbar[i, c] = 0.5 * (dd[i - 1, c] + dd[i, c])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _kinks(lbar, dlbar, bend, is_pitch, EI, pin, kb, dkb):
     """Kink spring stiffness per node (`_element_laws.kink_stiffness`: the pin stiffness of a pitch
     track, EI / l_bar of a band; 0 without bending) and its end-column derivative."""
@@ -304,7 +309,7 @@ def _kinks(lbar, dlbar, bend, is_pitch, EI, pin, kb, dkb):
             dkb[i, c] = f * dlbar[i, c]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _inertia(s, ma, mb, sigA, ce, lbar, dlbar, dt, mu, lab_c, nodes_c, vel_c, stiff, dstiff, yhat, dyhat):
     """Backward-Euler node stiffness m_i / dt^2 and predicted positions y_hat with their end-column
     derivatives (`_element_laws.node_inertia`, `_element_laws.predicted_position`)."""
@@ -324,7 +329,7 @@ def _inertia(s, ma, mb, sigA, ce, lbar, dlbar, dt, mu, lab_c, nodes_c, vel_c, st
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 3-7, 13 (one evaluation)
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _kadd(B, idx, kk, ps, ar0, ar1, ac0, ac1, l00, l01, l10, l11):
     """B[idx] += -k (a_r a_c^T + psi loc) for one 2x2 block of a kink spring."""
     B[idx, 0, 0] += -kk * (ar0 * ac0 + ps * l00)
@@ -333,7 +338,7 @@ def _kadd(B, idx, kk, ps, ar0, ar1, ac0, ac1, l00, l01, l10, l11):
     B[idx, 1, 1] += -kk * (ar1 * ac1 + ps * l11)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _theta_hessian(loc, o, h00, h01, h11):
     """Add d2(theta_e)/dz2 (scaled entries h) for the element whose first node is local block o / 2."""
     for bi in range(2):
@@ -347,7 +352,7 @@ def _theta_hessian(loc, o, h00, h01, h11):
             loc[r0 + 1, c0 + 1] += sgn * h11
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _clear_slot(P, D, U, Lo, U2, Lo2, kneg, psi, grad, E, gforce, isc):
     """Zero the sums of one evaluation slot (`_evaluate`) and its status record isc."""
     m = P.shape[0]
@@ -380,7 +385,7 @@ def _clear_slot(P, D, U, Lo, U2, Lo2, kneg, psi, grad, E, gforce, isc):
     isc[3] = 0
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T, Tp, lam, unit, kneg, pe, pw,
                         Fa, Fb, Ga, Gb, isc):
     """The string block of `_evaluate` (docs/theory.md Sec. 3-5): element pulls with their
@@ -540,7 +545,7 @@ def _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T
     isc[3] = 1 if anyneg else 0
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _kink_springs(Y, cx, kb, P, D, U, Lo, U2, Lo2, psi, grad, bscr, sm):
     """The kink springs' block of `_evaluate` (docs/theory.md Sec. 13): the kink angle psi and its
     gradient grad per node (the end nodes against the rim tangent), -k psi dpsi/dy added to P and
@@ -685,7 +690,7 @@ def _kink_springs(Y, cx, kb, P, D, U, Lo, U2, Lo2, psi, grad, bscr, sm):
                             Lo2[nj, r, c] += v
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _inertia_forces(Y, istiff, yhat, P, D):
     """The inertia block of `_evaluate` (docs/theory.md Sec. 15): -m_i / dt^2 (y_i - y_hat_i) on
     the free nodes, added to P and its derivative to D."""
@@ -697,7 +702,7 @@ def _inertia_forces(Y, istiff, yhat, P, D):
         D[i, 1, 1] -= istiff[i]
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
               svals, sfirst, bk, bscr, sm):
     """Nodal forces P with their 2x2 position-derivative blocks, written into the slot ``ev``
@@ -1036,7 +1041,7 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 9 (convergence)
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _residual_norm(P, T, Y, d, L, cst):
     m = P.shape[0]
     tmax = 0.0
@@ -1058,7 +1063,7 @@ def _residual_norm(P, T, Y, d, L, cst):
     return res, res <= max(cst[C_TOL], floor / scale)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _free_norm(P):
     acc = 0.0
     for i in range(1, P.shape[0] - 1):
@@ -1067,7 +1072,7 @@ def _free_norm(P):
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 4, 9 (2x2 block band, LU)
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, K, nb):
     """K = -dR/du of the free nodes as 2x2 blocks, K[f, 2 + o] = block (f, f + o), |o| <= 2,
     written row by row in one pass (zeros outside the band). Returns the largest |entry|
@@ -1102,7 +1107,7 @@ def _kband(D, U, Lo, U2, Lo2, kneg, use_kneg, bend, K, nb):
     return scale
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _symmetric_part(K, nb, bw):
     """(K + K^T) / 2 in place, for the 2x2 block band of `_kband` (block (f, f + o) in K[f, 2 + o])."""
     for f in range(nb):
@@ -1120,7 +1125,7 @@ def _symmetric_part(K, nb, bw):
                     K[g, 2 - o, c, r] = v
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _block_lu(K, nb, bw, scale, positive=False):
     """In-place block LU without pivoting (the diagonal blocks are replaced by their inverses,
     the sub-diagonal ones by the multipliers). The pivots checked are those of the scalar LU
@@ -1188,7 +1193,7 @@ def _block_lu(K, nb, bw, scale, positive=False):
     return True
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _block_solve(K, nb, bw, R, nc):
     """Solve with the factors of `_block_lu`; R (2 nb, >= nc) overwritten in its first nc columns.
     One pass over the columns per block row (forward: both multipliers; backward: both upper
@@ -1265,7 +1270,7 @@ def _block_solve(K, nb, bw, R, nc):
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 10 (condensation)
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _block(D, U, Lo, U2, Lo2, bend, j, k):
     """dP_j/dy_k (2x2 entries) and whether it lies in the band."""
     if j == k:
@@ -1283,7 +1288,7 @@ def _block(D, U, Lo, U2, Lo2, bend, j, k):
     return B[0, 0], B[0, 1], B[1, 0], B[1, 1], True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _axpy_fux(G, R, nact, jrow, node, c, val, m):
     """G[jrow] += val dy_(node, c)/d(q, qdot) (one entry of F_u X) over the non-zero columns of
     X only: R (2 m_free, nact) holds them (G is scattered into J and Dm once at the end)."""
@@ -1294,7 +1299,7 @@ def _axpy_fux(G, R, nact, jrow, node, c, val, m):
         G[jrow, j] += val * R[row, j]
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _wheel_forces(P, kb, psi, pw, Fa, Fb, npair, n0, n1, radii, bend, F, C):
     """Forces F (N, 3) on the wheels (`_condense`'s first stage): the radial contact C (N, 2) of the
     npair element-wheel pairs and, on the first and last wheel, the end-node loads P[0], P[m - 1]
@@ -1325,7 +1330,7 @@ def _wheel_forces(P, kb, psi, pw, Fa, Fb, npair, n0, n1, radii, bend, F, C):
         F[N - 1, 2] += -kb[m - 1] * psi[m - 1]
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _direct_partials(Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, npair, E, dPdd, Pe, Pd, Pn, J, Dm):
     """The direct sensitivities at fixed node positions (core/laws.py, `_sensitivities`): J, Dm,
     Pe, Pd, Pn zeroed; dPdd (n, 2, 2) = dP of each element's two nodes / d(element length) of the
@@ -1401,7 +1406,7 @@ def _direct_partials(Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, npai
     return has_mid
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _soil_coefficients(gi, gf, npt, s, d, ma, mb, L, dt, ce, C4, Pe, Pd):
     """The soil's share of dP/dq and dP/dqdot in the end columns (docs/theory.md Sec. 7, 10): per
     node, the coefficients of the six context rows of ce (L, sigma_A and the rim velocities through
@@ -1523,7 +1528,7 @@ def _soil_coefficients(gi, gf, npt, s, d, ma, mb, L, dt, ce, C4, Pe, Pd):
                                        + c4 * ce[E_DVBD, j] + c5 * ce[E_DVBD + 1, j])
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _node_partials(Y, D, U, Lo, U2, Lo2, psi, grad, kb, dkb, dPdd, dd, ce, bend, is_pitch, inertia, istiff,
                    dstiff, yhat, dyhat, Pe):
     """The rest of dP/dq at fixed free nodes in the end columns, added to Pe: the prescribed end
@@ -1580,7 +1585,7 @@ def _node_partials(Y, D, U, Lo, U2, Lo2, psi, grad, kb, dkb, dPdd, dd, ce, bend,
                 Pe[e + 1, r, j] += a1 * ddq
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _wheel_partials(P, Pe, Pd, Pn, psi, grad, kb, dkb, ce, n0, n1, radii, bend, J, Dm):
     """The wheel forces' derivatives at fixed free nodes: the end nodes' loads (Pe, Pd of nodes 0
     and m - 1, with the middle wheels' Pn) into the first and last wheel's rows of J and Dm, their
@@ -1637,7 +1642,7 @@ def _wheel_partials(P, Pe, Pd, Pn, psi, grad, kb, dkb, ce, n0, n1, radii, bend, 
                         J[3 * w + 2, _ecol(j, nq)] += kw * (g0 * ce[E_DB, j] + g1 * ce[E_DB + 1, j])
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _right_hand_sides(Pe, Pd, pe, pw, Ga, Gb, npair, has_mid, anyd, nq, cmap, cinv, Rf):
     """The condensation's right-hand sides: the non-zero columns of [dP/dq, dP/dqdot] of the free
     nodes (the six end columns, the X, Z columns of the contacted middle wheels, the six damping
@@ -1696,7 +1701,7 @@ def _right_hand_sides(Pe, Pd, pe, pw, Ga, Gb, npair, has_mid, anyd, nq, cmap, ci
     return nact
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _scatter_sensitivities(R, cmap, nact, nq, Xq, Xd):
     """The solved columns R (2 (m - 2), nact) scattered into du/dq (Xq) and du/dqdot (Xd) of the
     free nodes (zeros in the columns nothing depends on)."""
@@ -1713,7 +1718,7 @@ def _scatter_sensitivities(R, cmap, nact, nq, Xq, Xd):
                 Xd[row, col - nq] = R[row, j]
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _add_fu_x(D, U, Lo, U2, Lo2, grad, kb, pe, pw, Ga, Gb, npair, n0, n1, radii, bend, R, cmap, nact, Gf, J, Dm):
     """J += F_u X, Dm += F_u X with X = du/d(q, qdot) the solved columns R (F_u: the wheels' loads'
     dependence on the free nodes: wheel contact, end-node blocks with their torque, end kink
@@ -1772,7 +1777,7 @@ def _add_fu_x(D, U, Lo, U2, Lo2, grad, kb, pe, pw, Ga, Gb, npair, n0, n1, radii,
                 Dm[r, col - nq] += G[r, j]
 
 
-@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
               icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
     """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the
@@ -1826,7 +1831,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 9 (predictor)
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _interp(x, xp, fp):
     """np.interp(x, xp, fp) for one x and non-decreasing xp (len >= 2), with numpy's arithmetic
     and edge cases (its result to the bit): fp[0] left of xp, fp[-1] right of it, fp[j] at a
@@ -1859,7 +1864,7 @@ def _interp(x, xp, fp):
     return v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _predict(q, qdot, cx, s, bq, bqd, bnodes, bSq, bSqd, same_top, blabels, Y, dqs, nzq, nzd):
     """u_base + du/dq (q - q_base) + du/dqdot (qdot - qdot_base) into Y; after a re-mesh the new
     nodes are placed by material label along the predicted polygon (core/history.py, `_initial_nodes`)."""
@@ -1919,7 +1924,7 @@ def _predict(q, qdot, cx, s, bq, bqd, bnodes, bSq, bSqd, same_top, blabels, Y, d
     Y[m - 1, 1] = cx[X_B1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _slot(wf, o, wi, oi, m, cp, cap):
     n = m - 1
     P, o = _take(wf, o, 2 * m)
@@ -1954,7 +1959,7 @@ def _slot(wf, o, wi, oi, m, cp, cap):
     return ev, Ys.reshape((m, 2)), o, oi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst,
                  icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm):
     """One Newton iteration of `solve_kernel` (docs/theory.md Sec. 9) from the slot ``ev`` (state Y)

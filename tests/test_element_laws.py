@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 import pytest
+from numba import njit
 
 from exudyn_twt import _element_laws as laws
 from exudyn_twt import _fast, _kernels
@@ -114,6 +115,11 @@ def test_kink_and_inertia_laws():
 
 # -------------------------------------------------------------------- one source
 
+@njit(cache=True)
+def _string_and_contact(*args):
+    _fast._string_and_contact(*args)      # a kernel without a Python entry (no_cpython_wrapper)
+
+
 def test_compiled_and_reference_string_share_the_track_law():
     """The compiled evaluation's string block and the reference path's loop give the element
     tensions, stretches and compressed elements' geometric stiffness of `string_pull`, to the bit."""
@@ -138,8 +144,7 @@ def test_compiled_and_reference_string_share_the_track_law():
              np.zeros((cp, 2, 2)), np.zeros((cp, 2, 2)))
     isc = np.zeros(4, np.int64)
     q = np.column_stack([centres, np.zeros(2)])
-    _fast._string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T, Tp, lam, unit, kneg, *pairs,
-                              isc)
+    _string_and_contact(Y, d, q, radii, kwheel, cst, icst, gauss, P, D, U, Lo, T, Tp, lam, unit, kneg, *pairs, isc)
     assert isc[0] == 0 and isc[3] == 1 and ref[9]         # an element in compression
     for e in range(n):
         dx, dz = Y[e + 1] - Y[e]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numba import njit
 
 import exudyn_twt as twt
 from exudyn_twt import _fast, soils
@@ -312,6 +313,11 @@ def test_output_arrays_are_reused_once_nothing_references_them():
     assert np.array_equal(sol.forces, forces) and np.array_equal(sol.jacobian, jac)
 
 
+@njit(cache=True)
+def _interp(x, xp, fp):
+    return _fast._interp(x, xp, fp)       # a kernel without a Python entry (no_cpython_wrapper)
+
+
 def test_scalar_interp_is_numpys_interp_to_the_bit():
     """`_fast._interp` (the predictor's re-mesh interpolation) against np.interp on
     non-decreasing sample points with repeats, outside, on and between them, and NaN."""
@@ -322,5 +328,5 @@ def test_scalar_interp_is_numpys_interp_to_the_bit():
         fp = rng.normal(size=n)
         for x in np.concatenate([rng.uniform(-1.0, 4.0, 6), xp, [np.nan, -np.inf, np.inf]]):
             want = np.interp(x, xp, fp)
-            got = _fast._interp(x, xp, fp)
+            got = _interp(x, xp, fp)
             assert got == want or (np.isnan(got) and np.isnan(want)), (x, xp, fp, got, want)
