@@ -5,6 +5,10 @@ compiled path (`exudyn_twt._fast`), the reference path's loops (`exudyn_twt._ker
 `exudyn_twt.core.laws`) and the free span (`exudyn_twt.core.span`, `_fast.span_kernel`)
 all call these, so a law changed here changes everywhere. SI units.
 
+Each decorator states its fastmath flags (False or `_CONTRACT`): numba compiles a callee
+that says nothing with its first caller's flags and keeps that version for all callers, so
+a law's rounding would depend on which kernel compiled it first.
+
 numba caches a kernel by its own source file only: `_fast.py` and `_kernels.py` touch
 themselves at import when a module of their ``_LAW_MODULES`` (this one among them) is newer
 (`exudyn_twt._law_modules.refresh_kernel_cache`), so a change here recompiles them.
@@ -21,7 +25,7 @@ _CONTRACT = {"contract"}
 
 
 # ---------------------------------------------------------------- Sec. 3: track law
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def tension(lam, EA, eps, width):
     """Tension of the track with a C1 compression blend (docs/theory.md Sec. 3).
 
@@ -132,7 +136,7 @@ def wheel_contact_point(kw, radius, rx, rz, weight):
 
 
 # ---------------------------------------------------------------- Sec. 13: kink springs
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def kink_stiffness(is_pitch, EI, pin, lbar):
     """Rotational spring of one node of the polygon (docs/theory.md Sec. 13).
 
@@ -159,7 +163,7 @@ def kink_stiffness(is_pitch, EI, pin, lbar):
     return EI / lbar, -EI / lbar ** 2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def kink_moment(k, psi):
     """Moment of a kink spring of stiffness k [N m/rad] at the kink angle psi [rad] (energy
     k psi^2 / 2): (M [N m], dM/dpsi [N m/rad])."""
@@ -167,7 +171,7 @@ def kink_moment(k, psi):
 
 
 # ---------------------------------------------------------------- Sec. 15: node inertia
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def node_inertia(mu, lbar, dt):
     """Backward-Euler inertia of a node (docs/theory.md Sec. 15): its force is
     -k (y - y_hat) with y_hat from `predicted_position`.
@@ -192,7 +196,7 @@ def node_inertia(mu, lbar, dt):
     return mu * lbar / h2, mu / h2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def predicted_position(label, lab_c, nodes_c, vel_c, dt):
     """Predicted position y_c + dt v_c of the track point of material label ``label`` [m],
     interpolated linearly between the committed nodes (labels lab_c, ascending; positions
