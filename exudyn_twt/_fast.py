@@ -41,7 +41,7 @@ from ._law_modules import refresh_kernel_cache
 
 # the law modules the kernels below call: numba's cache of this file is refreshed when one of them
 # is newer (exudyn_twt/_law_modules.py), before the kernels are declared
-_LAW_MODULES = ("_element_laws", "_soil_laws")
+_LAW_MODULES = ("exudyn_twt._element_laws", "exudyn_twt._soil_laws")
 refresh_kernel_cache(__file__, _LAW_MODULES)
 
 from ._element_laws import (  # noqa: E402

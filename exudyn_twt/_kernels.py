@@ -21,7 +21,7 @@ from numba import njit
 from ._law_modules import refresh_kernel_cache
 
 # the law modules the kernels below call (numba's cache of this file is refreshed when one is newer)
-_LAW_MODULES = ("_element_laws",)
+_LAW_MODULES = ("exudyn_twt._element_laws",)
 refresh_kernel_cache(__file__, _LAW_MODULES)
 
 from ._element_laws import kink_moment, string_pull, wheel_contact_point  # noqa: E402

@@ -10,9 +10,21 @@ at import, before their kernels are declared, with the law modules they call
 """
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 from typing import Iterable
+
+
+def _law_file(folder: Path, name: str) -> Path:
+    """The source file of a law module: a dotted module name (``exudyn_twt._soil_laws``) found
+    by the import system without importing it, or a bare name beside the kernel file."""
+    if "." not in name:
+        return folder / f"{name}.py"
+    spec = importlib.util.find_spec(name)
+    if spec is None or spec.origin is None:
+        raise OSError(f"no module {name}")
+    return Path(spec.origin)
 
 
 def refresh_kernel_cache(kernel_file: str, law_modules: Iterable[str]) -> bool:
@@ -23,8 +35,9 @@ def refresh_kernel_cache(kernel_file: str, law_modules: Iterable[str]) -> bool:
     kernel_file : str
         Path of the module whose kernels call the laws (its ``__file__``).
     law_modules : iterable of str
-        Names of the law modules in the same folder (``"_element_laws"`` for
-        ``_element_laws.py``); a missing one is skipped.
+        The law modules: dotted module names (``"exudyn_twt._soil_laws"``) or bare names of
+        modules in the same folder (``"_element_laws"`` for ``_element_laws.py``); a missing
+        one is skipped.
 
     Returns
     -------
@@ -40,7 +53,7 @@ def refresh_kernel_cache(kernel_file: str, law_modules: Iterable[str]) -> bool:
     newest = stamp
     for name in law_modules:
         try:
-            newest = max(newest, os.stat(folder / f"{name}.py").st_mtime)
+            newest = max(newest, os.stat(_law_file(folder, name)).st_mtime)
         except OSError:
             continue
     if newest <= stamp:

@@ -52,14 +52,23 @@ def test_a_read_only_install_is_not_an_error(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("module", [_fast, _kernels])
 def test_the_kernel_modules_guard_the_law_modules_they_call(module):
-    assert "_element_laws" in module._LAW_MODULES
-    folder = os.path.dirname(module.__file__)
-    # the guard ran at import: the kernel file is not older than a law module beside it
+    import importlib
+    from exudyn_twt import _element_laws, _soil_laws
+    laws = [importlib.import_module(name) for name in module._LAW_MODULES]
+    assert _element_laws in laws and (_soil_laws in laws) == (module is _fast)
+    # the guard ran at import: the kernel file is not older than a law module it calls
     stamp = os.stat(module.__file__).st_mtime
-    for name in module._LAW_MODULES:
-        path = os.path.join(folder, f"{name}.py")
-        if os.path.exists(path) and os.access(module.__file__, os.W_OK):
-            assert os.stat(path).st_mtime <= stamp
+    for law in laws:
+        if os.access(module.__file__, os.W_OK):
+            assert os.stat(law.__file__).st_mtime <= stamp
+
+
+def test_the_guard_finds_a_law_module_by_its_dotted_name(tmp_path):
+    kernel = tmp_path / "kernel.py"
+    kernel.write_text("")
+    os.utime(kernel, (1.0, 1.0))                  # older than any file of the package
+    assert refresh_kernel_cache(str(kernel), ("exudyn_twt._soil_laws",))
+    assert not refresh_kernel_cache(str(kernel), ("exudyn_twt._soil_laws", "exudyn_twt._no_such_law"))
 
 
 # -------------------------------------------------------------------- the laws' derivatives
