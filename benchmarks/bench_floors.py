@@ -34,9 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_segment  # noqa: E402
-import exudyn_twt.core.compiled as compiled  # noqa: E402
-import exudyn_twt.core.soil as core_soil  # noqa: E402
-from exudyn_twt import _fast  # noqa: E402
+import exudyn_twt.element.core.compiled as compiled  # noqa: E402
+import exudyn_twt.element.core.soil as core_soil  # noqa: E402
+from exudyn_twt.element import _fast  # noqa: E402
 
 CASES = (("pitch 24", 0.19, 24, 30.0), ("band 150", None, 150, 150.0))
 VARIANTS = ("full", "no bending", "ground 2 points", "ground 1 point", "no soil", "no soil, no bending")
@@ -46,7 +46,7 @@ _KERNEL = _fast.solve_kernel
 
 class _KernelClock:
     """Times `_fast.solve_kernel` (thread CPU time summed over the calls) while installed in
-    its place on the module, where `exudyn_twt.core.compiled` looks it up at each call."""
+    its place on the module, where `exudyn_twt.element.core.compiled` looks it up at each call."""
 
     def __init__(self):
         self.seconds = 0.0

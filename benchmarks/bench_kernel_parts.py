@@ -40,8 +40,8 @@ from numba import njit
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_segment  # noqa: E402  (puts this checkout first on sys.path)
-from exudyn_twt import _fast  # noqa: E402
-import exudyn_twt.core.compiled as compiled  # noqa: E402
+from exudyn_twt.element import _fast  # noqa: E402
+import exudyn_twt.element.core.compiled as compiled  # noqa: E402
 
 CLOCK = time.thread_time
 _FALSE = np.bool_(False)

@@ -32,9 +32,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import exudyn_twt as twt  # noqa: E402
-from exudyn_twt import soils  # noqa: E402
-from exudyn_twt.terrain import Terrain  # noqa: E402
-from exudyn_twt.vehicle import load_vehicle  # noqa: E402
+from exudyn_twt.terramechanics import soils  # noqa: E402
+from exudyn_twt.terramechanics.terrain import Terrain  # noqa: E402
+from exudyn_twt.vehicles.vehicle import load_vehicle  # noqa: E402
 
 # the M1A1's roadwheels and station spacing (models/vehicles/m1a1.toml); the track of the
 # benchmark case (EA 2e7 N, 100 kg/m, 5e4 N pretension, 2e8 N/m^2 contact) is this

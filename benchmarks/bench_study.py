@@ -1,6 +1,6 @@
-"""Benchmark of a study (exudyn_twt.study): the four track models serially and in parallel.
+"""Benchmark of a study (exudyn_twt.studies.study): the four track models serially and in parallel.
 
-The paper's four track models (adaptive, band, fixed, stiff) as a :class:`~exudyn_twt.study.Study`
+The paper's four track models (adaptive, band, fixed, stiff) as a :class:`~exudyn_twt.studies.study.Study`
 of coupled full-vehicle runs (``--duration`` s of the Profile-4-like course after the
 2.5 s settling) and of one-way runs (the adaptive run's recorded wheel motion over the
 same time fed to each model's segment), each run with 1 process and with ``--processes``
@@ -30,8 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from exudyn_twt.study import Study, Variant  # noqa: E402
-from exudyn_twt.vehicle_model import TRACK_VARIANTS  # noqa: E402
+from exudyn_twt.studies.study import Study, Variant  # noqa: E402
+from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS  # noqa: E402
 
 
 def _measure(study: Study, processes: int, tmp: Path, label: str) -> dict:

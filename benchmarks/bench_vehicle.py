@@ -1,4 +1,4 @@
-"""Benchmark of the full-vehicle run (exudyn_twt.run): real-time factor and where the time goes.
+"""Benchmark of the full-vehicle run (exudyn_twt.runs.run): real-time factor and where the time goes.
 
 A 5 s slice of the default job (M1A1, Profile-4-like course, LETE sand, 24-pitch
 adaptive track, the vehicle file's sprocket torque), or the full 30 s run with
@@ -45,8 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from exudyn_twt.run import DEFAULT_DURATION, DEFAULT_STEP, run  # noqa: E402
-from exudyn_twt.vehicle_model import TRACK_VARIANTS  # noqa: E402
+from exudyn_twt.runs.run import DEFAULT_DURATION, DEFAULT_STEP, run  # noqa: E402
+from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS  # noqa: E402
 
 PARTS = ("exudyn", "segment", "loop", "adapter", "commit", "post_step", "loads", "pre_step")
 PART_LABELS = {"exudyn": "Exudyn's own", "segment": "ground segment solves", "loop": "loop Python (+ spans)",
@@ -77,7 +77,7 @@ class PartTimer:
     def hook(self, model) -> None:
         import exudyn as exu
 
-        from exudyn_twt.exudyn import _REGISTRY_KEY
+        from exudyn_twt.adapter.exudyn import _REGISTRY_KEY
 
         mbs = self.mbs = model.mbs
         handle = model.info["loop_handle"]

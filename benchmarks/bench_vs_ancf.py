@@ -1,10 +1,10 @@
 """Super-element vs Exudyn's own ANCF track route on the two-wheel rig (docs/vs-ancf.md).
 
-Both rigs: `exudyn_twt.two_wheel`'s geometry (r = 0.3175 m wheels 1.10 m apart, L0 = 1.14 m,
+Both rigs: `exudyn_twt.studies.two_wheel`'s geometry (r = 0.3175 m wheels 1.10 m apart, L0 = 1.14 m,
 EA = 2e7 N, 110 kg/m, b = 1.27 m, k_w = 2e8 N/m^2, trapezoid bump, LETE sand's Bekker pressure
-law without shear). The ANCF rig is `exudyn_twt.ancf_rig.AncfTwoWheelRig`, with the soil law on
+law without shear). The ANCF rig is `exudyn_twt.studies.ancf_rig.AncfTwoWheelRig`, with the soil law on
 the cable nodes and on 3 Gauss points per element (two variants); the super-element
-rig is `exudyn_twt.ancf_rig.SegmentTwoWheelRig` (add_track_segment) for the dynamic runs and
+rig is `exudyn_twt.studies.ancf_rig.SegmentTwoWheelRig` (add_track_segment) for the dynamic runs and
 the standalone segment for the static ones.
 
 1. Static (wheel bottoms 4 cm deep, and hanging): wheel forces F_x, F_z, the largest tension,
@@ -41,11 +41,12 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from exudyn_twt import soils, two_wheel  # noqa: E402
-from exudyn_twt.ancf_rig import (  # noqa: E402
+from exudyn_twt.terramechanics import soils  # noqa: E402
+from exudyn_twt.studies import two_wheel  # noqa: E402
+from exudyn_twt.studies.ancf_rig import (  # noqa: E402
     AncfSolveError, AncfTwoWheelRig, SegmentTwoWheelRig, normal_only, solve_segment_pressed,
 )
-from exudyn_twt.closed_forms import elastic_catenary  # noqa: E402
+from exudyn_twt.terramechanics.closed_forms import elastic_catenary  # noqa: E402
 
 OUTPUTS = ("vs_ancf.json", "static.csv", "dynamic.csv", "vs_ancf.png")
 SE = "super-element"

@@ -1,6 +1,6 @@
 """The linearised M1A1's response to the pin-passage force, against v / pitch.
 
-1. The vehicle settles on flat LETE sand (`exudyn_twt.modes.settled_vehicle`, 1 s) and is
+1. The vehicle settles on flat LETE sand (`exudyn_twt.studies.modes.settled_vehicle`, 1 s) and is
    linearised (`linear_system`, shear as stiffness).
 2. A ground segment alone with the same track, wheels and wheel heights (the settled ones)
    rolls at constant height (`remesh_continuity.roll`: 2 mm per solve and commit, 4 m/s,
@@ -26,9 +26,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import exudyn_twt as twt  # noqa: E402
-from exudyn_twt.modes import harmonic_response, linear_system, settled_vehicle, vehicle_modes  # noqa: E402
-from exudyn_twt.terrain import Terrain  # noqa: E402
-from exudyn_twt.vehicle_model import make_track  # noqa: E402
+from exudyn_twt.studies.modes import harmonic_response, linear_system, settled_vehicle, vehicle_modes  # noqa: E402
+from exudyn_twt.terramechanics.terrain import Terrain  # noqa: E402
+from exudyn_twt.vehicles.vehicle_model import make_track  # noqa: E402
 from remesh_continuity import STATION_4, roll  # noqa: E402
 
 

@@ -33,9 +33,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import exudyn_twt as twt  # noqa: E402
-from exudyn_twt.terrain import Terrain  # noqa: E402
-from exudyn_twt.vehicle import load_vehicle  # noqa: E402
-from exudyn_twt.vehicle_model import make_track  # noqa: E402
+from exudyn_twt.terramechanics.terrain import Terrain  # noqa: E402
+from exudyn_twt.vehicles.vehicle import load_vehicle  # noqa: E402
+from exudyn_twt.vehicles.vehicle_model import make_track  # noqa: E402
 
 STATION_4 = 3        # rear-to-front index of station 4 (the middle wheel)
 

@@ -71,9 +71,9 @@ from typing import Any
 import numpy as np
 
 import exudyn_twt as twt
-from exudyn_twt.cli import caused_by_interrupt
-from exudyn_twt import soils
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.app.cli import caused_by_interrupt
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.terrain import Terrain
 
 KINDS = ("slack", "lifted", "slip", "deep", "rolling")
 _KIND_ID = {k: i + 1 for i, k in enumerate(KINDS)}

@@ -1,6 +1,6 @@
 """Free decay of the 4th roadwheel's hop in the settled M1A1, against the linear modes.
 
-The vehicle settles on flat LETE sand (`exudyn_twt.modes.settled_vehicle`, 1 s), its modes
+The vehicle settles on flat LETE sand (`exudyn_twt.studies.modes.settled_vehicle`, 1 s), its modes
 are computed (`vehicle_modes`), then road arm 4 gets an angular velocity (wheel centre
 moving down at ``--kick`` m/s, hull at rest) and the run continues for ``--duration`` s
 with the main job's integrator settings at each ``--steps`` value. Printed: the 4th wheel's
@@ -32,8 +32,8 @@ from exudyn.itemInterface import (  # noqa: E402
     CoordinateSpringDamper, MarkerNodeCoordinate, NodePointGround, NodeRigidBody2D, ObjectRigidBody2D,
 )
 
-from exudyn_twt.modes import settled_vehicle, vehicle_modes  # noqa: E402
-from exudyn_twt.vehicle_model import newton_absolute_tolerance, simulation_settings  # noqa: E402
+from exudyn_twt.studies.modes import settled_vehicle, vehicle_modes  # noqa: E402
+from exudyn_twt.vehicles.vehicle_model import newton_absolute_tolerance, simulation_settings  # noqa: E402
 from remesh_continuity import dominant_frequency  # noqa: E402
 
 WINDOW = 0.1        # s, RMS window of the decay fit

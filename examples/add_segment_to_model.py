@@ -34,9 +34,9 @@ from exudyn.itemInterface import (
 )
 
 import exudyn_twt as twt
-from exudyn_twt import soils
-from exudyn_twt.exudyn import add_track_segment
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.adapter.exudyn import add_track_segment
+from exudyn_twt.terramechanics.terrain import Terrain
 
 GRAVITY = 9.81
 

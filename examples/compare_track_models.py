@@ -4,14 +4,14 @@ The four track models (adaptive pitch 24 = the reference, band 150 elements, fix
 mesh, stiff 10 x EA), each one-way (the paper's method: the reference run's recorded
 roadwheel motion fed to a fresh ground segment of the model) and coupled (a full vehicle
 run with that track), over the small-bump window and the whole course. The runs are an
-:class:`exudyn_twt.study.Study`, two at a time on local cores::
+:class:`exudyn_twt.studies.study.Study`, two at a time on local cores::
 
     python examples/compare_track_models.py --out compare-results            # ~3-4 min on 2 cores
     python examples/compare_track_models.py --mode one-way --reference twt-results --out ow
     mpiexec -n 5 python -m mpi4py.futures examples/compare_track_models.py --mpi --out mpi-results
 
 Outputs (figures, table.csv/json, the coupled runs' folders): see
-:mod:`exudyn_twt.compare` and docs/studies.md (the numbers and the paper's conclusions).
+:mod:`exudyn_twt.studies.compare` and docs/studies.md (the numbers and the paper's conclusions).
 The same as ``twt compare``, with the same options.
 """
 from __future__ import annotations
@@ -25,8 +25,8 @@ try:
 except ImportError:  # source checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from exudyn_twt import compare as _compare
-from exudyn_twt.cli import InputError, RunFailure
+from exudyn_twt.studies import compare as _compare
+from exudyn_twt.app.cli import InputError, RunFailure
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,10 +2,10 @@
 
 Runs the two-wheel rig of ``add_segment_to_model.py`` (pitch track on LETE sand; or the
 M1A1 vehicle with ``--vehicle``) with the element's outputs as Exudyn sensors
-(:func:`exudyn_twt.exudyn.AddTrackSensors`: stored internally and written to sensor
+(:func:`exudyn_twt.adapter.exudyn.AddTrackSensors`: stored internally and written to sensor
 files), plots them with ``exudyn.plot.PlotSensor`` into PNG files (matplotlib's Agg
 backend), and replays the stored solution with the element's track and pressure drawing
-(:func:`exudyn_twt.exudyn.AddTrackReplay`, from the ``track_shape`` sensor FILE, as a new
+(:func:`exudyn_twt.adapter.exudyn.AddTrackReplay`, from the ``track_shape`` sensor FILE, as a new
 session would). With a display, ``--view`` opens Exudyn's ``SolutionViewer``; without
 one (or without ``--view``) the example checks the replay headless: at each solution row
 it sets Exudyn's visualization state from the solution file as ``SolutionViewer`` does,
@@ -45,8 +45,8 @@ import exudyn as exu  # noqa: E402
 import exudyn.plot as exu_plot  # noqa: E402
 from exudyn.utilities import LoadSolutionFile, SetSolutionState  # noqa: E402
 
-from exudyn_twt.exudyn import AddTrackReplay, AddTrackSensors  # noqa: E402
-from exudyn_twt.sensors import decode_track_shape, load_sensor_file  # noqa: E402
+from exudyn_twt.adapter.exudyn import AddTrackReplay, AddTrackSensors  # noqa: E402
+from exudyn_twt.adapter.sensors import decode_track_shape, load_sensor_file  # noqa: E402
 
 OUTPUTS = ["tension_min", "tension_max", "ground_force", "max_sinkage", "max_pressure", "wheel_loads",
            "track_shape"]
@@ -76,7 +76,7 @@ def build(vehicle: bool, out: Path, overwrite: bool, with_sensors: bool = True):
     piece view ``model.segment``).
     """
     if vehicle:
-        from exudyn_twt.vehicle_model import build_vehicle_model, simulation_settings
+        from exudyn_twt.vehicles.vehicle_model import build_vehicle_model, simulation_settings
         model = build_vehicle_model("m1a1", "flat", settle_time=0.2)
         SC, mbs, handle = model.SC, model.mbs, model.info["loop_handle"]
 

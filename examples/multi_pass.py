@@ -44,11 +44,11 @@ try:
 except ImportError:  # source checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from exudyn_twt import soils
-from exudyn_twt.segment import TrackSegment
-from exudyn_twt.soil_memory import SoilMemory, compaction_work, roll
-from exudyn_twt.terrain import Terrain
-from exudyn_twt.track import Track, Wheel
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.element.segment import TrackSegment
+from exudyn_twt.terramechanics.soil_memory import SoilMemory, compaction_work, roll
+from exudyn_twt.terramechanics.terrain import Terrain
+from exudyn_twt.element.track import Track, Wheel
 
 RADIUS = 0.3175          # m, M1A1 roadwheel
 SPACING = 0.76           # m

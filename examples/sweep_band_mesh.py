@@ -3,7 +3,7 @@
 Two cases (physics core only, no Exudyn model):
 
 1. The M1A1's 7-wheel ground segment, band track with the vehicle file's EA, mass, width
-   and bending stiffness, on flat LETE sand (`exudyn_twt.sweeps.ground_case`).
+   and bending stiffness, on flat LETE sand (`exudyn_twt.studies.sweeps.ground_case`).
    - At fixed wheel states (the wheels settled under their static load, 77.7 kN each, with
      the reference mesh): end-wheel and centre-wheel F_z, end-wheel F_x, the largest element
      tension and the vertical ground force.
@@ -39,10 +39,10 @@ _ROOT = Path(__file__).resolve().parents[1]
 if (_ROOT / "exudyn_twt" / "sweeps.py").is_file():    # run from a source checkout: use its package
     sys.path.insert(0, str(_ROOT))
 
-from exudyn_twt import two_wheel
-from exudyn_twt.closed_forms import elastic_catenary
-from exudyn_twt.segment import TrackSolveError
-from exudyn_twt.sweeps import (best_process_time, claim_outputs, format_table, ground_case, observed_order,
+from exudyn_twt.studies import two_wheel
+from exudyn_twt.terramechanics.closed_forms import elastic_catenary
+from exudyn_twt.element.segment import TrackSolveError
+from exudyn_twt.studies.sweeps import (best_process_time, claim_outputs, format_table, ground_case, observed_order,
                                wheel_sinkage, write_csv)
 
 FULL_ELEMENTS = (6, 8, 10, 13, 16, 21, 27, 35, 45, 60, 75, 100, 125, 150, 200, 250, 300, 400, 500, 600)
@@ -165,7 +165,7 @@ def run_sweep(elements=FULL_ELEMENTS, reference_elements: int = FULL_REFERENCE, 
 
 
 def catenary_sweep(elements=FULL_CATENARY) -> dict:
-    """The two-wheel rig's hanging band (string, `exudyn_twt.two_wheel`) against Irvine's
+    """The two-wheel rig's hanging band (string, `exudyn_twt.studies.two_wheel`) against Irvine's
     elastic catenary: mid-span sag and horizontal tension H (F_x on the first wheel).
 
     Returns ``rows`` (elements, h, sag [m], H [N], relative errors ``err_sag``, ``err_H``),

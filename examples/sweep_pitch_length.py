@@ -1,6 +1,6 @@
 """Pitch length sweep: wheel-load fluctuation of the pitch track as the vehicle rolls over one pitch.
 
-The M1A1's 7-wheel ground segment (`exudyn_twt.sweeps.ground_case`: the vehicle file's
+The M1A1's 7-wheel ground segment (`exudyn_twt.studies.sweeps.ground_case`: the vehicle file's
 wheels, EA, mass, width, pin stiffness, static tension; flat LETE sand) with an adaptive
 pitch track of 8 ... 48 pitches over the 4.56 m segment (pitch 0.57 ... 0.095 m; the
 M1A1's T-158 has 24, 0.19 m). For each pitch:
@@ -9,7 +9,7 @@ M1A1's T-158 has 24, 0.19 m). For each pitch:
    over one pitch of travel*: settled at the start position, then corrected by Newton
    steps on the pitch-averaged forces (the settled Jacobian dF_z/dZ) until the averages
    are within ``--load-tolerance`` of the load;
-2. a short rolling trajectory at those heights (`exudyn_twt.vehicle_model.rolling_table`,
+2. a short rolling trajectory at those heights (`exudyn_twt.vehicles.vehicle_model.rolling_table`,
    `one_way`: all wheels roll forward without slip, ``--steps`` steps per pitch), half a
    pitch of lead-in and then one pitch recorded.
 
@@ -37,8 +37,8 @@ _ROOT = Path(__file__).resolve().parents[1]
 if (_ROOT / "exudyn_twt" / "sweeps.py").is_file():    # run from a source checkout: use its package
     sys.path.insert(0, str(_ROOT))
 
-from exudyn_twt.segment import TrackSolveError
-from exudyn_twt.sweeps import claim_outputs, format_table, ground_case, wheel_sinkage, write_csv
+from exudyn_twt.element.segment import TrackSolveError
+from exudyn_twt.studies.sweeps import claim_outputs, format_table, ground_case, wheel_sinkage, write_csv
 
 FULL_COUNTS = (8, 10, 12, 14, 16, 18, 20, 24, 28, 30, 36, 42, 48)
 QUICK_COUNTS = (12, 24, 48)
@@ -64,7 +64,7 @@ def roll_one_pitch(case, track, q: np.ndarray, steps: int = STEPS_PER_PITCH, spe
     Returns ``travel`` (steps,) [m] from the window start, ``forces`` (steps, N, 3) [N, N m],
     ``tension_max`` (steps,) [N].
     """
-    from exudyn_twt.vehicle_model import one_way, rolling_table
+    from exudyn_twt.vehicles.vehicle_model import one_way, rolling_table
 
     d = float(track.pitch)
     dt = d / steps / speed

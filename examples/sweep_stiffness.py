@@ -1,6 +1,6 @@
 """Pin stiffness (pitch track) and bending stiffness (band) sweeps over decades.
 
-The M1A1's 7-wheel ground segment (`exudyn_twt.sweeps.ground_case`, flat LETE sand, the
+The M1A1's 7-wheel ground segment (`exudyn_twt.studies.sweeps.ground_case`, flat LETE sand, the
 vehicle file's EA, mass, width, pitch 0.19 m, static tension) with
 
 - the pitch track (adaptive mesh, 24 pitches, pins at A and B at the start) and its pin
@@ -40,8 +40,8 @@ _ROOT = Path(__file__).resolve().parents[1]
 if (_ROOT / "exudyn_twt" / "sweeps.py").is_file():    # run from a source checkout: use its package
     sys.path.insert(0, str(_ROOT))
 
-from exudyn_twt.segment import TrackSolveError
-from exudyn_twt.sweeps import claim_outputs, format_table, ground_case, mid_bay_sinkage, wheel_sinkage, write_csv
+from exudyn_twt.element.segment import TrackSolveError
+from exudyn_twt.studies.sweeps import claim_outputs, format_table, ground_case, mid_bay_sinkage, wheel_sinkage, write_csv
 
 FULL_FACTORS = (0.0, 1e-3, 1e-2, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 1e4)
 QUICK_FACTORS = (0.0, 1e-3, 1.0, 10.0, 100.0, 1000.0)

@@ -36,7 +36,7 @@ from exudyn.itemInterface import (
 )
 
 import exudyn_twt as twt
-from exudyn_twt.exudyn import add_ground_track
+from exudyn_twt.adapter.exudyn import add_ground_track
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from add_segment_to_model import simulation_settings  # noqa: E402  (fixed steps, full Newton)

@@ -21,9 +21,9 @@ try:
 except ImportError:  # running from a source checkout without installing the package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from exudyn_twt.cli import InputError
-from exudyn_twt.run import check_out_folder, files_in
-from exudyn_twt.two_wheel import RESULT_FILES, run_study
+from exudyn_twt.app.cli import InputError
+from exudyn_twt.runs.run import check_out_folder, files_in
+from exudyn_twt.studies.two_wheel import RESULT_FILES, run_study
 
 
 def main() -> int:

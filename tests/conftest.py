@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import exudyn_twt as twt
-from exudyn_twt import soils
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.terrain import Terrain
 
 RADIUS = 0.3175          # M1A1 roadwheel radius [m]
 SPACING = 0.76           # roadwheel spacing [m]

@@ -1,4 +1,4 @@
-"""Exudyn's own ANCF track route on the two-wheel rig (exudyn_twt.ancf_rig), against the
+"""Exudyn's own ANCF track route on the two-wheel rig (exudyn_twt.studies.ancf_rig), against the
 super-element and Irvine's elastic catenary. Small meshes: the whole file runs in a few seconds."""
 from __future__ import annotations
 
@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from exudyn_twt import soils, two_wheel
-from exudyn_twt.ancf_rig import (
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.studies import two_wheel
+from exudyn_twt.studies.ancf_rig import (
     AncfRigParameters, AncfSolveError, AncfTwoWheelRig, SegmentTwoWheelRig, normal_only, solve_segment_pressed,
 )
-from exudyn_twt.closed_forms import elastic_catenary
+from exudyn_twt.terramechanics.closed_forms import elastic_catenary
 
 WEIGHT = two_wheel.MASS * 9.81 * two_wheel.LENGTH
 

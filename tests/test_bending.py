@@ -8,7 +8,7 @@ import pytest
 
 import exudyn_twt as twt
 from conftest import RADIUS, fd_jacobians, seven_wheel_states
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics.terrain import Terrain
 
 
 def beam_string(elements: int, EI: float, tension: float = 3e4, w: float = 300.0, span: float = 4.0):

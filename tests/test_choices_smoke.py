@@ -11,8 +11,9 @@ import re
 
 import pytest
 
-from exudyn_twt import cli, soils
-from exudyn_twt.vehicle_model import TRACK_VARIANTS
+from exudyn_twt.app import cli
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS
 
 SHORT = ["--duration", "0.02", "--settle-time", "0.2", "--no-gif", "--quiet"]
 

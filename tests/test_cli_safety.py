@@ -12,8 +12,8 @@ import time
 
 import pytest
 
-from exudyn_twt import cli
-from exudyn_twt import run as run_module
+from exudyn_twt.app import cli
+from exudyn_twt.runs import run as run_module
 from conftest import kernel_interrupt
 
 TINY = ["--duration", "0.02", "--settle-time", "0.02", "--no-gif", "--quiet"]
@@ -108,7 +108,7 @@ def test_debug_shows_the_traceback(tmp_path, capsys):
 
 
 def test_a_failed_model_build_is_one_line_exit_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
-    import exudyn_twt.vehicle_model as vm
+    import exudyn_twt.vehicles.vehicle_model as vm
 
     def broken(*a, **k):
         raise ArithmeticError("no equilibrium")
@@ -128,7 +128,7 @@ def test_demo_and_two_wheel_errors_are_one_line(tmp_path, capsys, monkeypatch):
     assert "--band" in _one_error_line(capsys.readouterr().err)
     assert cli.main(["two-wheel", "--pin-shift", "7", "--out", str(tmp_path)]) == 2
     assert "--pin-shift" in _one_error_line(capsys.readouterr().err)
-    import exudyn_twt.demo as demo
+    import exudyn_twt.studies.demo as demo
 
     def failing(*a, **k):
         raise RuntimeError("Singular matrix")
@@ -172,8 +172,8 @@ def test_demo_refuses_a_soil_the_m1a1_cannot_carry_and_the_help_says_so(tmp_path
 
 
 @pytest.mark.parametrize("command, module, function, files", [
-    ("demo", "exudyn_twt.demo", "run_demo", ["segment_demo.png"]),
-    ("two-wheel", "exudyn_twt.two_wheel", "run_study", ["two_wheel_table.csv", "two_wheel.png"]),
+    ("demo", "exudyn_twt.studies.demo", "run_demo", ["segment_demo.png"]),
+    ("two-wheel", "exudyn_twt.studies.two_wheel", "run_study", ["two_wheel_table.csv", "two_wheel.png"]),
 ])
 def test_demo_and_two_wheel_refuse_their_earlier_results(tmp_path, capsys, monkeypatch, command, module, function,
                                                          files):
@@ -295,7 +295,7 @@ def test_progress_rate_is_sane_from_the_first_redraw_and_keeps_moving():
 
 def test_an_interrupt_that_arrives_as_a_chained_error_counts_as_an_interrupt(tmp_path, capsys, monkeypatch):
     # Ctrl-C while a numba kernel runs can surface as a SystemError chained to the KeyboardInterrupt
-    from exudyn_twt import vehicle_model as vm
+    from exudyn_twt.vehicles import vehicle_model as vm
 
     def interrupted_build(*a, **kw):
         raise kernel_interrupt()

@@ -1,4 +1,4 @@
-"""Tests of exudyn_twt.closed_forms against the spec's check values and independent
+"""Tests of exudyn_twt.terramechanics.closed_forms against the spec's check values and independent
 computations (numerical quadrature, ODE integration, the soil law itself)."""
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from exudyn_twt import closed_forms as cf
-from exudyn_twt import soils
+from exudyn_twt.terramechanics import closed_forms as cf
+from exudyn_twt.terramechanics import soils
 
 # Wong's tracked-vehicle example on LETE sand (spec section 11)
 W, B, L = 280.3e3, 0.635, 4.6

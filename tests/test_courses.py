@@ -1,4 +1,4 @@
-"""Tests of exudyn_twt.courses and the committed course data in models/courses."""
+"""Tests of exudyn_twt.terramechanics.courses and the committed course data in models/courses."""
 from __future__ import annotations
 
 import math
@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from exudyn_twt import courses
-from exudyn_twt._paths import models_dir
-from exudyn_twt.courses import MPH
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics import courses
+from exudyn_twt.support._paths import models_dir
+from exudyn_twt.terramechanics.courses import MPH
+from exudyn_twt.terramechanics.terrain import Terrain
 
 COURSES = models_dir() / "courses"
 A = 11.0 / 30.0  # planning acceleration: 0 -> 11 m/s in 30 s

@@ -1,4 +1,4 @@
-"""Drawbar rig (exudyn_twt.drawbar) and ``twt dbp`` (exudyn_twt.dbp)."""
+"""Drawbar rig (exudyn_twt.studies.drawbar) and ``twt dbp`` (exudyn_twt.studies.dbp)."""
 from __future__ import annotations
 
 import csv
@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from exudyn_twt import cli
-from exudyn_twt import closed_forms as cf
-from exudyn_twt import soils
-from exudyn_twt.drawbar import DrawbarRig, wong_thrust_at_points
-from exudyn_twt.dbp import CSV_COLUMNS
+from exudyn_twt.app import cli
+from exudyn_twt.terramechanics import closed_forms as cf
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.studies.drawbar import DrawbarRig, wong_thrust_at_points
+from exudyn_twt.studies.dbp import CSV_COLUMNS
 from conftest import kernel_interrupt
 
 
@@ -80,7 +80,7 @@ def test_pitch_track_on_lete_sand_with_soil_memory_matches_wong(slip):
 
 def test_soil_memory_needs_the_repeated_loading_parameters():
     import dataclasses
-    from exudyn_twt import soils
+    from exudyn_twt.terramechanics import soils
     bare = dataclasses.replace(soils.get("LETE sand"), unload_k0=None, unload_Au=None)
     with pytest.raises(ValueError, match="unload_k0"):
         DrawbarRig(bare, soil_memory=True)
@@ -213,7 +213,7 @@ def test_cli_writes_csv_and_refuses_to_overwrite(tmp_path, capsys):
                                         (kernel_interrupt(), cli.EXIT_INTERRUPTED),
                                         (RuntimeError("rig broke"), cli.EXIT_FAILURE)])
 def test_cli_keeps_the_points_computed_before_an_interruption_or_a_failure(tmp_path, capsys, monkeypatch, stop, code):
-    from exudyn_twt import drawbar
+    from exudyn_twt.studies import drawbar
     real = drawbar.DrawbarRig.run
     calls = []
 

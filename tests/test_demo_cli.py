@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exudyn_twt import cli
-from exudyn_twt.demo import build_segment
-from exudyn_twt.statics import settle_wheels
+from exudyn_twt.app import cli
+from exudyn_twt.studies.demo import build_segment
+from exudyn_twt.element.statics import settle_wheels
 
 
 def test_settle_wheels_balances_the_loads_and_the_ground_carries_them():

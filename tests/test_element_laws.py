@@ -1,4 +1,4 @@
-"""The element's laws are written once (exudyn_twt._element_laws): their derivatives, the compiled
+"""The element's laws are written once (exudyn_twt.element._element_laws): their derivatives, the compiled
 and the reference path calling the same law, and the cache guard that recompiles the kernels
 when a law module changes (numba itself only looks at a kernel's own file)."""
 from __future__ import annotations
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from numba import njit
 
-from exudyn_twt import _element_laws as laws
-from exudyn_twt import _fast, _kernels
-from exudyn_twt._law_modules import refresh_kernel_cache
+from exudyn_twt.element import _element_laws as laws
+from exudyn_twt.element import _fast, _kernels
+from exudyn_twt.element._law_modules import refresh_kernel_cache
 
 
 # -------------------------------------------------------------------- the cache guard
@@ -53,7 +53,8 @@ def test_a_read_only_install_is_not_an_error(tmp_path, monkeypatch):
 @pytest.mark.parametrize("module", [_fast, _kernels])
 def test_the_kernel_modules_guard_the_law_modules_they_call(module):
     import importlib
-    from exudyn_twt import _element_laws, _soil_laws
+    from exudyn_twt.element import _element_laws
+    from exudyn_twt.terramechanics import _soil_laws
     laws = [importlib.import_module(name) for name in module._LAW_MODULES]
     assert _element_laws in laws and (_soil_laws in laws) == (module is _fast)
     # the guard ran at import: the kernel file is not older than a law module it calls
@@ -67,8 +68,8 @@ def test_the_guard_finds_a_law_module_by_its_dotted_name(tmp_path):
     kernel = tmp_path / "kernel.py"
     kernel.write_text("")
     os.utime(kernel, (1.0, 1.0))                  # older than any file of the package
-    assert refresh_kernel_cache(str(kernel), ("exudyn_twt._soil_laws",))
-    assert not refresh_kernel_cache(str(kernel), ("exudyn_twt._soil_laws", "exudyn_twt._no_such_law"))
+    assert refresh_kernel_cache(str(kernel), ("exudyn_twt.terramechanics._soil_laws",))
+    assert not refresh_kernel_cache(str(kernel), ("exudyn_twt.terramechanics._soil_laws", "exudyn_twt._no_such_law"))
 
 
 # -------------------------------------------------------------------- the laws' derivatives

@@ -1,4 +1,4 @@
-"""Tests of the Exudyn adapter (exudyn_twt.exudyn) against a stand-in segment.
+"""Tests of the Exudyn adapter (exudyn_twt.adapter.exudyn) against a stand-in segment.
 
 The stand-in (tests/_fake_segment.py) has the TrackSegment API with analytic
 derivatives and a committed history, so the coupling facts can be checked
@@ -26,7 +26,7 @@ from exudyn.itemInterface import (  # noqa: E402
 )
 
 from _fake_segment import FakeSegment, WrongSign  # noqa: E402
-from exudyn_twt.exudyn import (  # noqa: E402
+from exudyn_twt.adapter.exudyn import (  # noqa: E402
     TrackElementError, add_track_segment, validate_graphics_data,
 )
 

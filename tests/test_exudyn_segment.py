@@ -21,12 +21,12 @@ for _p in (str(_ROOT), str(_HERE)):
 
 import exudyn as exu  # noqa: E402
 
-pytest.importorskip("exudyn_twt.segment")
+pytest.importorskip("exudyn_twt.element.segment")
 
 import exudyn_twt as twt  # noqa: E402
 from _fake_segment import WrongSign  # noqa: E402
 from conftest import load_example  # noqa: E402
-from exudyn_twt.exudyn import validate_graphics_data  # noqa: E402
+from exudyn_twt.adapter.exudyn import validate_graphics_data  # noqa: E402
 
 SOLVERS = [exu.DynamicSolverType.GeneralizedAlpha, exu.DynamicSolverType.TrapezoidalIndex2]
 SOLVER_IDS = ["GeneralizedAlpha", "TrapezoidalIndex2"]

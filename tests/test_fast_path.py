@@ -1,4 +1,4 @@
-"""The compiled fast path (`exudyn_twt._fast`) against the Python reference path.
+"""The compiled fast path (`exudyn_twt.element._fast`) against the Python reference path.
 
 Every case runs two identical segments side by side, one with ``fast=True`` and one with
 ``fast=False`` (the reference), through the same sequence of solves and commits, and
@@ -12,8 +12,9 @@ import pytest
 from numba import njit
 
 import exudyn_twt as twt
-from exudyn_twt import _fast, soils
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.element import _fast
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.terrain import Terrain
 
 from conftest import RADIUS, fd_jacobians, seven_wheel_states
 
@@ -197,7 +198,7 @@ def test_warm_start_from_the_last_trial():
 
 
 def test_other_soil_laws_use_the_reference_path(monkeypatch):
-    from exudyn_twt.core import compiled
+    from exudyn_twt.element.core import compiled
     monkeypatch.setattr(compiled, "_WARNED_SOILS", set())
     sand = soils.get("LETE sand")
 
@@ -231,7 +232,7 @@ def test_a_failed_fast_newton_falls_back_to_the_continuation():
 def test_every_fallback_status_has_a_name():
     # segment.stats.fallbacks is keyed by names, one per status code of the compiled solve
     # that hands over to the reference path (FAIL_WORK only grows the work arrays)
-    from exudyn_twt.core.compiled import FALLBACK_REASONS
+    from exudyn_twt.element.core.compiled import FALLBACK_REASONS
     codes = {getattr(_fast, k) for k in dir(_fast) if k.startswith("FAIL_") and k != "FAIL_WORK"}
     assert set(FALLBACK_REASONS) == codes
     assert len(set(FALLBACK_REASONS.values())) == len(codes)
@@ -239,7 +240,7 @@ def test_every_fallback_status_has_a_name():
 
 
 def test_fast_path_can_be_switched_off_for_the_module(monkeypatch):
-    from exudyn_twt import segment
+    from exudyn_twt.element import segment
     monkeypatch.setattr(segment, "FAST_PATH", False)
     seg, _ = pair(fast=(None, None))
     seg.solve(seven_wheel_states())
@@ -297,7 +298,7 @@ def test_one_compiled_signature_of_the_solve_kernel():
 
 
 def test_output_arrays_are_reused_once_nothing_references_them():
-    from exudyn_twt import segment
+    from exudyn_twt.element import segment
     fast, ref = pair()
     q = seven_wheel_states()
     fast.commit(fast.solve(q))

@@ -20,11 +20,11 @@ from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.colors import to_hex
 from matplotlib.lines import Line2D
 
-from exudyn_twt import compare as C
-from exudyn_twt import run as R
-from exudyn_twt.courses import get_course, profile4_like_features
-from exudyn_twt.plotting import MODEL_COLOURS, REFERENCE_ZORDER, model_colours, plot_dense_series, plot_vehicle_frame
-from exudyn_twt.study import StudyResults, Variant, VariantResult
+from exudyn_twt.studies import compare as C
+from exudyn_twt.runs import run as R
+from exudyn_twt.terramechanics.courses import get_course, profile4_like_features
+from exudyn_twt.runs.plotting import MODEL_COLOURS, REFERENCE_ZORDER, model_colours, plot_dense_series, plot_vehicle_frame
+from exudyn_twt.studies.study import StudyResults, Variant, VariantResult
 # fixtures of the figures' tests: checked_figures (every saved figure), veh (the M1A1), seg_length [m]
 from test_run_figures import A, DT, _fabricated_frame, checked_figures, seg_length, veh  # noqa: F401
 

@@ -1,4 +1,4 @@
-"""How a track element sits in a user's Exudyn model (exudyn_twt.model_checks, add_ground_track):
+"""How a track element sits in a user's Exudyn model (exudyn_twt.adapter.model_checks, add_ground_track):
 wheel nodes checked against q_ref at registration, end wheels nothing holds warned about at the
 first step, and the one-call ground track of examples/trolley.py.
 """
@@ -27,7 +27,7 @@ from exudyn.itemInterface import (  # noqa: E402
 
 import exudyn_twt as twt  # noqa: E402
 from conftest import load_example  # noqa: E402
-from exudyn_twt.exudyn import (  # noqa: E402
+from exudyn_twt.adapter.exudyn import (  # noqa: E402
     AddTrackReplay, AddTrackSensors, add_ground_track, add_track_loop, add_track_segment, validate_graphics_data,
 )
 
@@ -188,10 +188,10 @@ def test_unheld_wheel_x_warns_and_the_track_loses_its_pretension():
 
 
 def test_the_vehicle_loop_holds_its_wheels():
-    from exudyn_twt.model_checks import end_wheels
-    loop = twt.segment.TrackSpan(WHEEL, WHEEL, TRACK, [[0, 0, 0], [1, 0, 0]])
+    from exudyn_twt.adapter.model_checks import end_wheels
+    loop = twt.element.segment.TrackSpan(WHEEL, WHEEL, TRACK, [[0, 0, 0], [1, 0, 0]])
     assert end_wheels(loop) == [0, 1]
-    from exudyn_twt.loop import TrackLoop
+    from exudyn_twt.element.loop import TrackLoop
     seg = segment(states((0.0, 1.0)))
     spans = [twt.TrackSpan(WHEEL, WHEEL, TRACK, q) for q in ([[1, Z0, 0], [1.6, 0.6, 0]], [[1.6, 0.6, 0], [0, Z0, 0]])]
     closed = TrackLoop([(seg, [0, 1]), (spans[0], [1, 2]), (spans[1], [2, 0])])

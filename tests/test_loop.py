@@ -6,7 +6,7 @@ import pytest
 
 import exudyn_twt as twt
 from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states
-from exudyn_twt.loop import TrackLoop
+from exudyn_twt.element.loop import TrackLoop
 
 
 def loop_of_segment_and_span():

@@ -10,9 +10,9 @@ import json
 import numpy as np
 import pytest
 
-from exudyn_twt import courses
-from exudyn_twt.run import run
-from exudyn_twt.vehicle import GRAVITY, load_vehicle
+from exudyn_twt.terramechanics import courses
+from exudyn_twt.runs.run import run
+from exudyn_twt.vehicles.vehicle import GRAVITY, load_vehicle
 
 MPH = 0.44704
 
@@ -89,7 +89,7 @@ def test_the_stiff_track_runs_the_course_without_a_halved_step(tmp_path):
     # issue 7: `twt run --track stiff` (10 x EA) finishes with zero retries; its Newton gets an
     # absolute tolerance scaled with EA (1e-3 N): at the default's 1e-4 N, below the stiff
     # solve's force noise, the run halved 1308 of its 16250 steps
-    from exudyn_twt.vehicle_model import newton_absolute_tolerance
+    from exudyn_twt.vehicles.vehicle_model import newton_absolute_tolerance
     s = run(track="stiff", out=tmp_path, gif=False, figures=False, progress=False)
     js = json.loads((tmp_path / "summary.json").read_text())
     assert js["status"] == "ok" and js["simulated_time"] == pytest.approx(30.0)

@@ -1,4 +1,4 @@
-"""Linear modes (exudyn_twt.modes): closed forms, the track element's terms, the settled M1A1."""
+"""Linear modes (exudyn_twt.studies.modes): closed forms, the track element's terms, the settled M1A1."""
 from __future__ import annotations
 
 import math
@@ -12,7 +12,7 @@ from exudyn.itemInterface import (
     NodePointGround, NodeRigidBody2D, ObjectGround, ObjectRigidBody2D, RevoluteJoint2D,
 )
 
-from exudyn_twt.modes import harmonic_response, linear_system, modes, settled_vehicle, vehicle_modes
+from exudyn_twt.studies.modes import harmonic_response, linear_system, modes, settled_vehicle, vehicle_modes
 
 
 def _body(mbs, position, mass, inertia):
@@ -201,14 +201,14 @@ def test_fixed_step_refuses_a_bad_step(settled_m1a1):
     (["--course", "nowhere"], "--course nowhere"),
 ])
 def test_twt_modes_refuses_bad_input_in_one_line(args, message, capsys):
-    from exudyn_twt import cli
+    from exudyn_twt.app import cli
     assert cli.main(["modes", *args]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and message in err
 
 
 def test_twt_modes_prints_the_mode_table(capsys):
-    from exudyn_twt import cli
+    from exudyn_twt.app import cli
     assert cli.main(["modes", "--settle-time", "0.3", "--max-frequency", "25"]) == 0
     out = capsys.readouterr().out
     assert "| f [Hz] | damping ratio [-] |" in out

@@ -4,7 +4,7 @@ from any folder (no source tree, no editable install).
 
 ``twt demo`` and ``twt run`` from the installed copy are not run here: a fresh install
 compiles the numba kernels (about 55 s), beyond this test's budget; the installed copy
-finds the same files through the same :func:`exudyn_twt._paths.models_dir`.
+finds the same files through the same :func:`exudyn_twt.support._paths.models_dir`.
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import sys
 import zipfile
 from pathlib import Path
 
-from exudyn_twt import _paths
+from exudyn_twt.support import _paths
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ("exudyn_twt", "models", "setup.cfg", "pyproject.toml", "README.md", "MANIFEST.in")
@@ -25,9 +25,11 @@ CHECK = r"""
 import json, sys
 from pathlib import Path
 import exudyn_twt
-from exudyn_twt import _paths, cli, soils
-from exudyn_twt.courses import from_csv
-from exudyn_twt.vehicle import load_vehicle
+from exudyn_twt.support import _paths
+from exudyn_twt.app import cli
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.courses import from_csv
+from exudyn_twt.vehicles.vehicle import load_vehicle
 site = Path(sys.argv[1]).resolve()
 res = {
     "package": str(Path(exudyn_twt.__file__).resolve()),
@@ -40,8 +42,8 @@ res = {
     "help_compare": cli.main(["compare", "--help"]),
     "help_dbp": cli.main(["dbp", "--help"]),
 }
-from exudyn_twt import two_wheel                 # its rig data file, models/rigs/two_wheel.toml
-from exudyn_twt.core import span                 # the element's parts (a sub-package)
+from exudyn_twt.studies import two_wheel                 # its rig data file, models/rigs/two_wheel.toml
+from exudyn_twt.element.core import span                 # the element's parts (a sub-package)
 res["rig_radius"] = two_wheel.RADIUS
 res["core"] = str(Path(span.__file__).resolve())
 print("RESULT " + json.dumps(res))
@@ -90,7 +92,7 @@ def test_the_wheel_ships_the_models_and_the_installed_package_finds_them(tmp_pat
 
 def test_models_dir_order(tmp_path, monkeypatch):
     monkeypatch.delenv(_paths.ENV_VAR, raising=False)
-    here = Path(_paths.__file__).resolve().parent
+    here = Path(_paths.__file__).resolve().parent.parent   # the package folder
     installed = here / "models"
     expected = installed if installed.is_dir() else here.parent / "models"
     assert _paths.models_dir() == expected and (expected / "soils").is_dir()

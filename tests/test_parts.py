@@ -1,11 +1,11 @@
 """The element's parts: `TrackSpan` is its own class (composition, not a half-used
 `TrackSegment` constructor), the split modules are reachable from the public path
-`exudyn_twt.segment`, and the span's results are those recorded before the split."""
+`exudyn_twt.element.segment`, and the span's results are those recorded before the split."""
 import numpy as np
 import pytest
 
 import exudyn_twt as twt
-from exudyn_twt import loop as loop_module
+from exudyn_twt.element import loop as loop_module
 
 
 def _span():
@@ -22,7 +22,7 @@ def test_track_span_is_not_a_track_segment():
     assert span.n_wheels == 2 and span.track.pitch is None and span.track.bending_stiffness == 0.0
     assert span.q_ref.shape == (2, 3) and span.has_ground is False and span.fast is True
     assert span.length_ref == pytest.approx(RECORDED_LENGTH, rel=1e-15)
-    assert span.mesh.nodes == 2 and span.mesh.elements == 1           # read by exudyn_twt.sensors
+    assert span.mesh.nodes == 2 and span.mesh.elements == 1           # read by exudyn_twt.adapter.sensors
     assert loop_module.compiled_span(span) is not None        # the compiled five-span call accepts it
 
 
@@ -71,11 +71,11 @@ def test_track_span_bad_input(kw, match):
 
 
 def test_public_path_re_exports_the_parts():
-    """Every name `exudyn_twt.segment` held before the split is still there, and is the
+    """Every name `exudyn_twt.element.segment` held before the split is still there, and is the
     core module's object (not a copy)."""
-    from exudyn_twt import segment
-    from exudyn_twt.core import compiled, laws, records, span
-    from exudyn_twt.core import segment as core_segment
+    from exudyn_twt.element import segment
+    from exudyn_twt.element.core import compiled, laws, records, span
+    from exudyn_twt.element.core import segment as core_segment
     for name in ("TrackSegment", "TrackSpan", "TrackSolveError", "GroundSamples", "SegmentSolution",
                  "FastPathStats", "FAST_PATH", "_POOL_SIZE", "_node_lengths", "_free_buffer", "_FastSolution",
                  "_Committed", "_Context", "_KL", "_KL_BEND", "_GAUSS_WHEEL", "_GAUSS_GROUND", "_SPAN_VIEWS"):
@@ -88,14 +88,14 @@ def test_public_path_re_exports_the_parts():
 def test_physics_core_does_not_import_exudyn():
     import subprocess
     import sys
-    code = ("import sys, exudyn_twt.segment, exudyn_twt.core.span, exudyn_twt.loop; "
+    code = ("import sys, exudyn_twt.element.segment, exudyn_twt.element.core.span, exudyn_twt.element.loop; "
             "print('exudyn' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
 
 def test_module_switch_on_the_public_path_reaches_segments_and_spans(monkeypatch):
-    from exudyn_twt import segment
+    from exudyn_twt.element import segment
     monkeypatch.setattr(segment, "FAST_PATH", False)
     span, q = _span()
     assert span.fast is False
@@ -119,8 +119,8 @@ def test_each_part_is_in_its_module_and_headed_with_its_theory_section():
               "segment": ("__init__", "_context", "solve")}
     for module, methods in owners.items():
         for name in methods:
-            assert getattr(twt.TrackSegment, name).__module__ == f"exudyn_twt.core.{module}", name
+            assert getattr(twt.TrackSegment, name).__module__ == f"exudyn_twt.element.core.{module}", name
     for module in ("laws", "soil", "newton", "condensation", "history", "compiled", "segment", "span", "records",
                    "inputs"):
-        doc = importlib.import_module(f"exudyn_twt.core.{module}").__doc__
+        doc = importlib.import_module(f"exudyn_twt.element.core.{module}").__doc__
         assert doc and "theory.md Sec." in doc, module

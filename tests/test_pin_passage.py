@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import exudyn_twt as twt
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics.terrain import Terrain
 
 RADIUS = 0.3175
 

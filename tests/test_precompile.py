@@ -1,4 +1,4 @@
-"""The kernels' precompilation (exudyn_twt.precompile): the plan is current and complete, a
+"""The kernels' precompilation (exudyn_twt.element.precompile): the plan is current and complete, a
 first run compiles on two processes and says so, a second run compiles nothing."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from exudyn_twt import precompile
+from exudyn_twt.element import precompile
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,7 +46,7 @@ class L(event.Listener):
         if f.__module__.startswith('exudyn_twt'):
             compiled.append(f.__name__)
 event.register('numba:compile', L())
-from exudyn_twt import cli
+from exudyn_twt.app import cli
 rc = cli.main(sys.argv[1:])
 print(json.dumps(compiled))
 sys.exit(rc)

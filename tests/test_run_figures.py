@@ -15,9 +15,9 @@ import pytest
 matplotlib.use("Agg")
 from matplotlib.figure import Figure
 
-from exudyn_twt import run as R
-from exudyn_twt.courses import AVERAGE_ACCELERATION, Feature, get_course, profile4_like_features
-from exudyn_twt.vehicle import load_vehicle
+from exudyn_twt.runs import run as R
+from exudyn_twt.terramechanics.courses import AVERAGE_ACCELERATION, Feature, get_course, profile4_like_features
+from exudyn_twt.vehicles.vehicle import load_vehicle
 
 A = AVERAGE_ACCELERATION
 DT = 0.004                       # sample interval [s]

@@ -9,8 +9,8 @@ import signal
 
 import pytest
 
-from exudyn_twt import cli
-from exudyn_twt import run as run_module
+from exudyn_twt.app import cli
+from exudyn_twt.runs import run as run_module
 
 
 @pytest.fixture

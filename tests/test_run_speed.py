@@ -6,8 +6,8 @@ import csv
 import numpy as np
 import pytest
 
-from exudyn_twt.run import _StateReader, run
-from exudyn_twt.vehicle import load_vehicle
+from exudyn_twt.runs.run import _StateReader, run
+from exudyn_twt.vehicles.vehicle import load_vehicle
 
 
 @pytest.fixture(scope="module")

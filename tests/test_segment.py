@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import exudyn_twt as twt
-from exudyn_twt import closed_forms as cf
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics import closed_forms as cf
+from exudyn_twt.terramechanics.terrain import Terrain
 
 from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states
 
@@ -305,7 +305,7 @@ def test_track_bridges_a_ditch(lete):
 
 
 def test_tension_only_law_is_c1_and_soft_in_compression():
-    from exudyn_twt._element_laws import tension
+    from exudyn_twt.element._element_laws import tension
 
     def _tension_law(lam, EA, eps, width):
         out = np.array([tension(float(v), EA, eps, width) for v in np.atleast_1d(lam)])

@@ -1,4 +1,4 @@
-"""The element in Exudyn's tool chain (exudyn_twt.sensors): sensors, sensor files, PlotSensor, replay.
+"""The element in Exudyn's tool chain (exudyn_twt.adapter.sensors): sensors, sensor files, PlotSensor, replay.
 
 The rig is the two-wheel rig of examples/add_segment_to_model.py with a multi-pitch track
 (pins, adaptive mesh); the loop is the M1A1 model's track loop (ground segment + five
@@ -27,8 +27,8 @@ import exudyn.plot as exu_plot  # noqa: E402
 from exudyn.utilities import LoadSolutionFile, SetSolutionState  # noqa: E402
 
 from conftest import load_example  # noqa: E402
-from exudyn_twt.exudyn import AddTrackReplay, AddTrackSensors, validate_graphics_data  # noqa: E402
-from exudyn_twt.sensors import OUTPUTS, decode_track_shape  # noqa: E402
+from exudyn_twt.adapter.exudyn import AddTrackReplay, AddTrackSensors, validate_graphics_data  # noqa: E402
+from exudyn_twt.adapter.sensors import OUTPUTS, decode_track_shape  # noqa: E402
 
 STEP = 1e-3
 END = 0.04
@@ -152,7 +152,7 @@ def test_replay_draws_the_stored_track_of_the_solution_row(rig_run, from_file):
 
 
 def test_loop_sensors_on_the_vehicle_model():
-    from exudyn_twt.vehicle_model import build_vehicle_model, simulation_settings
+    from exudyn_twt.vehicles.vehicle_model import build_vehicle_model, simulation_settings
 
     committed = {}
 

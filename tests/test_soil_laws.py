@@ -1,4 +1,4 @@
-"""The soil laws are written once (`exudyn_twt._soil_laws`): the compiled solve, the reference
+"""The soil laws are written once (`exudyn_twt.terramechanics._soil_laws`): the compiled solve, the reference
 path and the law objects give bitwise the same pressure and shear for the same inputs; Reece's
 law against its closed form, on both paths, with its finite-difference Jacobian; a law without
 a compiled form says so once."""
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import exudyn_twt as twt
-from exudyn_twt import closed_forms as cf
-from exudyn_twt import soils
-from exudyn_twt.core import compiled
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics import closed_forms as cf
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.element.core import compiled
+from exudyn_twt.terramechanics.terrain import Terrain
 
 from conftest import RADIUS, fd_jacobians, seven_wheel_states
 
@@ -148,16 +148,16 @@ class MyPowerLaw:
     n, cohesion, friction_angle, shear_modulus, onset_sinkage = 1.0, 800.0, 0.5, 0.02, 2e-3
 
     def compiled_law(self, width):
-        from exudyn_twt import _soil_laws
+        from exudyn_twt.terramechanics import _soil_laws
         return _soil_laws.KIND_POWER, _soil_laws.power_slab(3e6 * (1.0 + width), self.n, self.onset_sinkage)
 
     def pressure(self, sinkage, width):
-        from exudyn_twt import _soil_laws
+        from exudyn_twt.terramechanics import _soil_laws
         kind, slab = self.compiled_law(width)
         return _soil_laws.pressure_array(kind, np.ascontiguousarray(sinkage, dtype=float), slab)
 
     def shear_stress(self, p, j, z):
-        from exudyn_twt import _soil_laws
+        from exudyn_twt.terramechanics import _soil_laws
         return _soil_laws.shear_array(p, j, z, self.cohesion, math.tan(self.friction_angle),
                                       1.0 / self.shear_modulus, self.onset_sinkage)
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import exudyn_twt as twt
-from exudyn_twt import soils
-from exudyn_twt.soil_memory import SoilMemory, compaction_work, repeated_loading_pressure, roll
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.soil_memory import SoilMemory, compaction_work, repeated_loading_pressure, roll
+from exudyn_twt.terramechanics.terrain import Terrain
 
 from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states
 
@@ -327,8 +327,8 @@ def test_shear_continues_across_passes():
 def test_main_job_option_is_checked_before_anything_is_written(tmp_path, lete):
     import argparse
 
-    from exudyn_twt import run as run_mod
-    from exudyn_twt.cli import InputError
+    from exudyn_twt.runs import run as run_mod
+    from exudyn_twt.app.cli import InputError
     parser = argparse.ArgumentParser()
     run_mod.add_arguments(parser)
     assert parser.parse_args(["--soil-memory"]).soil_memory is True

@@ -1,4 +1,4 @@
-"""Tests of exudyn_twt.soils: the Bekker / Janosi-Hanamoto law and the soil registry."""
+"""Tests of exudyn_twt.terramechanics.soils: the Bekker / Janosi-Hanamoto law and the soil registry."""
 from __future__ import annotations
 
 import math
@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from exudyn_twt import soils
-from exudyn_twt.soils import BekkerSoil, SoilLaw
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.soils import BekkerSoil, SoilLaw
 
 WIDTH = 0.635  # m, the M1-type track width of the Wong example
 

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exudyn_twt import cli
-from exudyn_twt.compare import compare
-from exudyn_twt.study import (
+from exudyn_twt.app import cli
+from exudyn_twt.studies.compare import compare
+from exudyn_twt.studies.study import (
     Study, StudyResults, Variant, VariantResult, band_mean_square, mpi_available, pitch_band_mean_square,
     series_metrics, validate_variant,
 )
@@ -180,7 +180,7 @@ def test_overrides_reach_the_model(tiny_study):
 
 def test_coupled_series_is_the_runs_timeseries(tiny_study):
     _, res, out = tiny_study
-    from exudyn_twt.run import read_timeseries
+    from exudyn_twt.runs.run import read_timeseries
     d = read_timeseries(out / "ref" / "timeseries.csv")
     r = res["ref"]
     np.testing.assert_array_equal(r.t, d["t"])
@@ -192,11 +192,11 @@ def test_one_way_variant_equals_a_direct_one_way_solve(tiny_study):
     """The study's one-way result on the recorded window is the same as feeding that
     window to a fresh segment by hand (the independent path of vehicle_model.one_way)."""
     _, res, out = tiny_study
-    from exudyn_twt.segment import TrackSegment
-    from exudyn_twt.track import Wheel
-    from exudyn_twt.vehicle import load_vehicle
-    from exudyn_twt.vehicle_model import make_track, one_way
-    from exudyn_twt.courses import get_course
+    from exudyn_twt.element.segment import TrackSegment
+    from exudyn_twt.element.track import Wheel
+    from exudyn_twt.vehicles.vehicle import load_vehicle
+    from exudyn_twt.vehicles.vehicle_model import make_track, one_way
+    from exudyn_twt.terramechanics.courses import get_course
 
     w = np.load(out / "ref" / "wheels.npz")
     sel = w["t"] <= 0.3 + 1e-9
@@ -235,7 +235,7 @@ def test_one_way_replay_reproduces_the_recorded_run(tiny_study):
 
 
 def test_one_way_start_length():
-    from exudyn_twt.vehicle_model import one_way_start_length
+    from exudyn_twt.vehicles.vehicle_model import one_way_start_length
     assert one_way_start_length(4.5, 8e4, 8e7, 8e7) == 4.5
     # 10 x EA: the same stretched length 4.5 (1 + 1e-3) under the same tension
     L = one_way_start_length(4.5, 8e4, 8e7, 8e8)
@@ -286,7 +286,7 @@ def test_mpi_study_under_mpiexec(tiny_study, tmp_path):
     script = tmp_path / "mpi_study.py"
     script.write_text(textwrap.dedent(f"""
         import json, os
-        from exudyn_twt.study import Study, Variant
+        from exudyn_twt.studies.study import Study, Variant
         st = Study([Variant("a", mode="one-way", wheel_motion={str(out / 'ref')!r}, window=(0.0, 0.3)),
                     Variant("b", track="stiff", mode="one-way", wheel_motion={str(out / 'ref')!r},
                             window=(0.0, 0.3))])
@@ -377,8 +377,8 @@ def test_package_main_can_be_imported_without_running():
 
 @pytest.mark.parametrize("stop", [KeyboardInterrupt, kernel_interrupt("commit_shear")])
 def test_compare_interrupted_says_what_is_kept(tmp_path, capsys, monkeypatch, stop):
-    from exudyn_twt import cli
-    from exudyn_twt import study as study_mod
+    from exudyn_twt.app import cli
+    from exudyn_twt.studies import study as study_mod
 
     def interrupted(self, out, **kw):
         run_dir = Path(out) / "coupled_adaptive"

@@ -1,4 +1,4 @@
-"""Subsystem builders: the template registry (exudyn_twt.subsystems)."""
+"""Subsystem builders: the template registry (exudyn_twt.vehicles.subsystems)."""
 from __future__ import annotations
 
 import dataclasses
@@ -6,10 +6,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from exudyn_twt import subsystems, vehicle as vehicle_mod
-from exudyn_twt.subsystems import BUILDERS, RigidHull, builder_for, register_builder
-from exudyn_twt.vehicle import load_vehicle, vehicles_dir
-from exudyn_twt.vehicle_model import build_vehicle_model
+from exudyn_twt.vehicles import subsystems, vehicle as vehicle_mod
+from exudyn_twt.vehicles.subsystems import BUILDERS, RigidHull, builder_for, register_builder
+from exudyn_twt.vehicles.vehicle import load_vehicle, vehicles_dir
+from exudyn_twt.vehicles.vehicle_model import build_vehicle_model
 
 
 def _file_with_hull_template(tmp_path, template: str):

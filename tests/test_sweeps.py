@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exudyn_twt import sweeps
+from exudyn_twt.studies import sweeps
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -126,7 +126,7 @@ def test_rolling_over_a_pitch_is_periodic_and_repeatable():
     track = case.pitch_track(pitch=case.ground_length / 24)
     q, _ = case.settle(case.segment(track))
     # the recorded window is one period: rolling on by one pitch gives the same forces
-    from exudyn_twt.vehicle_model import one_way, rolling_table
+    from exudyn_twt.vehicles.vehicle_model import one_way, rolling_table
     d = track.pitch
     t, table = rolling_table(q, case.wheel.radius, 1.0, 2.0 * d, d / 16)
     f = one_way(case.segment(track), t, table).forces[:, :, 1]

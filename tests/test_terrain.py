@@ -1,10 +1,10 @@
-"""Tests of exudyn_twt.terrain: the piecewise-linear terrain contract."""
+"""Tests of exudyn_twt.terramechanics.terrain: the piecewise-linear terrain contract."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from exudyn_twt.terrain import Terrain
+from exudyn_twt.terramechanics.terrain import Terrain
 
 RNG = np.random.default_rng(1234)
 XS = np.array([-2.0, -0.5, 0.0, 1.0, 1.3, 4.0])

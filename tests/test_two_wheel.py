@@ -6,9 +6,9 @@ import csv
 import numpy as np
 import pytest
 
-from exudyn_twt import cli
-from exudyn_twt import two_wheel as tw
-from exudyn_twt.closed_forms import elastic_catenary
+from exudyn_twt.app import cli
+from exudyn_twt.studies import two_wheel as tw
+from exudyn_twt.terramechanics.closed_forms import elastic_catenary
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Tests of exudyn_twt.vehicle and models/vehicles/m1a1.toml.
+"""Tests of exudyn_twt.vehicles.vehicle and models/vehicles/m1a1.toml.
 
 The derived quantities written in the file (static sag, bounce and pitch frequencies,
 static track tension, drive acceleration) are recomputed here from the file's raw
@@ -21,8 +21,8 @@ except ImportError:  # Python 3.10
 from scipy.linalg import eigh
 from scipy.optimize import brentq
 
-from exudyn_twt._paths import models_dir
-from exudyn_twt.vehicle import (
+from exudyn_twt.support._paths import models_dir
+from exudyn_twt.vehicles.vehicle import (
     SpeedController,
     TorqueProfile,
     Vehicle,
@@ -224,7 +224,7 @@ def test_drive_reaches_about_11_mps_in_30_s(raw, v):
     """Speed at 30 s from the file's torque: Newton on the lumped vehicle with the
     rotating parts' inertia, the Bekker compaction resistance of a uniform plate
     (doubled for the peaky pressure of a pitch track) and 0.5 % of the weight."""
-    from exudyn_twt import soils
+    from exudyn_twt.terramechanics import soils
 
     sand = soils.get(raw["soil"]["name"])
     m = v.total_mass

@@ -1,4 +1,4 @@
-"""Full-vehicle model (exudyn_twt.vehicle_model) and the main job (exudyn_twt.run).
+"""Full-vehicle model (exudyn_twt.vehicles.vehicle_model) and the main job (exudyn_twt.runs.run).
 
 Short runs only: a settling phase of a fraction of a second, a few tenths of a second
 of driving, and the one-way mode (prescribed wheel motion into a segment alone).
@@ -13,15 +13,15 @@ import pytest
 
 import exudyn as exu
 
-from exudyn_twt import soils
-from exudyn_twt.closed_forms import plate_sinkage
-from exudyn_twt.run import CSV_COLUMNS, run, spectrum
-from exudyn_twt.segment import TrackSegment
-from exudyn_twt.statics import settle_wheels
-from exudyn_twt.terrain import Terrain
-from exudyn_twt.track import Wheel
-from exudyn_twt.vehicle import GRAVITY, load_vehicle
-from exudyn_twt.vehicle_model import (
+from exudyn_twt.terramechanics import soils
+from exudyn_twt.terramechanics.closed_forms import plate_sinkage
+from exudyn_twt.runs.run import CSV_COLUMNS, run, spectrum
+from exudyn_twt.element.segment import TrackSegment
+from exudyn_twt.element.statics import settle_wheels
+from exudyn_twt.terramechanics.terrain import Terrain
+from exudyn_twt.element.track import Wheel
+from exudyn_twt.vehicles.vehicle import GRAVITY, load_vehicle
+from exudyn_twt.vehicles.vehicle_model import (
     build_vehicle_model, make_track, one_way, release_settling, rolling_table, simulation_settings,
 )
 
@@ -143,7 +143,7 @@ class _FailAfter:
 
     def solve(self, q, qdot=None, dt=0.0, jacobian=True):
         if self._mbs.systemData.GetTime() > self._t:
-            from exudyn_twt.segment import TrackSolveError
+            from exudyn_twt.element.segment import TrackSolveError
             raise TrackSolveError("injected failure", residual=1.5e-3, iterations=60)
         return self._seg.solve(q, qdot, dt, jacobian=jacobian)
 
@@ -227,8 +227,8 @@ def test_release_settling_switches_the_dashpot_off(settled):
 
 
 def test_default_command_is_the_main_run(monkeypatch):
-    from exudyn_twt import cli
-    from exudyn_twt import run as run_module
+    from exudyn_twt.app import cli
+    from exudyn_twt.runs import run as run_module
     seen = {}
 
     def fake_main(args):
@@ -246,7 +246,7 @@ def test_native_station_spring_is_the_road_arm_law():
     # callback); its force must be -(RoadArm.spring_torque + stop_torque - c q_t)
     from exudyn.itemInterface import MarkerNodeCoordinate, NodeGenericODE2
 
-    from exudyn_twt.vehicle_model import _add_station_spring
+    from exudyn_twt.vehicles.vehicle_model import _add_station_spring
     arm = load_vehicle("m1a1").stations_rear_to_front[0]
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()

@@ -1,4 +1,4 @@
-"""The run object (exudyn_twt.run.VehicleRun): build -> solve -> outputs."""
+"""The run object (exudyn_twt.runs.run.VehicleRun): build -> solve -> outputs."""
 from __future__ import annotations
 
 import json
@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from exudyn_twt.run import SAMPLE_COLUMNS, VehicleRun, read_timeseries
+from exudyn_twt.runs.run import SAMPLE_COLUMNS, VehicleRun, read_timeseries
 
 
 def _lines(path) -> int:

@@ -1,6 +1,6 @@
 """Write models/courses/profile4_like.csv, the synthetic "Profile 4"-like course.
 
-Deterministic (no random numbers): the course is exudyn_twt.courses.profile4_like()
+Deterministic (no random numbers): the course is exudyn_twt.terramechanics.courses.profile4_like()
 with its default arguments. Run from anywhere:
 
     python models/courses/generate_profile4_like.py            # writes the CSV here
@@ -15,10 +15,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 try:
-    from exudyn_twt import courses
+    from exudyn_twt.terramechanics import courses
 except ImportError:  # run from a source checkout without installing the package
     sys.path.insert(0, str(HERE.parent.parent))
-    from exudyn_twt import courses
+    from exudyn_twt.terramechanics import courses
 
 
 def main(argv: list[str]) -> int:

@@ -1,0 +1,2 @@
+"""The command line: ``twt <command>`` (`cli`).
+"""

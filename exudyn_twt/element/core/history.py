@@ -1,0 +1,205 @@
+"""Mesh and history of the segment: the predictor from the committed or last trial state,
+the cold first guess, and the commit (shear field, node velocities, re-mesh).
+
+docs/theory.md Sec. 7 (shear displacement history), Sec. 8 (meshes, paper Sec. 3,
+Eq. 21-22), Sec. 9 (predictor), Sec. 15 (committed node velocities).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from exudyn_twt.element import _fast
+from exudyn_twt.element.mesh import ShearField
+from exudyn_twt.element.core.records import SegmentSolution, _Base, _Committed, _Context
+
+
+class MeshHistory:
+    """Predictor, first guess and `commit` of `TrackSegment`."""
+
+    @property
+    def mesh(self):
+        """The committed mesh (topology fixed until the next `commit`)."""
+        return self._committed.mesh
+
+    @property
+    def shear_field(self) -> ShearField:
+        """The committed shear-displacement field on material points."""
+        return self._committed.shear
+
+    def _base(self, q: np.ndarray, dists: tuple[float, float] | None = None) -> _Base | None:
+        """The state the predictor starts from: the committed solution or, if closer in q
+        (max-norm), the last trial solution since the commit; None without sensitivities
+        (then a trial within 1e-3 L of q, else the cold guess). ``dists``: the max-norms
+        |q - trial q|, |q - committed q| if known (`_fast.input_check`)."""
+        cm = self._committed
+        base = None
+        if cm.du_dq is not None:
+            cb = self.__dict__.get("_committed_base")
+            if cb is None or cb[0] is not cm:       # built once per commit
+                cb = self._committed_base = (cm, _Base(q=cm.q, qdot=cm.qdot, nodes=cm.nodes, du_dq=cm.du_dq,
+                                                       du_dqdot=cm.du_dqdot, labels=cm.labels,
+                                                       same_topology=cm.same_topology))
+            base = cb[1]
+        tr = self._trial
+        if self.warm_start and tr is not None and self._trial_serial == cm.serial:
+            if dists is None:
+                dist = float(np.max(np.abs(q - tr.q)))
+            else:
+                dist = dists[0]
+            # without committed sensitivities the reference start is the cold guess, robust for
+            # any q: a first-order trial predictor replaces it only close to the trial
+            if base is not None:
+                near = dist < (float(np.max(np.abs(q - cm.q))) if dists is None else dists[1])
+            else:
+                near = dist <= 1e-3 * self.length_ref
+            if near:
+                base = tr
+        return base
+
+    def _remember_trial(self, q, qdot, Y, du_dq, du_dqdot) -> None:
+        if du_dq is None:
+            return
+        self._trial = _Base(q, qdot, Y, du_dq, du_dqdot, None, True)
+        self._trial_serial = self._committed.serial
+
+    def _initial_nodes(self, ctx: _Context, base: _Base | None = None) -> np.ndarray:
+        cm = self._committed
+        s = ctx.coords.s
+        frac = s / ctx.L
+        if base is not None:
+            # first-order predictor from the base solution's sensitivities
+            Y = base.nodes.copy()
+            du = base.du_dq @ (ctx.q - base.q).ravel() + base.du_dqdot @ (ctx.qdot - base.qdot).ravel()
+            Y[1:-1] += du.reshape(-1, 2)
+            if not base.same_topology:
+                # a pin entered or left at the last commit: the surviving pins keep their
+                # predicted positions, new nodes are placed by material label along the
+                # predicted polygon (its ends at the new A and B)
+                Y[0], Y[-1] = ctx.A, ctx.B
+                lab = base.labels.copy()
+                lab[0], lab[-1] = ctx.sigma_A, ctx.sigma_A + ctx.L
+                lab = np.maximum.accumulate(lab)
+                new_lab = ctx.sigma_A + s
+                Y = np.stack([np.interp(new_lab, lab, Y[:, 0]), np.interp(new_lab, lab, Y[:, 1])], axis=1)
+        elif cm.nodes is not None:
+            fc = cm.s / cm.L
+            Y = np.stack([np.interp(frac, fc, cm.nodes[:, 0]), np.interp(frac, fc, cm.nodes[:, 1])], axis=1)
+            Y += (1.0 - frac)[:, None] * (ctx.A - cm.A)[None, :] + frac[:, None] * (ctx.B - cm.B)[None, :]
+        else:
+            chord = ctx.B - ctx.A
+            lc = math.hypot(*chord)
+            Y = self._hanging_guess(ctx, frac, chord, lc)
+            # nodes start on or above the terrain surface (a guess sunk into the soil meets
+            # large pressures before the track has any tension to resist them)
+            if self.has_ground:
+                Y[1:-1, 1] = np.maximum(Y[1:-1, 1], self.terrain.height(Y[1:-1, 0]))
+            # nodes inside a wheel start on its rim
+            for c, r in zip(ctx.centres, self.radii):
+                rel = Y - c
+                rho = np.hypot(rel[:, 0], rel[:, 1])
+                inside = (rho < r) & (rho > 0.0)
+                Y[inside] = c + rel[inside] * (r / rho[inside])[:, None]
+        Y[0] = ctx.A
+        Y[-1] = ctx.B
+        return Y
+
+    def _hanging_guess(self, ctx: _Context, frac: np.ndarray, chord: np.ndarray, lc: float) -> np.ndarray:
+        """Nodes of an inextensible catenary (or, without weight, a parabola) from A to B.
+
+        Its length is the stretched length under its own horizontal tension H = w a, so
+        the first Newton iterate starts taut and near the answer for a hanging span.
+        """
+        w = self.track.mass_per_length * self.gravity
+        l, h = float(chord[0]), float(chord[1])
+
+        def catenary(arc: float):
+            if arc * arc - h * h <= l * l * (1.0 + 1e-12):
+                return None, None
+            lhs = math.sqrt(arc * arc - h * h)
+            lo_a, hi_a = l * 1e-4, l * 1e6               # 2 a sinh(l / 2a) decreases in a
+            while hi_a / lo_a > 1.0 + 1e-12:
+                a = math.sqrt(lo_a * hi_a)
+                if 2.0 * a * math.sinh(min(l / (2.0 * a), 700.0)) > lhs:
+                    lo_a = a
+                else:
+                    hi_a = a
+            x0 = 0.5 * l - a * math.atanh(h / arc)
+            s_start = a * math.sinh(-x0 / a)
+            x = x0 + a * np.arcsinh((s_start + frac * arc) / a)
+            z = a * (np.cosh((x - x0) / a) - math.cosh(x0 / a))
+            return ctx.A[None, :] + np.column_stack([x, z]), a
+
+        if w > 0.0 and l > 0.0:
+            arc = ctx.L
+            Y, a = catenary(arc)
+            for _ in range(4):
+                if Y is None:
+                    break
+                desired = ctx.L * (1.0 + w * a / self.track.EA)   # stretched under H = w a
+                polygon = float(np.sum(np.hypot(*np.diff(Y, axis=0).T)))
+                arc += desired - polygon
+                Y, a = catenary(arc)
+            if Y is not None:
+                return Y
+        Y = ctx.A[None, :] + frac[:, None] * chord[None, :]
+        if ctx.L > lc:
+            sag = math.sqrt(3.0 * lc * (ctx.L - lc) / 8.0)
+            Y[:, 1] -= 4.0 * sag * frac * (1.0 - frac)
+        return Y
+
+    def commit(self, sol: SegmentSolution) -> None:
+        """Accept ``sol`` as the end of a time step.
+
+        Advances the shear displacement of the material points in ground contact by
+        their slip over the step (reset to zero for points off the ground), stores the
+        node positions for the next warm start and, for an adaptive pitch mesh,
+        re-meshes: the set of pins inside the segment is updated for the next step.
+        With soil memory, also writes the memory (`_commit_memory`).
+        """
+        st = sol._state
+        cm = self._committed
+        if st is None or st.serial != cm.serial:
+            raise ValueError("commit() needs a solution of this segment computed since its last commit")
+        cx = getattr(st, "_cx", None)
+        if cx is not None:
+            # a fast-path solution: the kernel's context vector (A, B, vA, vB, L, sigma_A),
+            # read without building its _StepContext (one commit per step)
+            q, qdot, dt = st._q, st._qdot, float(st._dt)
+            A, B, vA, vB = cx[0:2], cx[2:4], cx[4:6], cx[6:8]
+            L, sigma_A = float(cx[8]), float(cx[9])
+        else:
+            ctx = st.ctx
+            q, qdot, dt, A, B, vA, vB = ctx.q, ctx.qdot, float(ctx.dt), ctx.A, ctx.B, ctx.vA, ctx.vB
+            L, sigma_A = float(ctx.L), float(ctx.sigma_A)
+        shear = cm.shear
+        if self._memory is not None:
+            shear = self._commit_memory(sol, st.ctx, shear)
+        elif self.has_ground and self._fast_ok:
+            first, jnew = _fast.commit_shear(sigma_A, L, dt, vA, vB, sol.s, sol.nodes, shear.spacing, shear.first,
+                                             shear.values, *self._commit_terrain)
+            shear = ShearField._of(shear.spacing, first, jnew)
+        elif self.has_ground:
+            k = shear.labels_covering(sigma_A, sigma_A + L)
+            _, _, contact, jc = self._advanced_shear(st.ctx, sol, shear, k)
+            jnew = np.where(contact, jc, 0.0)
+            shear = ShearField(shear.spacing, int(k[0]), jnew)
+        labels = sigma_A + sol.s
+        velocities = None
+        if self.inertia:
+            velocities = np.zeros_like(sol.nodes)
+            if dt > 0.0 and cm.velocities is not None and self._fast_ok:
+                velocities = _fast.commit_velocities(sol.nodes, labels, cm.labels, cm.nodes, dt)
+            elif dt > 0.0 and cm.velocities is not None:
+                for c in range(2):
+                    velocities[:, c] = (sol.nodes[:, c] - np.interp(labels, cm.labels, cm.nodes[:, c])) / dt
+        # the track slid this far through A and B in the step: a frozen pin closer than
+        # twice that to an end could reach it within the next step, so it leaves now
+        travel = max(abs(sigma_A - cm.sigma_A), abs(sigma_A + L - cm.sigma_A - cm.L))
+        mesh = cm.mesh.remeshed(L, sigma_A, margin=2.0 * travel)
+        same_topology = mesh is cm.mesh or np.array_equal(mesh.pins, cm.mesh.pins)
+        self._serial += 1
+        self._committed = _Committed(q.copy(), sol.nodes.copy(), sol.s.copy(), L, A, B, sigma_A, mesh, shear,
+                                     self._serial, qdot.copy(), st.du_dq, st.du_dqdot, labels, velocities,
+                                     same_topology)

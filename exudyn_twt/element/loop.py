@@ -1,0 +1,462 @@
+"""A track loop: several track pieces (ground segment, free spans) as one force element.
+
+Each piece (a `TrackSegment` or `TrackSpan`) acts on its own wheels; a `TrackLoop` acts on
+the union of them and sums the pieces' forces, Jacobians and damping matrices into the
+union's coordinates. Registered in Exudyn as one `ObjectGenericODE2`, the whole loop costs
+one force and one Jacobian callback per Newton iteration instead of one per piece (the
+M1A1 loop has six pieces). Physics core: no Exudyn import.
+
+Cost (the loop is called three times per time step of the vehicle run): the free spans'
+closed-form solves go straight to their compiled kernel (checked at construction to give
+bit-identical forces, Jacobian and tension to `TrackSpan.solve`, else `TrackSpan.solve` is
+used), their full `SegmentSolution` is built only if somebody reads it
+(``LoopSolution.pieces``), and the union Jacobian and damping are summed only when they
+are read (Exudyn asks for the Jacobian once per step with modified Newton).
+"""
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Sequence as _SequenceABC
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from numba import njit
+
+from exudyn_twt.element._fast import span_kernel
+from exudyn_twt.element.segment import TrackSolveError, TrackSpan
+
+__all__ = ["TrackLoop", "LoopSolution", "PieceStats"]
+
+_perf = _time.perf_counter
+
+
+@dataclass
+class PieceStats:
+    """Calls of one piece inside a loop: solves and the wall time inside them [s]."""
+
+    solves: int = 0
+    solve_time: float = 0.0
+
+
+class _CompiledSpan:
+    """The compiled closed-form solve of one `TrackSpan` (no Python solution object).
+
+    ``out`` of the kernel: F (2, 3) [0:6], J (6, 6) [6:42], tension [84]; the layout is
+    checked against `TrackSpan.solve` once (`compiled_span`), bit for bit.
+    """
+
+    __slots__ = ("kernel", "args", "ok")
+
+    def __init__(self, kernel, args, ok):
+        self.kernel, self.args, self.ok = kernel, args, ok
+
+
+def compiled_span(piece: Any) -> _CompiledSpan | None:
+    """The compiled path of a `TrackSpan` if it reproduces ``piece.solve`` exactly, else None.
+
+    Checked at the span's reference state and at two displaced states: forces, Jacobian,
+    damping (zero) and tension must be bit-identical to those of ``piece.solve``.
+    """
+    if type(piece) is not TrackSpan or not getattr(piece, "fast", False):
+        return None
+    try:
+        from exudyn_twt.element import _fast
+        kernel, ok = _fast.span_kernel, _fast.OK
+        q0 = np.array(piece.q_ref, dtype=float)
+        piece.solve(q0.copy())                     # sets up the span's kernel arguments
+        args = piece.__dict__.get("_span_args")
+        if args is None:
+            return None
+        for dq in (np.zeros((2, 3)), np.array([[0.01, -0.004, 0.02], [-0.003, 0.006, -0.015]]),
+                   np.array([[-0.02, 0.01, -0.05], [0.015, -0.02, 0.04]])):
+            q = q0 + dq
+            ref = piece.solve(q.copy())
+            status, out = kernel(q, *args)
+            if (status != ok or not np.array_equal(out[0:6], ref.forces.ravel())
+                    or not np.array_equal(out[6:42], ref.jacobian.ravel())
+                    or np.any(ref.damping) or not np.array_equal(out[84:85], ref.tension)):
+                return None
+    except Exception:  # noqa: BLE001 - any mismatch: use TrackSpan.solve
+        return None
+    return _CompiledSpan(kernel, args, ok)
+
+
+@njit(cache=True, error_model="numpy")
+def _spans_forces(q, dofs, radii, pars, forces, raw):
+    """All compiled spans of a loop in one call: ``raw[s]`` = `_fast.span_kernel`'s output
+    for span s at the union coordinates ``q[dofs[s]]``, its forces added to
+    ``forces[dofs[s]]``. Returns -1, or the first span whose kernel refused the state."""
+    qs = np.empty((2, 3))
+    for s in range(dofs.shape[0]):
+        for j in range(6):
+            qs[j // 3, j % 3] = q[dofs[s, j]]
+        status, out = span_kernel(qs, radii[s], pars[s, 0], pars[s, 1], pars[s, 2], pars[s, 3],
+                                  pars[s, 4], pars[s, 5], pars[s, 6], pars[s, 7])
+        if status != 0:
+            return s
+        raw[s, :] = out
+        for j in range(6):
+            forces[dofs[s, j]] += out[j]
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _assemble_blocks(J, D, off, Jp, Dp, raw, dofs):
+    """Add one piece's (n x n) Jacobian and damping at rows/columns ``off`` .. ``off + n`` and
+    the compiled spans' Jacobians (``raw[s, 6:42]``) at ``dofs[s]`` into J and D, in this
+    order (the order of `TrackLoop._assemble`)."""
+    n = Jp.shape[0]
+    for i in range(n):
+        for j in range(n):
+            J[off + i, off + j] += Jp[i, j]
+            D[off + i, off + j] += Dp[i, j]
+    for s in range(raw.shape[0]):
+        for i in range(6):
+            for j in range(6):
+                J[dofs[s, i], dofs[s, j]] += raw[s, 6 + 6 * i + j]
+
+
+class _SpanGroup:
+    """The loop's compiled spans, solved together by one compiled call (`_spans_forces`).
+
+    ``rows[k]`` is the row of piece k in the group's outputs. Built only if the group call
+    reproduces each span's `TrackSpan.solve` bit for bit at three states.
+    """
+
+    def __init__(self, kernel, pieces: list, members: list[int], dofs: np.ndarray, radii: np.ndarray,
+                 pars: np.ndarray):
+        self.kernel = kernel
+        self.pieces = pieces                 # the span objects (replacing one disables the group)
+        self.members = members               # their piece indices in the loop
+        self.rows = {k: i for i, k in enumerate(members)}
+        self.dofs, self.radii, self.pars = dofs, radii, pars
+        self._pairs = tuple(zip(members, pieces))
+        self.pending_solves = 0              # group calls not yet in the members' PieceStats
+        self.pending_time = 0.0
+
+    def intact(self, loop_pieces: list) -> bool:
+        for k, p in self._pairs:
+            if loop_pieces[k][0] is not p:
+                return False
+        return True
+
+
+def _span_group(loop: "TrackLoop", compiled: list) -> _SpanGroup | None:
+    """The compiled span group of ``loop`` (spans with a checked compiled path), or None."""
+    members = [k for k, c in enumerate(compiled) if c is not None]
+    if not members:
+        return None
+    try:
+        radii = np.array([np.asarray(compiled[k].args[0], dtype=float).reshape(2) for k in members])
+        pars = np.array([[float(a) for a in compiled[k].args[1:]] for k in members])
+        if pars.shape[1] != 8:
+            return None
+        dofs = np.array([(3 * loop.pieces[k][1][:, None] + np.arange(3)[None, :]).ravel() for k in members],
+                        dtype=np.int64)
+        group = _SpanGroup(_spans_forces, [loop.pieces[k][0] for k in members], members, dofs, radii,
+                           pars)
+        # the group call must give each span's own solve exactly, at three loop states
+        rng = np.random.default_rng(7)
+        q0 = np.zeros(3 * loop.n_wheels)
+        for k in members:
+            p, idx = loop.pieces[k]
+            for i, w in enumerate(idx):
+                q0[3 * w:3 * w + 3] = p.q_ref[i]
+        for scale in (0.0, 0.005, 0.02):
+            q = q0 + scale * rng.standard_normal(q0.size)
+            f = np.zeros(q.size)
+            raw = np.empty((len(members), 93))
+            if group.kernel(q, dofs, radii, pars, f, raw) != -1:
+                if scale == 0.0:
+                    return None
+                continue                    # a displaced state without a tangent: not a test
+            expect = np.zeros(q.size)
+            for i, k in enumerate(members):
+                p, idx = loop.pieces[k]
+                ref = p.solve(q.reshape(-1, 3)[idx].copy())
+                if (not np.array_equal(raw[i, 0:6], ref.forces.ravel())
+                        or not np.array_equal(raw[i, 6:42], ref.jacobian.ravel())
+                        or not np.array_equal(raw[i, 84:85], ref.tension)):
+                    return None
+                expect[dofs[i]] += ref.forces.ravel()
+            if not np.array_equal(f, expect):
+                return None
+    except Exception:  # noqa: BLE001 - numba or a changed span kernel: solve the spans one by one
+        return None
+    return group
+
+
+class _Pieces(_SequenceABC):
+    """The pieces' solutions of a `LoopSolution`; a compiled span's is built on first read
+    (``piece.solve`` at the same state: the same numbers)."""
+
+    __slots__ = ("_items", "_loop", "_q", "_qdot", "_dt")
+
+    def __init__(self, items: list, loop: "TrackLoop", q: np.ndarray, qdot: np.ndarray, dt: float):
+        self._items = items
+        self._loop, self._q, self._qdot, self._dt = loop, q, qdot, dt
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self._items)))]
+        s = self._items[k]
+        if s is None:
+            piece, idx = self._loop.pieces[k]
+            s = self._items[k] = piece.solve(self._q[idx], self._qdot[idx], self._dt)
+        return s
+
+
+class LoopSolution:
+    """Result of `TrackLoop.solve`: union forces (U, 3), Jacobian and damping (3U, 3U)
+    (summed on first read), the pieces' own solutions in ``pieces``, and the worst internal
+    status over the pieces.
+
+    ``nodes``, ``s``, ``length``, ``tension``, ``ground_force``, ``ground`` and
+    ``wheel_contact_forces`` are those of the first piece (the ground segment), so that a
+    recorder of the loop records the ground segment's track shape and pressure.
+    """
+
+    __slots__ = ("forces", "flat_forces", "converged", "iterations", "residual", "pieces", "_loop", "_raw",
+                 "_group_raw", "_jacobian", "_damping", "_has_jacobian")
+
+    def __init__(self, loop: "TrackLoop", flat_forces: np.ndarray, pieces: _Pieces, raw: list,
+                 converged: bool, iterations: int, residual: float, has_jacobian: bool):
+        self._loop = loop
+        self.flat_forces = flat_forces
+        self.forces = flat_forces.reshape(loop.n_wheels, 3)
+        self.pieces = pieces
+        self._raw = raw
+        self.converged = converged
+        self.iterations = iterations
+        self.residual = residual
+        self._has_jacobian = has_jacobian
+        self._jacobian = self._damping = None
+        self._group_raw = None
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("nodes", "s", "length", "tension", "ground_force", "ground", "wheel_contact_forces",
+                    "weight_force"):
+            return getattr(self.pieces[0], name)
+        raise AttributeError(name)
+
+    @property
+    def jacobian(self) -> np.ndarray | None:
+        """dF/dq of the union (3U, 3U) [N/m, N, N m/rad ...]; None if solved without it."""
+        if self._jacobian is None and self._has_jacobian:
+            self._jacobian, self._damping = self._loop._assemble(self)
+        return self._jacobian
+
+    @property
+    def damping(self) -> np.ndarray | None:
+        """dF/dqdot of the union (3U, 3U); None if solved without the Jacobian."""
+        if self._jacobian is None and self._has_jacobian:
+            self._jacobian, self._damping = self._loop._assemble(self)
+        return self._damping
+
+    def tension_range(self) -> tuple[float, float]:
+        """(min, max) element tension over all pieces [N] (without building span solutions)."""
+        lo, hi = np.inf, -np.inf
+        for k, raw in enumerate(self._raw):
+            if raw is not None:
+                t = float(raw[84])
+                lo, hi = min(lo, t), max(hi, t)
+            else:
+                ten = self.pieces[k].tension
+                if np.size(ten):
+                    lo, hi = min(lo, float(np.min(ten))), max(hi, float(np.max(ten)))
+        return lo, hi
+
+
+class TrackLoop:
+    """Track pieces acting together on the union of their wheels.
+
+    Parameters
+    ----------
+    pieces : sequence of (piece, wheel indices) or (piece, wheel indices, name)
+        Each piece has ``n_wheels``, ``solve(q, qdot, dt, jacobian)`` and ``commit(sol)``;
+        its wheel indices (length ``piece.n_wheels``, in the piece's order) point into the
+        loop's wheel list 0 .. n_wheels - 1, which they must cover. The name (default: the
+        piece's ``name``) prefixes its errors.
+    name : str
+        Name used in error messages.
+
+    Notes
+    -----
+    A `TrackSpan` (closed form, no history: its ``commit`` only checks where the solution
+    came from) is solved by its compiled kernel directly when that reproduces
+    ``TrackSpan.solve`` bit for bit (:func:`compiled_span`); it is then not committed.
+    Replacing ``loop.pieces[k]`` later is honoured (the replacement's ``solve`` is called).
+    """
+
+    def __init__(self, pieces: Sequence[tuple[Any, Sequence[int]]], name: str = "track loop"):
+        self.pieces = []
+        self.piece_names = []
+        self.name = str(name)
+        used: set[int] = set()
+        for k, entry in enumerate(pieces):
+            piece, idx = entry[0], entry[1]
+            self.piece_names.append(str(entry[2]) if len(entry) > 2 else str(getattr(piece, "name", f"piece {k}")))
+            idx = [int(i) for i in idx]
+            if len(idx) != piece.n_wheels:
+                raise ValueError(f"{self.name}: piece {k} ({getattr(piece, 'name', piece)!r}) has "
+                                 f"{piece.n_wheels} wheels but {len(idx)} indices were given")
+            if min(idx) < 0 or len(set(idx)) != len(idx):
+                raise ValueError(f"{self.name}: piece {k} wheel indices {idx} must be distinct and >= 0")
+            used.update(idx)
+            self.pieces.append((piece, np.asarray(idx, dtype=np.int64)))
+        if not self.pieces:
+            raise ValueError(f"{self.name}: a loop needs at least one piece")
+        self.n_wheels = max(used) + 1
+        if used != set(range(self.n_wheels)):
+            missing = sorted(set(range(self.n_wheels)) - used)
+            raise ValueError(f"{self.name}: wheel indices {missing} belong to no piece")
+        self._stats = [PieceStats() for _ in self.pieces]
+        # how each piece's rows/columns land in the union's (X, Z, phi) vector: slices where
+        # its wheels are consecutive (the ground segment), else flat index arrays (a span)
+        nq = 3 * self.n_wheels
+        self._rows = []
+        self._blocks = []
+        for _, idx in self.pieces:
+            dofs = (3 * idx[:, None] + np.arange(3)[None, :]).ravel()
+            if np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+                sl = slice(int(3 * idx[0]), int(3 * idx[0] + dofs.size))
+                self._rows.append((sl, slice(int(idx[0]), int(idx[0] + idx.size))))
+                self._blocks.append((sl, sl))
+            else:
+                self._rows.append((dofs, idx))
+                self._blocks.append((dofs[:, None] * nq + dofs[None, :]).ravel())
+        self._group = _span_group(self, [compiled_span(p) for p, _ in self.pieces])
+
+    @property
+    def stats(self) -> list[PieceStats]:
+        """Per piece: solves and the wall time inside them [s] (the compiled spans share
+        their group call's time equally)."""
+        grp = self._group
+        if grp is not None and grp.pending_solves:
+            share = grp.pending_time / len(grp.members)
+            for k in grp.members:
+                st = self._stats[k]
+                st.solves += grp.pending_solves
+                st.solve_time += share
+            grp.pending_solves, grp.pending_time = 0, 0.0
+        return self._stats
+
+    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True) -> LoopSolution:
+        """Solve every piece at its wheels' states and sum the results.
+
+        Parameters
+        ----------
+        q, qdot : array_like, shape (n_wheels, 3)
+            Wheel states and velocities of the union [m, m, rad] and [m/s, m/s, rad/s].
+        dt : float
+            Step size passed to each piece [s].
+        jacobian : bool
+            Also the summed Jacobian and damping matrix (assembled when first read).
+        """
+        nw = self.n_wheels
+        # own copies: a piece may keep its trial state (warm start) beyond this call
+        q = np.array(q, dtype=float)
+        q.shape = (nw, 3)
+        if qdot is None:
+            qdot = np.zeros_like(q)
+        else:
+            qdot = np.array(qdot, dtype=float)
+            qdot.shape = (nw, 3)
+        forces = np.zeros(3 * nw)
+        n = len(self.pieces)
+        items: list = [None] * n
+        raws: list = [None] * n
+        done: Any = ()
+        group_raw = None
+        grp = self._group
+        if grp is not None and grp.intact(self.pieces):
+            raw = np.empty((len(grp.members), 93))
+            t0 = _perf()
+            bad = grp.kernel(q.reshape(-1), grp.dofs, grp.radii, grp.pars, forces, raw)
+            if bad == -1:
+                grp.pending_solves += 1          # added to the members' stats when read
+                grp.pending_time += _perf() - t0
+                for i, k in enumerate(grp.members):
+                    raws[k] = raw[i]
+                done = grp.rows
+                group_raw = raw
+            else:
+                forces[:] = 0.0     # one by one below: the refusing span's solve names the error
+        converged, iterations, residual = True, 0, 0.0
+        for k in range(n):
+            if k in done:
+                continue
+            piece, idx = self.pieces[k]
+            rows, wheels = self._rows[k]
+            st = self._stats[k]
+            t0 = _perf()
+            try:
+                s = piece.solve(q[wheels], qdot[wheels], dt, jacobian=jacobian)
+            except TrackSolveError as exc:
+                raise TrackSolveError(f"{self.piece_names[k]}: {exc}", residual=exc.residual,
+                                      iterations=exc.iterations, worst_node=exc.worst_node) from exc
+            finally:
+                st.solve_time += _perf() - t0
+            st.solves += 1
+            items[k] = s
+            forces[rows] += s.forces.ravel()
+            if not s.converged:
+                converged = False
+            if s.iterations > iterations:
+                iterations = int(s.iterations)
+            if s.residual > residual:
+                residual = float(s.residual)
+        sol = LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), raws, converged, iterations,
+                           residual, bool(jacobian))
+        sol._group_raw = group_raw
+        return sol
+
+    def _assemble(self, sol: LoopSolution) -> tuple[np.ndarray, np.ndarray]:
+        """The union Jacobian and damping matrix of ``sol`` (sum of the pieces' blocks)."""
+        nq = 3 * self.n_wheels
+        J = np.zeros((nq, nq))
+        D = np.zeros((nq, nq))
+        items = sol.pieces._items
+        gr = sol._group_raw
+        if gr is not None and gr.shape[0] == len(items) - 1 and self._group.members[0] == 1:
+            # the common layout (the M1A1 loop): piece 0 on consecutive wheels, then the spans
+            s0 = items[0]
+            blk = self._blocks[0]
+            Jp, Dp = s0.jacobian, s0.damping
+            if (isinstance(blk, tuple) and type(Jp) is np.ndarray and type(Dp) is np.ndarray
+                    and Jp.dtype == np.float64 and Dp.dtype == np.float64 and Jp.flags.c_contiguous
+                    and Dp.flags.c_contiguous and Jp.shape == Dp.shape == (blk[0].stop - blk[0].start,) * 2):
+                _assemble_blocks(J, D, blk[0].start, Jp, Dp, gr, self._group.dofs)
+                return J, D
+        Jf, Df = J.reshape(-1), D.reshape(-1)
+        for k, raw in enumerate(sol._raw):
+            blk = self._blocks[k]
+            if raw is not None:                       # a compiled span: no damping
+                if isinstance(blk, tuple):
+                    J[blk] += raw[6:42].reshape(6, 6)
+                else:
+                    Jf[blk] += raw[6:42]
+                continue
+            s = items[k]
+            if isinstance(blk, tuple):
+                J[blk] += s.jacobian
+                if s.damping is not None:
+                    D[blk] += s.damping
+            else:
+                Jf[blk] += s.jacobian.ravel()
+                if s.damping is not None:
+                    Df[blk] += s.damping.ravel()
+        return J, D
+
+    def commit(self, sol: LoopSolution) -> None:
+        """Commit every piece's solution (end of an accepted step); compiled spans have no
+        history and are skipped."""
+        if not isinstance(sol, LoopSolution) or len(sol.pieces) != len(self.pieces):
+            raise ValueError(f"{self.name}: commit() needs a solution of this loop")
+        for k, (piece, _) in enumerate(self.pieces):
+            if sol._raw[k] is None:
+                piece.commit(sol.pieces[k])

@@ -1,0 +1,350 @@
+"""twt compare: the track models of the paper's Figs. 19-21, one-way and coupled.
+
+The paper's four track models (:data:`exudyn_twt.vehicles.vehicle_model.TRACK_VARIANTS`):
+adaptive pitch mesh (24 pitches, the reference), continuous band (150 elements), fixed
+pitch mesh, stiff (10 x EA, adaptive), each run
+
+- ``one-way`` (the paper's method): the roadwheel motion recorded by the adaptive
+  reference's full-vehicle run (``wheels.npz`` of ``twt run``; ``--reference`` a
+  results folder, else the study's own coupled adaptive run) fed to a fresh ground
+  segment of each model (:func:`exudyn_twt.vehicles.vehicle_model.one_way`);
+- ``coupled``: a full vehicle run (:func:`exudyn_twt.runs.run.run`) with that track;
+
+over the small-bump window (``--window``, default 15-20 s as the paper) and over the
+whole course (``--duration``, default 30 s). The runs are a :class:`exudyn_twt.studies.study.Study`,
+``--processes`` of them at a time (``exudyn.processing.ParameterVariation``), or on MPI
+workers with ``--mpi`` (``mpiexec -n 5 python -m mpi4py.futures -m exudyn_twt compare
+--mpi ...`` needs mpi4py: ``pip install exudyn-twt[mpi]``).
+
+Outputs in ``--out`` (a folder that holds an earlier study's results is refused unless
+``--overwrite``):
+
+- ``fig19_band.png``, ``fig20_fixed.png``, ``fig21_stiff.png``: each model's 4th-roadwheel
+  force against the adaptive reference (one panel per mode and range; a long series as its
+  min/max envelope);
+- ``spectra_window.png``, ``spectra_course.png``: the models' spectra overlaid, the band
+  within 15 % of the pitch-passage frequency v / pitch shaded;
+- in all of them each model in its one colour (:data:`exudyn_twt.runs.plotting.MODEL_COLOURS`),
+  the reference drawn on top, the legend below the panels;
+- ``table.csv`` / ``table.json`` (also printed): per mode, range and model the peak, RMS
+  and fluctuation RMS of the 4th-wheel force, its mean square within 15 % of v / pitch
+  (:func:`exudyn_twt.studies.study.pitch_band_mean_square`, 1 s blocks following the speed),
+  the ratios to the adaptive reference, the wall time and the status;
+- ``study.json``, ``series.npz`` (every series), and the coupled runs' folders
+  ``coupled_<model>/`` (``timeseries.csv``, ``wheels.npz``, ``summary.json``).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from exudyn_twt.app.cli import InputError, RunFailure, caused_by_interrupt
+
+__all__ = ["compare", "add_arguments", "main", "FIGURES", "RANGES"]
+
+FIGURES = {"band": "fig19_band.png", "fixed": "fig20_fixed.png", "stiff": "fig21_stiff.png"}
+"""The paper's comparison figures: Fig. 19 band, Fig. 20 fixed mesh, Fig. 21 stiff track."""
+RANGES = ("window", "course")
+MODES = ("one-way", "coupled", "both")
+DEFAULT_WINDOW = (15.0, 20.0)
+REFERENCE = "adaptive"
+
+
+def _name(mode: str, rng: str, track: str) -> str:
+    return f"coupled_{track}" if mode == "coupled" else f"oneway_{rng}_{track}"
+
+
+def _check(mode: str, window: Any, duration: Any, variants: Sequence[str], processes: Any, reference: Any,
+           substeps: Any) -> tuple[tuple[float, float], float, list[str], int, Path | None]:
+    from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS
+    if mode not in MODES:
+        raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+    from exudyn_twt.runs.run import _positive
+    duration = _positive("--duration", duration)
+    try:
+        a, b = (float(x) for x in window)
+    except (TypeError, ValueError):
+        raise InputError(f"--window must be two times START END [s], got {window!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and 0.0 <= a < b):
+        raise InputError(f"--window must have 0 <= START < END, got {window!r}")
+    if b > duration and (mode != "one-way" or reference is None):
+        raise InputError(f"--window {a:g} {b:g} ends after the course run (--duration {duration:g} s)")
+    tracks = []
+    for v in variants:
+        if v not in TRACK_VARIANTS:
+            raise InputError(f"--variants: unknown track model {v!r}; one of {', '.join(TRACK_VARIANTS)}")
+        if v not in tracks:
+            tracks.append(v)
+    if REFERENCE not in tracks:
+        tracks.insert(0, REFERENCE)            # the reference every model is compared with
+    else:
+        tracks.remove(REFERENCE)
+        tracks.insert(0, REFERENCE)
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise InputError(f"--processes must be an integer >= 1, got {processes!r}")
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise InputError(f"--substeps must be an integer >= 1, got {substeps!r}")
+    ref = None
+    if reference is not None:
+        ref = Path(reference)
+        f = ref / "wheels.npz" if ref.is_dir() else ref
+        if not f.is_file():
+            raise InputError(f"--reference {reference}: no wheels.npz there (the results folder of 'twt run')")
+        ref = f
+    return (a, b), duration, tracks, processes, ref
+
+
+def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequence[float] = DEFAULT_WINDOW,
+            duration: float = 30.0, variants: Sequence[str] = ("adaptive", "band", "fixed", "stiff"),
+            processes: int = 2, use_mpi: bool = False, reference: str | Path | None = None, vehicle: str = "m1a1",
+            course: str = "profile4_like", soil: str | None = None, substeps: int = 1, settle_time: float = 2.5,
+            step: float = 2e-3, overwrite: bool = False, progress: bool = True) -> dict:
+    """Run the track-model comparison and write its outputs (see the module docstring).
+
+    Parameters
+    ----------
+    out : results folder
+    mode : ``one-way``, ``coupled`` or ``both``
+    window : (start, end) of the small-bump window [s]
+    duration : the whole-course run [s] (coupled runs and the one-way reference)
+    variants : track models (the adaptive reference is always included)
+    processes : variants run at a time on local cores
+    use_mpi : run the variants on MPI workers (under ``mpiexec ... -m mpi4py.futures``)
+    reference : one-way: a ``twt run`` results folder (or its ``wheels.npz``) whose wheel
+        motion is fed to the segments (default: the study's coupled adaptive run)
+    substeps : one-way: linear sub-steps per recorded sample
+
+    Returns
+    -------
+    dict
+        ``rows`` (the table), ``results`` (:class:`~exudyn_twt.studies.study.StudyResults`),
+        ``files`` (written paths).
+
+    Raises
+    ------
+    InputError
+        A bad option, or ``out`` holds earlier results (nothing written).
+    RunFailure
+        The adaptive reference failed (no comparison possible).
+    """
+    from exudyn_twt.studies.study import Study, Variant, write_table
+
+    win, duration, tracks, processes, ref = _check(mode, window, duration, variants, processes, reference,
+                                                   substeps)
+    modes = ("one-way", "coupled") if mode == "both" else (mode,)
+    common = dict(vehicle=str(vehicle), course=str(course), soil=soil)
+    vs = []
+    need_coupled_ref = "one-way" in modes and ref is None
+    for tr in tracks:
+        if "coupled" in modes or (need_coupled_ref and tr == REFERENCE):
+            vs.append(Variant(_name("coupled", "", tr), track=tr, **common))
+    if "one-way" in modes:
+        source = str(ref) if ref is not None else _name("coupled", "", REFERENCE)
+        for rng in RANGES:
+            for tr in tracks:
+                vs.append(Variant(_name("one-way", rng, tr), track=tr, mode="one-way", wheel_motion=source,
+                                  window=win if rng == "window" else (0.0, duration), **common))
+    try:
+        study = Study(vs, duration=duration, settle_time=settle_time, step=step, substeps=substeps)
+        study.check_out(out, overwrite)
+    except ValueError as exc:
+        msg = str(exc).replace("overwrite=True (--overwrite)", "--overwrite")
+        raise InputError("--" + msg if msg.startswith("out ") else msg) from None
+    if use_mpi:
+        from exudyn_twt.studies.study import mpi_available
+        ok, why = mpi_available()
+        if not ok:
+            raise InputError(f"--mpi needs mpi4py and an MPI library (pip install exudyn-twt[mpi] mpich): {why}")
+    try:
+        from exudyn_twt.element.precompile import ensure_compiled     # once here, not in every study process
+        ensure_compiled(progress=(lambda text: print(f"twt compare: {text}", file=sys.stderr)) if progress else None)
+        res = study.run(out, processes=processes, use_mpi=use_mpi, overwrite=overwrite, progress=progress)
+    except BaseException as exc:
+        if not caused_by_interrupt(exc):   # Ctrl-C inside a compiled kernel may come as a SystemError
+            raise
+        kept = sorted(p.parent.name for p in Path(out).glob("*/timeseries.csv"))
+        print(f"twt compare: interrupted; no table written"
+              + (f"; the rows computed so far are kept in {out}/<variant>/timeseries.csv ({', '.join(kept)})"
+                 if kept else ""), file=sys.stderr)
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise KeyboardInterrupt from exc
+    out = Path(out)
+    transient = study.transient
+    rows = []
+    for m in modes:
+        for rng in RANGES:
+            names = [_name(m, rng, tr) for tr in tracks]
+            # the same range for every mode: a one-way series starts after the fresh
+            # segment's start-up
+            a = (win[0] if rng == "window" else 0.0) + transient
+            b = win[1] if rng == "window" else duration
+            for row in res.table(names, window=(a, b), reference=_name(m, rng, REFERENCE)):
+                rows.append({"mode": m, "range": rng, "model": res[row["variant"]].variant.track, **row})
+    ref_rows = [r for r in rows if r["model"] == REFERENCE and r["status"] != "ok"]
+    files = []
+    write_table(rows, out / "table.csv", out / "table.json")
+    files += [out / "table.csv", out / "table.json"]
+    files += _figures(out, res, modes, tracks, win, duration, transient)
+    if ref_rows:
+        r = ref_rows[0]
+        raise RunFailure(f"the adaptive reference ({r['variant']}) failed: {r['error']} (results so far in {out})")
+    return {"rows": rows, "results": res, "files": files}
+
+
+def _figures(out: Path, res, modes, tracks, win, duration, transient) -> list[Path]:
+    """Figs. 19-21 (each model against the adaptive reference) and the spectra; every model
+    in its one colour (:func:`exudyn_twt.runs.plotting.model_colours`), the reference drawn last
+    (on top), the legend below the panels."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from exudyn_twt.runs.plotting import legend_below, model_colours, plot_dense_series, series_style
+    from exudyn_twt.runs.run import spectrum
+    files = []
+    colours = model_colours(tracks)
+    ranges = {"window": (win[0] + transient, win[1]), "course": (transient, duration)}
+    titles = {"window": f"small-bump window, {ranges['window'][0]:g}-{win[1]:g} s",
+              "course": f"whole course, {transient:g}-{duration:g} s"}
+
+    def label(tr, r):
+        return (f"{tr} (reference)" if tr == REFERENCE else tr) + ("" if r.ok else f" ({r.status})")
+
+    for tr in tracks:
+        if tr == REFERENCE:
+            continue
+        fname = FIGURES.get(tr, f"fig_{tr}.png")
+        fig, axes = plt.subplots(len(modes), 2, figsize=(13, 3.2 * len(modes) + 0.6), squeeze=False,
+                                 layout="constrained")
+        for i, m in enumerate(modes):
+            for j, rng in enumerate(RANGES):
+                ax = axes[i, j]
+                for model in (tr, REFERENCE):            # the reference last: on top
+                    r = res[_name(m, rng, model)]
+                    sel = (r.t >= ranges[rng][0] - 1e-9) & (r.t <= ranges[rng][1] + 1e-9)
+                    # a long series as its min/max envelope: the reference's edges over the model's band
+                    plot_dense_series(ax, r.t[sel], r.force[sel] / 1e3, label=label(model, r), bins=700,
+                                      fill=model != REFERENCE, **series_style(colours[model], model == REFERENCE))
+                ax.set_title(f"{m}, {titles[rng]}", fontsize=9)
+                ax.set_xlabel("time [s]")
+                ax.set_ylabel("F_Z 4th roadwheel [kN]")
+                ax.grid(alpha=0.3)
+        num = {"band": "Fig. 19", "fixed": "Fig. 20", "stiff": "Fig. 21"}.get(tr, tr)
+        fig.suptitle(f"{num}: {tr} track against the adaptive pitch track")
+        legend_below(fig, ncols=3)
+        fig.savefig(out / fname, dpi=100)
+        plt.close(fig)
+        files.append(out / fname)
+    for rng in RANGES:
+        fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 4.4), squeeze=False,
+                                 layout="constrained")
+        for j, m in enumerate(modes):
+            ax = axes[0, j]
+            fp = None
+            for tr in [t for t in tracks if t != REFERENCE] + [REFERENCE]:      # the reference last: on top
+                r = res[_name(m, rng, tr)]
+                sel = (r.t >= ranges[rng][0] - 1e-9) & (r.t <= ranges[rng][1] + 1e-9)
+                if np.count_nonzero(sel) < 8:
+                    continue
+                f, A = spectrum(r.t[sel], r.force[sel])
+                keep = (f > 0) & (f <= 80.0)
+                ax.semilogy(f[keep], np.maximum(A[keep], 1.0) / 1e3, label=label(tr, r),
+                            **series_style(colours[tr], tr == REFERENCE))
+                if tr == REFERENCE or fp is None:
+                    fp = abs(float(np.mean(r.speed[sel]))) / res.pitch
+            shade = ""
+            if fp:
+                ax.axvspan(0.85 * fp, 1.15 * fp, color="0.85", zorder=0)
+                shade = f"\nshaded: v/pitch +-15 % at the reference's mean speed ({fp:.1f} Hz)"
+            ax.set_title(f"{m}, {titles[rng]}{shade}", fontsize=9)
+            ax.set_xlabel("frequency [Hz]")
+            ax.set_ylabel("amplitude [kN]")
+            ax.grid(alpha=0.3, which="both")
+        fig.suptitle("spectra of the 4th-roadwheel force" + ("\n(the speed varies over the course: the table "
+                                                             "follows it in 1 s blocks)" if rng == "course" else ""),
+                     fontsize=10)
+        legend_below(fig)
+        fig.savefig(out / f"spectra_{rng}.png", dpi=100)
+        plt.close(fig)
+        files.append(out / f"spectra_{rng}.png")
+    return files
+
+
+def format_table(rows: Sequence[dict]) -> str:
+    """The table as aligned text (kN, kN^2, s)."""
+    head = (f"{'mode':8} {'range':7} {'model':9} {'peak kN':>8} {'RMS kN':>7} {'fluct kN':>8} {'E(v/p) kN^2':>11} "
+            f"{'peak/ref':>8} {'RMS/ref':>7} {'E/ref':>6} {'wall s':>7}  status")
+    lines = [head]
+
+    def f(x, scale=1.0, fmt="8.1f"):
+        return format(x / scale, fmt) if x is not None and math.isfinite(x) else format("-", fmt.split(".")[0] + "s")
+
+    for r in rows:
+        st = r["status"] + (f": {r['error'][:120]}" if r.get("error") else "")
+        lines.append(f"{r['mode']:8} {r['range']:7} {r['model']:9} {f(r['peak'], 1e3)} {f(r['rms'], 1e3, '7.1f')} "
+                     f"{f(r['fluctuation_rms'], 1e3)} {f(r['pitch_band_energy'], 1e6, '11.1f')} "
+                     f"{f(r.get('peak_ratio'), 1, '8.2f')} {f(r.get('rms_ratio'), 1, '7.2f')} "
+                     f"{f(r.get('energy_ratio'), 1, '6.2f')} {f(r['wall_time'], 1, '7.1f')}  {st}")
+    return "\n".join(lines)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``twt compare`` to ``parser``."""
+    from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS
+    parser.epilog = ("Exit status: 0 done (every model completed), 1 a run failed (the table names it), "
+                     "2 bad input (nothing written).")
+    parser.add_argument("--mode", choices=MODES, default="both",
+                        help="one-way (the paper's method: the reference run's wheel motion fed to each track "
+                             "segment), coupled (a full vehicle run per track model) or both (default)")
+    parser.add_argument("--window", type=float, nargs=2, default=list(DEFAULT_WINDOW), metavar=("START", "END"),
+                        help="the small-bump window [s] (default: 15 20, as the paper)")
+    parser.add_argument("--duration", type=float, default=30.0,
+                        help="the whole-course run [s], > 0 (default: 30)")
+    parser.add_argument("--variants", nargs="+", default=list(TRACK_VARIANTS), metavar="MODEL",
+                        help=f"track models, of {', '.join(TRACK_VARIANTS)} (default: all; the adaptive reference "
+                             "is always run)")
+    parser.add_argument("--processes", type=int, default=min(2, os.cpu_count() or 1),
+                        help="runs at a time on local cores (default: min(2, cores))")
+    parser.add_argument("--mpi", action="store_true",
+                        help="run the variants on MPI workers: start as 'mpiexec -n N python -m mpi4py.futures "
+                             "-m exudyn_twt compare --mpi ...' (needs mpi4py)")
+    parser.add_argument("--reference", default=None,
+                        help="one-way: a 'twt run' results folder (wheels.npz) to feed instead of this study's "
+                             "coupled adaptive run")
+    parser.add_argument("--vehicle", default="m1a1", help="vehicle name or TOML file (default: m1a1)")
+    parser.add_argument("--course", default="profile4_like", help="course name or CSV (default: profile4_like)")
+    parser.add_argument("--soil", default=None, help="soil name (default: the vehicle file's)")
+    parser.add_argument("--settle-time", type=float, default=2.5,
+                        help="damped settling phase of the coupled runs before t = 0 [s], >= 0 (default: 2.5)")
+    parser.add_argument("--substeps", type=int, default=1,
+                        help="one-way: linear sub-steps per recorded sample (default: 1)")
+    parser.add_argument("--out", default="twt-compare",
+                        help="results folder; one with an earlier study's results is refused unless --overwrite "
+                             "(default: twt-compare)")
+    parser.add_argument("--overwrite", action="store_true", help="replace the earlier study's results in --out")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def main(args: argparse.Namespace) -> int:
+    """``twt compare``: run, print the table; 0 if every run completed, else 1."""
+    res = compare(args.out, mode=args.mode, window=args.window, duration=args.duration, variants=args.variants,
+                  processes=args.processes, use_mpi=args.mpi, reference=args.reference, vehicle=args.vehicle,
+                  course=args.course, soil=args.soil, substeps=args.substeps, settle_time=args.settle_time,
+                  overwrite=args.overwrite,
+                  progress=not args.quiet)
+    rows = res["rows"]
+    print(format_table(rows))
+    study = res["results"]
+    print(f"study wall time {study.wall_time:.1f} s on {'MPI workers' if args.mpi else f'{args.processes} process(es)'}"
+          f"; results in {args.out}/")
+    failed = [r for r in study if not r.ok]
+    for r in failed:
+        print(f"twt: error: compare: {r.name} failed: {r.error}", flush=True)
+    return 1 if failed else 0
