@@ -71,7 +71,7 @@ from typing import Any
 import numpy as np
 
 import exudyn_twt as twt
-from exudyn_twt.app.cli import caused_by_interrupt
+from exudyn_twt.support.errors import caused_by_interrupt
 from exudyn_twt.terramechanics import soils
 from exudyn_twt.terramechanics.terrain import Terrain
 

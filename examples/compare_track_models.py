@@ -26,7 +26,7 @@ except ImportError:  # source checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from exudyn_twt.studies import compare as _compare
-from exudyn_twt.app.cli import InputError, RunFailure
+from exudyn_twt.support.errors import InputError, RunFailure
 
 
 def main(argv: list[str] | None = None) -> int:

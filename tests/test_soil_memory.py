@@ -328,7 +328,7 @@ def test_main_job_option_is_checked_before_anything_is_written(tmp_path, lete):
     import argparse
 
     from exudyn_twt.runs import run as run_mod
-    from exudyn_twt.app.cli import InputError
+    from exudyn_twt.support.errors import InputError
     parser = argparse.ArgumentParser()
     run_mod.add_arguments(parser)
     assert parser.parse_args(["--soil-memory"]).soil_memory is True

@@ -18,6 +18,9 @@ import importlib
 import sys
 import traceback
 
+from exudyn_twt.support.errors import (EXIT_FAILURE, EXIT_INPUT, EXIT_INTERRUPTED, InputError, RunFailure,
+                                       caused_by_interrupt, one_line)
+
 __all__ = ["InputError", "RunFailure", "COMMANDS", "DEFAULT_COMMAND", "main"]
 
 # command -> (module, help); each module has add_arguments(parser) and main(args) -> int
@@ -35,22 +38,6 @@ COMMANDS = {
 DEFAULT_COMMAND = "run"
 GLOBAL_FLAGS = ("--debug",)
 
-EXIT_FAILURE = 1
-EXIT_INPUT = 2
-EXIT_INTERRUPTED = 130
-
-
-class InputError(ValueError):
-    """A bad command input (option value, file, name, output folder); exit status 2.
-
-    Raised before a command writes anything. The message is one line and names the
-    option (e.g. ``--duration``).
-    """
-
-
-class RunFailure(RuntimeError):
-    """The computation of a command failed (exit status 1); the message is one line."""
-
 
 class _Parser(argparse.ArgumentParser):
     """Argument parser whose errors are one line: ``twt: error: ... (see 'twt run --help')``.
@@ -62,26 +49,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D401 - argparse API
         self.exit(EXIT_INPUT, f"twt: error: {message} (see '{self.prog} --help')\n")
-
-
-def caused_by_interrupt(exc: BaseException) -> bool:
-    """True if ``exc`` is a ``KeyboardInterrupt`` or was raised because of one (its
-    ``__cause__`` / ``__context__`` chain holds one). Ctrl-C while a compiled kernel runs can
-    reach Python as a ``SystemError`` ("... returned a result with an exception set") chained
-    to the ``KeyboardInterrupt``, not as the interrupt itself."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
-
-
-def one_line(text: str, limit: int = 600) -> str:
-    """Collapse ``text`` to one line of at most ``limit`` characters."""
-    s = " ".join(str(text).split())
-    return s if len(s) <= limit else s[: limit - 3] + "..."
 
 
 def _split_global(argv: list[str]) -> tuple[list[str], list[str]]:

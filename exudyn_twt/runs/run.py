@@ -72,7 +72,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from exudyn_twt.element._arrays import nan_padded_stack as _nan_padded
-from exudyn_twt.app.cli import InputError, RunFailure, caused_by_interrupt
+from exudyn_twt.support.errors import InputError, RunFailure, caused_by_interrupt
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
            "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS",

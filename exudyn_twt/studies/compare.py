@@ -44,7 +44,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from exudyn_twt.app.cli import InputError, RunFailure, caused_by_interrupt
+from exudyn_twt.support.errors import InputError, RunFailure, caused_by_interrupt
 
 __all__ = ["compare", "add_arguments", "main", "FIGURES", "RANGES"]
 

@@ -63,7 +63,7 @@ CSV_COLUMNS = {
 
 def _parse_slips(text: str) -> list[float]:
     """Comma-separated slips, each 0 <= i < 1, strictly increasing."""
-    from exudyn_twt.app.cli import InputError
+    from exudyn_twt.support.errors import InputError
 
     values = []
     for item in str(text).split(","):
@@ -87,7 +87,7 @@ def earlier_results(out: Path) -> list[Path]:
 
 
 def check_out_folder(out: Any, overwrite: bool = False) -> Path:
-    """The output folder, refused (`cli.InputError`) if it is a file, not writable, or holds
+    """The output folder, refused (`InputError`) if it is a file, not writable, or holds
     an earlier ``twt dbp``'s results (:func:`earlier_results`) and ``overwrite`` is False.
     Nothing is created."""
     from exudyn_twt.runs.run import check_out_folder as _check
@@ -213,7 +213,7 @@ def main(args: argparse.Namespace) -> int:
     RunFailure
         A rig run failed (the soil, slip and cause are named); nothing is written.
     """
-    from exudyn_twt.app.cli import InputError, RunFailure, caused_by_interrupt
+    from exudyn_twt.support.errors import InputError, RunFailure, caused_by_interrupt
     from exudyn_twt.studies.drawbar import DrawbarRig
 
     names = args.soil or ["LETE sand"]

@@ -366,7 +366,7 @@ def main(args: argparse.Namespace) -> int:
         A bad ``--pin-shift``, or an ``--out`` that is a file or holds an earlier study's
         files without ``--overwrite`` (nothing written).
     """
-    from exudyn_twt.app.cli import InputError
+    from exudyn_twt.support.errors import InputError
     from exudyn_twt.runs.run import check_out_folder, files_in
 
     shifts = tuple(args.pin_shift) if args.pin_shift else (0.5,)
