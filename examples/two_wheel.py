@@ -22,7 +22,7 @@ except ImportError:  # running from a source checkout without installing the pac
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from exudyn_twt.support.errors import InputError
-from exudyn_twt.runs.run import check_out_folder, files_in
+from exudyn_twt.support.folders import check_out_folder, files_in
 from exudyn_twt.studies.two_wheel import RESULT_FILES, run_study
 
 

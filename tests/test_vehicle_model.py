@@ -15,7 +15,8 @@ import exudyn as exu
 
 from exudyn_twt.terramechanics import soils
 from exudyn_twt.terramechanics.closed_forms import plate_sinkage
-from exudyn_twt.runs.run import CSV_COLUMNS, run, spectrum
+from exudyn_twt.runs.run import CSV_COLUMNS, run
+from exudyn_twt.support.spectra import spectrum
 from exudyn_twt.element.segment import TrackSegment
 from exudyn_twt.element.statics import settle_wheels
 from exudyn_twt.terramechanics.terrain import Terrain

@@ -72,10 +72,12 @@ from typing import Any, Iterable
 import numpy as np
 
 from exudyn_twt.element._arrays import nan_padded_stack as _nan_padded
-from exudyn_twt.support.errors import InputError, RunFailure, caused_by_interrupt
+from exudyn_twt.support.errors import InputError, RunFailure, caused_by_interrupt, number_input, positive_input
+from exudyn_twt.support.folders import check_out_folder, files_in
+from exudyn_twt.support.spectra import spectrum
 
-__all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "spectrum", "CSV_COLUMNS", "check_inputs",
-           "check_out_folder", "check_step_count", "earlier_results", "files_in", "RESULT_FILES", "MAX_STEPS",
+__all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "CSV_COLUMNS", "check_inputs",
+           "check_step_count", "earlier_results", "RESULT_FILES", "MAX_STEPS",
            "SAMPLE_COLUMNS", "read_timeseries"]
 
 DEFAULT_DURATION = 30.0
@@ -126,20 +128,6 @@ class RunResult(dict):
     """Summary of a run (a dict, also written to summary.json)."""
 
 
-def spectrum(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided amplitude spectrum of ``y`` (mean removed, Hann window) -> (f [Hz], |Y|)."""
-    t = np.asarray(t, float)
-    y = np.asarray(y, float)
-    if y.size < 4:
-        return np.zeros(0), np.zeros(0)
-    dt = float(np.median(np.diff(t)))
-    y = y - np.mean(y)
-    w = np.hanning(y.size)
-    Y = np.fft.rfft(y * w) * 2.0 / np.sum(w)
-    f = np.fft.rfftfreq(y.size, dt)
-    return f, np.abs(Y)
-
-
 RESULT_FILES = ("timeseries.csv", "pressure.npz", "wheels.npz", "speed.png", "displacement.png", "wheel4_force.png",
                 "wheel4_spectrum.png", "track.gif", "summary.json", "summary.txt", "solver.log")
 """The files a run writes into its results folder (besides the snapshots, :data:`RESULT_PATTERNS`)."""
@@ -163,19 +151,6 @@ def earlier_results(out: str | Path) -> list[Path]:
         the snapshots :data:`RESULT_PATTERNS`); other files in the folder do not count.
     """
     return files_in(out, RESULT_FILES, RESULT_PATTERNS)
-
-
-def files_in(out: str | Path, names: Iterable[str], patterns: Iterable[str] = ()) -> list[Path]:
-    """The files in the folder ``out`` named ``names`` or matching the glob ``patterns``
-    (sorted per pattern; empty if ``out`` is not a folder): what a command's earlier
-    results there are."""
-    out = Path(out)
-    if not out.is_dir():
-        return []
-    found = [out / n for n in names if (out / n).exists()]
-    for pattern in patterns:
-        found += sorted(out.glob(pattern))
-    return found
 
 
 # ---------------------------------------------------------------------------
@@ -376,23 +351,6 @@ class _Interrupt:
 # inputs
 # ---------------------------------------------------------------------------
 
-def _finite(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise InputError(f"{name} must be a finite number, got {value!r}")
-    return x
-
-
-def _positive(name: str, value: Any, unit: str = "s") -> float:
-    x = _finite(name, value)
-    if x <= 0.0:
-        raise InputError(f"{name} must be > 0 {unit}, got {value!r}".rstrip())
-    return x
-
-
 def check_step_count(duration: float, step: float, settle_time: float = 0.0) -> int:
     """The number of time steps of a run (settling phase included), checked.
 
@@ -423,55 +381,6 @@ def check_step_count(duration: float, step: float, settle_time: float = 0.0) -> 
     return max(1, int(round(n)))
 
 
-def check_out_folder(out: str | Path, overwrite: bool = False, *, earlier=None,
-                     what: str = "an earlier run") -> Path:
-    """Check that a run may write its results into ``out``, without touching it.
-
-    Parameters
-    ----------
-    out : str or pathlib.Path
-        The results folder; it is created by the run if it does not exist.
-    overwrite : bool
-        Allow replacing an earlier run's results in ``out``.
-    earlier : callable, optional
-        ``earlier(out) -> list of Path``: the files that count as earlier results
-        (default :func:`earlier_results`, those of ``twt run``); other commands pass
-        their own.
-    what : str
-        Whose results they are, for the message.
-
-    Returns
-    -------
-    pathlib.Path
-
-    Raises
-    ------
-    InputError
-        If ``out`` is a file, cannot be created or written, or holds an earlier run's
-        results and ``overwrite`` is False.
-    """
-    if out is None or str(out).strip() == "":
-        raise InputError("--out must name a folder")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    probe = out
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if not probe.is_dir():
-        raise InputError(f"--out {out}: {probe} is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(f"--out {out}: no permission to write in {probe}")
-    old = (earlier or earlier_results)(out)
-    if old and not overwrite:
-        names = ", ".join(p.name for p in old[:3]) + (", ..." if len(old) > 3 else "")
-        raise InputError(f"--out {out} already holds the results of {what} ({names}); choose another "
-                         f"folder or pass --overwrite to replace them")
-    return out
-
-
 def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, track: str = "adaptive", *,
                  duration: float = DEFAULT_DURATION, out: str | Path = "twt-results",
                  sample_interval: float = DEFAULT_SAMPLE, step: float = DEFAULT_STEP, settle_time: float = DEFAULT_SETTLE,
@@ -500,17 +409,17 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     from exudyn_twt.vehicles.vehicle import load_vehicle
     from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS
 
-    duration = _positive("--duration", duration)
-    sample_interval = _positive("--sample-interval", sample_interval)
-    step = _positive("--step", step)
-    settle_time = _finite("--settle-time", settle_time)
+    duration = positive_input("--duration", duration)
+    sample_interval = positive_input("--sample-interval", sample_interval)
+    step = positive_input("--step", step)
+    settle_time = number_input("--settle-time", settle_time)
     if settle_time < 0.0:
         raise InputError(f"--settle-time must be >= 0 s, got {settle_time!r}")
     check_step_count(duration, step, settle_time)
-    gif_interval = _positive("gif_interval", gif_interval)
-    pressure_interval = _positive("pressure_interval", pressure_interval)
-    x_start = _finite("--x-start", x_start)
-    torque_scale = _finite("--torque-scale", torque_scale)
+    gif_interval = positive_input("gif_interval", gif_interval)
+    pressure_interval = positive_input("pressure_interval", pressure_interval)
+    x_start = number_input("--x-start", x_start)
+    torque_scale = number_input("--torque-scale", torque_scale)
     if torque_scale <= 0.0:
         raise InputError(f"--torque-scale must be > 0 (it scales the vehicle file's sprocket torque), "
                          f"got {torque_scale!r}")
@@ -524,7 +433,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     if snapshot_times is not None:
         snaps = []
         for x in snapshot_times:
-            t = _finite("--snapshots", x)
+            t = number_input("--snapshots", x)
             if not 0.0 <= t <= duration:
                 raise InputError(f"--snapshots: {x!r} s is outside the run (0 to {duration:g} s, see --duration)")
             snaps.append(t)
@@ -565,7 +474,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
             veh.check_soil_carries(law)
         except ValueError as exc:
             raise InputError(f"--soil: {exc}") from None
-    out = check_out_folder(out, overwrite)
+    out = check_out_folder(out, overwrite, earlier=earlier_results)
     return SimpleNamespace(vehicle=veh, terrain=terrain, soil=soil, out=out, snapshots=snaps, duration=duration,
                            sample_interval=sample_interval, step=step, settle_time=settle_time,
                            gif_interval=gif_interval, pressure_interval=pressure_interval, x_start=x_start,

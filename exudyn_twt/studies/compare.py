@@ -65,8 +65,8 @@ def _check(mode: str, window: Any, duration: Any, variants: Sequence[str], proce
     from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS
     if mode not in MODES:
         raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
-    from exudyn_twt.runs.run import _positive
-    duration = _positive("--duration", duration)
+    from exudyn_twt.support.errors import positive_input
+    duration = positive_input("--duration", duration)
     try:
         a, b = (float(x) for x in window)
     except (TypeError, ValueError):
@@ -207,7 +207,7 @@ def _figures(out: Path, res, modes, tracks, win, duration, transient) -> list[Pa
     import matplotlib.pyplot as plt
 
     from exudyn_twt.runs.plotting import legend_below, model_colours, plot_dense_series, series_style
-    from exudyn_twt.runs.run import spectrum
+    from exudyn_twt.support.spectra import spectrum
     files = []
     colours = model_colours(tracks)
     ranges = {"window": (win[0] + transient, win[1]), "course": (transient, duration)}

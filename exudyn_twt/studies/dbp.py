@@ -82,7 +82,7 @@ def _parse_slips(text: str) -> list[float]:
 
 def earlier_results(out: Path) -> list[Path]:
     """Files of an earlier ``twt dbp`` in ``out`` (:data:`RESULT_FILES`)."""
-    from exudyn_twt.runs.run import files_in
+    from exudyn_twt.support.folders import files_in
     return files_in(out, RESULT_FILES)
 
 
@@ -90,7 +90,7 @@ def check_out_folder(out: Any, overwrite: bool = False) -> Path:
     """The output folder, refused (`InputError`) if it is a file, not writable, or holds
     an earlier ``twt dbp``'s results (:func:`earlier_results`) and ``overwrite`` is False.
     Nothing is created."""
-    from exudyn_twt.runs.run import check_out_folder as _check
+    from exudyn_twt.support.folders import check_out_folder as _check
 
     return _check(out, overwrite, earlier=lambda p: earlier_results(Path(p)), what="an earlier 'twt dbp'")
 

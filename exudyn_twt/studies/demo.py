@@ -138,7 +138,7 @@ def main(args: argparse.Namespace) -> int:
         The segment could not be settled under the vehicle's weight on the soil.
     """
     from exudyn_twt.support.errors import InputError, RunFailure
-    from exudyn_twt.runs.run import check_out_folder, files_in
+    from exudyn_twt.support.folders import check_out_folder, files_in
     from exudyn_twt.vehicles.vehicle import load_vehicle
 
     try:

@@ -293,7 +293,8 @@ def _finish_figure(fig, ax, xlabel: str, ylabel: str, title: str, path: str | Pa
 def earlier_study_results(out: str | Path, names: Iterable[str] = ()) -> list[Path]:
     """Files of an earlier study in ``out``: :data:`STUDY_FILES`, :data:`STUDY_PATTERNS` and
     the run results in the sub-folders ``names`` (empty if there are none)."""
-    from exudyn_twt.runs.run import earlier_results, files_in
+    from exudyn_twt.runs.run import earlier_results
+    from exudyn_twt.support.folders import files_in
     out = Path(out)
     found = files_in(out, STUDY_FILES, STUDY_PATTERNS)
     for name in names:
@@ -681,7 +682,7 @@ class StudyResults:
         import matplotlib.pyplot as plt
 
         from exudyn_twt.runs.plotting import series_style
-        from exudyn_twt.runs.run import spectrum
+        from exudyn_twt.support.spectra import spectrum
         names = list(self.results) if names is None else list(names)
         first = reference if reference in names else (names[0] if names else None)
         colours = self.colours()

@@ -367,7 +367,7 @@ def main(args: argparse.Namespace) -> int:
         files without ``--overwrite`` (nothing written).
     """
     from exudyn_twt.support.errors import InputError
-    from exudyn_twt.runs.run import check_out_folder, files_in
+    from exudyn_twt.support.folders import check_out_folder, files_in
 
     shifts = tuple(args.pin_shift) if args.pin_shift else (0.5,)
     for f in shifts:

@@ -7,8 +7,11 @@ command line (`exudyn_twt.app.cli` catches them and prints the one line).
 """
 from __future__ import annotations
 
+import math
+from typing import Any
+
 __all__ = ["InputError", "RunFailure", "caused_by_interrupt", "one_line", "EXIT_FAILURE", "EXIT_INPUT",
-           "EXIT_INTERRUPTED"]
+           "EXIT_INTERRUPTED", "number_input", "positive_input"]
 
 EXIT_FAILURE = 1
 EXIT_INPUT = 2
@@ -45,3 +48,23 @@ def one_line(text: str, limit: int = 600) -> str:
     """Collapse ``text`` to one line of at most ``limit`` characters."""
     s = " ".join(str(text).split())
     return s if len(s) <= limit else s[: limit - 3] + "..."
+
+
+def number_input(name: str, value: Any) -> float:
+    """``value`` as a finite float; `InputError` naming the option ``name`` if it is not one."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise InputError(f"{name} must be a finite number, got {value!r}")
+    return x
+
+
+def positive_input(name: str, value: Any, unit: str = "s") -> float:
+    """``value`` as a finite float > 0 (in ``unit``, for the message); `InputError` naming
+    the option ``name`` otherwise."""
+    x = number_input(name, value)
+    if x <= 0.0:
+        raise InputError(f"{name} must be > 0 {unit}, got {value!r}".rstrip())
+    return x
