@@ -8,6 +8,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from exudyn_twt.support.checks import require_number
+
 BAND_BENDING_PER_WIDTH = 42.0
 """Default band bending stiffness per metre of track width [N m^2 / m]: Chrono's M113
 ANCF band track (data/vehicle/M113: rubber E = 1e7 Pa with a 1.27 mm steel-cord layer
@@ -23,17 +25,6 @@ PIN_STIFFNESS_PER_WIDTH = 3150.0
 [N m/rad / m]: Chrono's M113 single-pin track (M113_TrackAssemblySinglePin, RSDA
 k = 1000 N m/rad per pin of a 0.3175 m wide T130 track) (estimate: no published value for
 the T-156/T-158 found; the larger M1A1 bushings are likely stiffer)."""
-
-
-def require_number(owner: str, name: str, value: Any) -> float:
-    """``value`` as a float; a ValueError naming ``owner``'s parameter ``name`` if it is not a
-    real number (strings, None and booleans are refused, not converted)."""
-    if isinstance(value, (bool, str, bytes)) or value is None:
-        raise ValueError(f"{owner}: {name} must be a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}: {name} must be a number, got {value!r}") from None
 
 
 def _require_positive(owner: str, name: str, value: Any) -> float:

@@ -474,7 +474,7 @@ def roll(segment: Any, loads: Any, speed: float, distance: float, dt: float, *, 
     ValueError
         For bad arguments. `TrackSolveError`/RuntimeError if a step does not balance.
     """
-    from exudyn_twt.element.track import require_number
+    from exudyn_twt.support.checks import require_number
     N = segment.n_wheels
     W = np.asarray(loads, dtype=float)
     if W.shape != (N,) or not np.all(np.isfinite(W)) or np.any(W <= 0.0):

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from exudyn_twt.element.geometry import lower_tangent
-from exudyn_twt.element.track import require_number
+from exudyn_twt.support.checks import require_number
 
 
 def fast_path_default() -> bool:

@@ -21,7 +21,8 @@ import numpy as np
 from exudyn_twt.element import _fast
 from exudyn_twt.element.geometry import _ROT90, lower_tangent, wrap_angle
 from exudyn_twt.element.mesh import PinMesh, ShearField, UniformMesh
-from exudyn_twt.element.track import Track, Wheel, require_number
+from exudyn_twt.element.track import Track, Wheel
+from exudyn_twt.support.checks import require_number
 from exudyn_twt.element.core.compiled import CompiledSolve
 from exudyn_twt.element.core.condensation import Condensation
 from exudyn_twt.element.core.history import MeshHistory
