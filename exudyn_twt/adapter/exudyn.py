@@ -54,10 +54,10 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from exudyn_twt.element._arrays import nan_padded_stack
+from exudyn_twt.adapter.graphics import GraphicsOptions, _graphics_from_snapshot, validate_graphics_data
 from exudyn_twt.adapter.model_checks import check_wheel_nodes, unheld_end_wheels
 
 import exudyn as exu
-import exudyn.graphics as exu_graphics
 from exudyn.itemInterface import ObjectGenericODE2, VObjectGenericODE2
 
 __all__ = [
@@ -259,117 +259,6 @@ class _Recorder:
             iterations=np.asarray([r["iterations"] for r in rows], dtype=float),
             residual=np.asarray([r["residual"] for r in rows], dtype=float),
         )
-
-
-# ---------------------------------------------------------------------------
-# graphics
-# ---------------------------------------------------------------------------
-
-@dataclass
-class GraphicsOptions:
-    """Drawing options of the track segment in Exudyn's renderer.
-
-    pin_radius: radius of the pin circles [m]; None: 15 % of the mean link length.
-    pressure_scale: drawn depth per pressure [m/Pa]; None: fixed at the first drawn
-        state with contact so that the peak pressure is drawn 20 % of the segment
-        length deep (then kept, so an animation shows pressure changes).
-    z: out-of-plane coordinate of the drawing (Exudyn's 3D z); a small positive
-        value draws the track in front of the wheels.
-    """
-
-    show_links: bool = True
-    show_pins: bool = True
-    show_pressure: bool = True
-    show_ground: bool = True
-    pin_radius: float | None = None
-    pressure_scale: float | None = None
-    z: float = 0.01
-    link_color: Sequence[float] = (0.15, 0.15, 0.15, 1.0)
-    pin_color: Sequence[float] = (0.8, 0.1, 0.1, 1.0)
-    pressure_color: Sequence[float] = (0.2, 0.4, 0.9, 0.6)
-    pressure_edge_color: Sequence[float] = (0.1, 0.2, 0.6, 1.0)
-    ground_color: Sequence[float] = (0.45, 0.3, 0.1, 1.0)
-
-
-def _graphics_from_snapshot(nodes: np.ndarray, gx: np.ndarray, gsink: np.ndarray,
-                            gpress: np.ndarray, opt: GraphicsOptions,
-                            gz: np.ndarray | None = None) -> list[dict]:
-    """Exudyn graphics data (list of dicts) of one element state."""
-    out: list[dict] = []
-    z = float(opt.z)
-    nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
-    nodes = nodes[np.all(np.isfinite(nodes), axis=1)]
-    m = nodes.shape[0]
-    if m >= 2:
-        seg_len = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
-        mean_len = float(np.mean(seg_len)) if seg_len.size else 0.0
-        span = float(np.sum(seg_len))
-    else:
-        mean_len = span = 0.0
-    if opt.show_links and m >= 2:
-        pts = np.column_stack([nodes, np.full(m, z)])
-        out.append(exu_graphics.Lines(pts.tolist(), color=list(opt.link_color)))
-    if opt.show_pins and m >= 1:
-        r = opt.pin_radius if opt.pin_radius is not None else 0.15 * (mean_len if mean_len > 0 else 0.05)
-        for p in nodes:
-            out.append(exu_graphics.Circle([float(p[0]), float(p[1]), z], float(r), list(opt.pin_color)))
-
-    gx = np.zeros(0) if gx is None else np.asarray(gx, dtype=float).ravel()
-    gsink = np.zeros(0) if gsink is None else np.asarray(gsink, dtype=float).ravel()
-    gpress = np.zeros(0) if gpress is None else np.asarray(gpress, dtype=float).ravel()
-    k = min(gx.size, gpress.size)
-    if k >= 2 and m >= 2 and (opt.show_pressure or opt.show_ground):
-        gx, gpress = gx[:k], gpress[:k]
-        gsink = gsink[:k] if gsink.size >= k else np.zeros(k)
-        # track bottom at the sample points: reported z, else the node polyline at X
-        if gz is not None and np.size(gz) >= k:
-            ztrack = np.asarray(gz, dtype=float).ravel()[:k]
-        else:
-            nx, nz = nodes[:, 0], nodes[:, 1]
-            o2 = np.argsort(nx)
-            ztrack = np.interp(gx, nx[o2], nz[o2])
-        ok = np.isfinite(gx) & np.isfinite(gpress) & np.isfinite(gsink) & np.isfinite(ztrack)
-        order = np.argsort(gx[ok])
-        gx, gpress, gsink, ztrack = (a[ok][order] for a in (gx, gpress, gsink, ztrack))
-        zsurf = ztrack + gsink              # sinkage = z_terrain - Z_track
-        if opt.show_ground and gx.size >= 2:
-            pts = np.column_stack([gx, zsurf, np.full(gx.size, z)])
-            out.append(exu_graphics.Lines(pts.tolist(), color=list(opt.ground_color)))
-        if opt.show_pressure and gx.size >= 2:
-            pmax = float(np.max(np.abs(gpress))) if gpress.size else 0.0
-            if opt.pressure_scale is None and pmax > 0 and span > 0:
-                opt.pressure_scale = 0.2 * span / pmax
-            scale = opt.pressure_scale or 0.0
-            if scale > 0 and pmax > 0:
-                depth = scale * np.maximum(gpress, 0.0)
-                top = np.column_stack([gx, ztrack, np.full(gx.size, z)])
-                bot = np.column_stack([gx, ztrack - depth, np.full(gx.size, z)])
-                pts = np.vstack([top, bot])
-                n = gx.size
-                trigs = []
-                for i in range(n - 1):
-                    if depth[i] <= 0 and depth[i + 1] <= 0:
-                        continue
-                    # counter-clockwise seen from +z
-                    trigs.append([i, n + i, n + i + 1])
-                    trigs.append([i, n + i + 1, i + 1])
-                if trigs:
-                    out.append(exu_graphics.FromPointsAndTrigs(pts.tolist(), trigs,
-                                                               color=list(opt.pressure_color)))
-                    out.append(exu_graphics.Lines(bot.tolist(), color=list(opt.pressure_edge_color)))
-    return out
-
-
-def validate_graphics_data(mbs_or_none, graphics_data: list) -> None:
-    """Raise if ``graphics_data`` is not accepted by Exudyn's graphics-data parser.
-
-    Uses a throw-away SystemContainer: the data is given to an ``ObjectGround`` whose
-    ``VObjectGround(graphicsData=...)`` is parsed in C++ (type, color, point counts).
-    """
-    from exudyn.itemInterface import ObjectGround, VObjectGround
-    sc = exu.SystemContainer()
-    m = sc.AddSystem()
-    m.AddObject(ObjectGround(visualization=VObjectGround(graphicsData=list(graphics_data))))
 
 
 # ---------------------------------------------------------------------------
@@ -583,6 +472,15 @@ class TrackSegmentHandle:
         va = np.array(q_t, dtype=float)
         va.shape = (self.n_wheels, 3)
         return qa, va
+
+    @property
+    def element_handle(self) -> TrackSegmentHandle:
+        """The handle of the Exudyn item: this one (a loop piece's is the loop's,
+        :class:`TrackPieceView`); what the sensors and the replay read."""
+        return self
+
+    piece_index = None
+    """The index of a loop piece (:class:`TrackPieceView`); None: the whole element."""
 
     def current_state(self, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) absolute coordinates and velocities of the wheel nodes in mbs."""
@@ -980,6 +878,16 @@ class TrackPieceView:
         self.wheel_nodes = [loop.wheel_nodes[i] for i in loop.segment.pieces[index][1]]
 
     @property
+    def element_handle(self) -> TrackSegmentHandle:
+        """The handle of the Exudyn item this piece belongs to (the loop's)."""
+        return self.loop
+
+    @property
+    def piece_index(self) -> int:
+        """The index of this piece in the loop."""
+        return self.index
+
+    @property
     def last_solution(self):
         sol = self.loop.last_solution
         return None if sol is None else sol.pieces[self.index]
@@ -1148,8 +1056,8 @@ def add_ground_track(mbs, wheel_nodes: Sequence[int], *, wheels: Any, track: Any
     return handle
 
 
-# Exudyn sensors and the SolutionViewer replay of the element (exudyn_twt.adapter.sensors); imported
-# last: that module builds on the handle classes above
+# Exudyn sensors and the SolutionViewer replay of the element (exudyn_twt.adapter.sensors), here
+# too so that one import gives the whole adapter; that module does not import this one
 from exudyn_twt.adapter.sensors import AddTrackReplay, AddTrackSensors, TrackReplay  # noqa: E402
 
 __all__ += ["AddTrackSensors", "AddTrackReplay", "TrackReplay"]

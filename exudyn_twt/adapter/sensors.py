@@ -45,7 +45,7 @@ import exudyn as exu
 from exudyn.basicUtilities import OutputFilePath
 from exudyn.itemInterface import SensorUserFunction
 
-from exudyn_twt.adapter.exudyn import GraphicsOptions, TrackPieceView, TrackSegmentHandle, _graphics_from_snapshot
+from exudyn_twt.adapter.graphics import GraphicsOptions, _graphics_from_snapshot
 
 __all__ = ["OUTPUTS", "DEFAULT_OUTPUTS", "AddTrackSensors", "AddTrackReplay", "TrackReplay", "TrackShape",
            "track_outputs", "decode_track_shape", "load_sensor_file"]
@@ -75,21 +75,25 @@ _REGISTRY_KEY = "exudyn_twt.trackSensors"
 # reading the element
 # ---------------------------------------------------------------------------
 
+def _element_handle(handle: Any) -> Any | None:
+    """The handle of the Exudyn item behind ``handle`` (a loop piece's loop: the handles'
+    ``element_handle``, `exudyn_twt.adapter.exudyn`), or None if ``handle`` is not a track
+    element handle. Read from the handle so that this module need not import the adapter's."""
+    item = getattr(handle, "element_handle", None)
+    return item if getattr(item, "element_handle", None) is item else None
+
+
 class _Source:
     """The committed solution of a track handle, a loop handle or a loop piece."""
 
     def __init__(self, handle: Any):
-        if isinstance(handle, TrackPieceView):
-            self.timed = handle.loop
-            self.piece_index: int | None = handle.index
-            self.segment = handle.segment
-        elif isinstance(handle, TrackSegmentHandle):
-            self.timed = handle
-            self.piece_index = None
-            self.segment = handle.segment
-        else:
+        item = _element_handle(handle)
+        if item is None:
             raise TypeError("AddTrackSensors: handle must be what add_track_segment or add_track_loop returned "
                             f"(a TrackSegmentHandle or TrackPieceView), got {type(handle).__name__}")
+        self.timed = item
+        self.piece_index: int | None = handle.piece_index
+        self.segment = handle.segment
         self.handle = handle
         self.name = str(handle.name)
         self.n_wheels = len(handle.wheel_nodes)
@@ -415,7 +419,7 @@ class TrackReplay:
         - ``(mbs, sensor number)``: that sensor's stored data, read when first needed and
           again when the visualization time passes the last row read (so the replay can be
           installed before the run).
-    graphics : drawing options (default :class:`exudyn_twt.adapter.exudyn.GraphicsOptions`)
+    graphics : drawing options (default :class:`exudyn_twt.adapter.graphics.GraphicsOptions`)
 
     Notes
     -----
@@ -519,8 +523,8 @@ def AddTrackReplay(mbs, handle: Any, source: Any = None, *, graphics: GraphicsOp
     -------
     TrackReplay (its ``graphics_data`` is the installed function)
     """
-    item = handle.loop if isinstance(handle, TrackPieceView) else handle
-    if not isinstance(item, TrackSegmentHandle):
+    item = _element_handle(handle)
+    if item is None:
         raise TypeError(f"AddTrackReplay: handle must be a track element handle, got {type(handle).__name__}")
     registry = mbs.sys.get(_REGISTRY_KEY, {})
     if source is None:
