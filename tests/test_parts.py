@@ -1,6 +1,7 @@
 """The element's parts: `TrackSpan` is its own class (composition, not a half-used
-`TrackSegment` constructor), the split modules are reachable from the public path
-`exudyn_twt.element.segment`, and the span's results are those recorded before the split."""
+`TrackSegment` constructor), the split modules (`exudyn_twt/element/core/`) are reachable
+from the public path `exudyn_twt.element.segment` (and the deprecated `exudyn_twt.segment`),
+and the span's results are those recorded before the split."""
 import numpy as np
 import pytest
 
@@ -81,15 +82,23 @@ def test_public_path_re_exports_the_parts():
                  "_Committed", "_Context", "_KL", "_KL_BEND", "_GAUSS_WHEEL", "_GAUSS_GROUND", "_SPAN_VIEWS"):
         assert hasattr(segment, name), name
     assert segment.TrackSegment is core_segment.TrackSegment and segment.TrackSpan is span.TrackSpan
+    assert twt.TrackSegment is segment.TrackSegment and twt.TrackSpan is segment.TrackSpan
     assert segment.SegmentSolution is records.SegmentSolution and segment._POOL_SIZE == compiled._POOL_SIZE
     assert segment._node_lengths is laws._node_lengths
 
 
 def test_physics_core_does_not_import_exudyn():
+    """Importing every module of the element, the terramechanics and the support folders
+    (the parts of the segment included) leaves Exudyn unimported."""
     import subprocess
     import sys
-    code = ("import sys, exudyn_twt.element.segment, exudyn_twt.element.core.span, exudyn_twt.element.loop; "
-            "print('exudyn' in sys.modules)")
+    from pathlib import Path
+    package = Path(twt.__file__).resolve().parent
+    modules = sorted(".".join(p.relative_to(package.parent).with_suffix("").parts)
+                     for folder in ("element", "terramechanics", "support") for p in (package / folder).rglob("*.py")
+                     if p.name != "__init__.py")
+    assert "exudyn_twt.element.core.span" in modules and "exudyn_twt.terramechanics.soils" in modules
+    code = f"import sys, {', '.join(modules)}; print('exudyn' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
