@@ -1,4 +1,5 @@
 """The Exudyn side: the element as an Exudyn object (`exudyn`: handle, history,
-graphics, hooks), its sensors and replay (`sensors`) and the model checks (`model_checks`).
+hooks), its drawing (`graphics`), its sensors and replay (`sensors`) and the model checks
+(`model_checks`).
 Depends on `exudyn_twt.element` and `exudyn_twt.terramechanics`.
 """
