@@ -128,10 +128,21 @@ def test_an_old_path_is_the_new_module_with_one_warning(old):
     assert [str(w.message) for w in warned] == [f"exudyn_twt.{old} is deprecated: import {new}"]
 
 
+def _python(*args: str) -> subprocess.CompletedProcess:
+    """``python args`` on this copy of the package (its folder first on the path)."""
+    path = os.pathsep.join([str(PACKAGE.parent), os.environ.get("PYTHONPATH", "")])
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, env={**os.environ, "PYTHONPATH": path})
+
+
+def test_python_m_of_an_old_path_runs_the_new_module_with_a_warning():
+    out = _python("-W", "default", "-m", "exudyn_twt.cli", "--help")
+    assert out.returncode == 0 and "usage: twt" in out.stdout
+    assert "DeprecationWarning: python -m exudyn_twt.cli is deprecated: python -m exudyn_twt.app.cli" in out.stderr
+
+
 def test_the_warning_names_the_importing_line():
-    out = subprocess.run([sys.executable, "-W", "default", "-c", "import exudyn_twt.soils"], capture_output=True,
-                         text=True, check=True,
-                         env={**os.environ, "PYTHONPATH": os.pathsep.join([str(PACKAGE.parent), os.environ.get("PYTHONPATH", "")])})
+    out = _python("-W", "default", "-c", "import exudyn_twt.soils")
+    assert out.returncode == 0
     assert "<string>:1: DeprecationWarning: exudyn_twt.soils is deprecated: import exudyn_twt.terramechanics.soils" \
         in out.stderr
 
