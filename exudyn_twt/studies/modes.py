@@ -517,7 +517,7 @@ def main(args) -> int:
         The settling run or the eigenproblem failed.
     """
     from exudyn_twt.terramechanics import soils as _soils
-    from exudyn_twt.app.cli import InputError, RunFailure, caused_by_interrupt
+    from exudyn_twt.support.errors import InputError, RunFailure, caused_by_interrupt
     from exudyn_twt.terramechanics.courses import get_course
     from exudyn_twt.vehicles.vehicle import load_vehicle
 
