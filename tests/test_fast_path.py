@@ -334,3 +334,27 @@ def test_scalar_interp_is_numpys_interp_to_the_bit():
             want = np.interp(x, xp, fp)
             got = _interp(x, xp, fp)
             assert got == want or (np.isnan(got) and np.isnan(want)), (x, xp, fp, got, want)
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_a_forces_only_solve_across_a_re_mesh_leaves_no_misfit_predictor(fast):
+    # after a commit that moved the pins, a forces-only solve (jacobian=False) keeps its base's
+    # sensitivities, which belong to the old mesh; the next full solve must not predict from
+    # them (the reference path raised "operands could not be broadcast" at the first re-mesh)
+    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=0.19)
+    q = seven_wheel_states()
+    seg = twt.TrackSegment([twt.Wheel(RADIUS, 2e8) for _ in range(7)], track, q, soil="LETE sand",
+                           terrain=Terrain.trapezoid(1.3, 0.04, 0.4, 1.0), pretension=2e4, fast=fast)
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 5.0, -5.0 / (RADIUS * 0.998)
+    seg.commit(seg.solve(q))
+    remeshed = 0
+    for _ in range(60):
+        q = q + qd * 1e-3
+        seg.solve(q + 1e-4, qd, 1e-3, jacobian=False)
+        sol = seg.solve(q, qd, 1e-3)
+        assert sol.converged
+        before = seg._committed.mesh
+        seg.commit(sol)
+        remeshed += seg._committed.mesh is not before and not seg._committed.same_topology
+    assert remeshed >= 2

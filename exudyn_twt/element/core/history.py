@@ -59,7 +59,9 @@ class MeshHistory:
         return base
 
     def _remember_trial(self, q, qdot, Y, du_dq, du_dqdot) -> None:
-        if du_dq is None:
+        # a forces-only solve carries its base's sensitivities: after a re-mesh those belong to
+        # the old mesh, and a predictor from them would not fit the new nodes
+        if du_dq is None or du_dq.shape[0] != 2 * (Y.shape[0] - 2):
             return
         self._trial = _Base(q, qdot, Y, du_dq, du_dqdot, None, True)
         self._trial_serial = self._committed.serial
