@@ -53,9 +53,14 @@ other core busy; this process meanwhile compiles the context, the evaluation's b
 and contact, kink springs, soil) and the Newton iteration, 21.3 s (then `solve_kernel` 13.1 s,
 while the worker's `WORKER_AFTER` take 8.9 s)."""
 
-WORKER_AFTER = frozenset({"span_kernel", "commit_shear", "input_check", "_spans_forces", "_assemble_blocks"})
+WORKER_AFTER = frozenset({"span_kernel", "commit_shear", "advance_labels", "input_check", "_spans_forces",
+                          "_assemble_blocks", "memory_end_forces", "end_work", "end_work_of", "virgin_work",
+                          "power_work", "_record", "_settle", "shear_from_memory"})
 """Kernels the worker compiles while this process compiles `solve_kernel` (the free span,
-the commit and the loop's kernels; `exudyn_twt.element._fast`, `exudyn_twt.element.loop`)."""
+the commit and the loop's kernels, `exudyn_twt.element._fast`, `exudyn_twt.element.loop`; the
+soil memory's end work and commit, `exudyn_twt.terramechanics.soil_memory`,
+`exudyn_twt.terramechanics._soil_laws`, about 6 s of CPU that a run without memory does not
+need)."""
 
 WORKER_KERNELS = WORKER_BEFORE | WORKER_AFTER
 
