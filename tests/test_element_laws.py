@@ -4,6 +4,9 @@ when a law module changes (numba itself only looks at a kernel's own file)."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,65 +14,66 @@ from numba import njit
 
 from exudyn_twt.element import _element_laws as laws
 from exudyn_twt.element import _fast, _kernels
-from exudyn_twt.element._law_modules import refresh_kernel_cache
+from exudyn_twt.element._law_modules import declare_law_modules
 
 
 # -------------------------------------------------------------------- the cache guard
 
-def _files(tmp_path, kernel_time, law_time):
-    kernel = tmp_path / "_kernel.py"
-    law = tmp_path / "_law.py"
-    kernel.write_text("# kernel\n")
-    law.write_text("# law\n")
-    os.utime(kernel, (kernel_time, kernel_time))
-    os.utime(law, (law_time, law_time))
-    return kernel, law
+_KERNEL = """
+import sys
+from numba import njit
+from exudyn_twt.element._law_modules import declare_law_modules
+declare_law_modules(__file__, ("_law",) if len(sys.argv) < 2 else ())
+from _law import step
+
+@njit(cache=True)
+def kernel(x):
+    return step(x)
+
+print(kernel(1.0), kernel.stats.cache_hits.total())
+"""
 
 
-def test_a_newer_law_module_touches_the_kernel_file_once(tmp_path):
-    kernel, law = _files(tmp_path, 1_000_000.0, 2_000_000.0)
-    assert refresh_kernel_cache(str(kernel), ("_law",))
-    assert os.stat(kernel).st_mtime > os.stat(law).st_mtime
-    assert not refresh_kernel_cache(str(kernel), ("_law",))      # now current: left alone
+def _run_kernel(folder, cache, *args):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache),
+               PYTHONPATH=os.pathsep.join([str(folder), str(Path(laws.__file__).parents[2])]))
+    out = subprocess.run([sys.executable, str(folder / "kern.py"), *args], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    value, hits = out.stdout.split()
+    return float(value), int(hits)
 
 
-def test_an_older_or_missing_law_module_leaves_the_kernel_file_alone(tmp_path):
-    kernel, _ = _files(tmp_path, 2_000_000.0, 1_000_000.0)
-    assert not refresh_kernel_cache(str(kernel), ("_law", "_not_written_yet"))
-    assert os.stat(kernel).st_mtime == 2_000_000.0
+@pytest.mark.parametrize("guarded", [True, False])
+def test_a_changed_law_module_recompiles_the_kernels_that_inline_it(tmp_path, guarded):
+    # a cached kernel calling a compiled law of another file: after the law changes, the next
+    # process must not load the old machine code (numba itself keys the cache on the kernel's file)
+    (tmp_path / "kern.py").write_text(_KERNEL)
+    (tmp_path / "_law.py").write_text("from numba import njit\n@njit(cache=True)\ndef step(x):\n    return x + 1.0\n")
+    args = () if guarded else ("unguarded",)
+    assert _run_kernel(tmp_path, tmp_path / "cache", *args) == (2.0, 0)
+    assert _run_kernel(tmp_path, tmp_path / "cache", *args) == (2.0, 1)          # cached
+    (tmp_path / "_law.py").write_text("from numba import njit\n@njit(cache=True)\ndef step(x):\n    return x + 2.0\n")
+    value, _ = _run_kernel(tmp_path, tmp_path / "cache", *args)
+    assert value == (3.0 if guarded else 2.0)            # unguarded: numba's stale kernel
 
 
-def test_a_read_only_install_is_not_an_error(tmp_path, monkeypatch):
-    kernel, _ = _files(tmp_path, 1_000_000.0, 2_000_000.0)
-
-    def refuse(*args, **kwargs):
-        raise PermissionError("read-only file system")
-
-    monkeypatch.setattr(os, "utime", refuse)
-    assert not refresh_kernel_cache(str(kernel), ("_law",))
-    assert not refresh_kernel_cache(str(tmp_path / "gone.py"), ("_law",))
+def test_a_misspelt_law_module_is_an_error(tmp_path):
+    with pytest.raises(ModuleNotFoundError, match="_no_such_law"):
+        declare_law_modules(str(tmp_path / "kernel.py"), ("exudyn_twt._no_such_law",))
+    with pytest.raises(ModuleNotFoundError, match="_gone"):
+        declare_law_modules(str(tmp_path / "kernel.py"), ("_gone",))
 
 
 @pytest.mark.parametrize("module", [_fast, _kernels])
-def test_the_kernel_modules_guard_the_law_modules_they_call(module):
+def test_the_kernel_modules_declare_the_law_modules_they_call(module):
     import importlib
     from exudyn_twt.element import _element_laws
     from exudyn_twt.terramechanics import _soil_laws
-    laws = [importlib.import_module(name) for name in module._LAW_MODULES]
-    assert _element_laws in laws and (_soil_laws in laws) == (module is _fast)
-    # the guard ran at import: the kernel file is not older than a law module it calls
-    stamp = os.stat(module.__file__).st_mtime
-    for law in laws:
-        if os.access(module.__file__, os.W_OK):
-            assert os.stat(law.__file__).st_mtime <= stamp
-
-
-def test_the_guard_finds_a_law_module_by_its_dotted_name(tmp_path):
-    kernel = tmp_path / "kernel.py"
-    kernel.write_text("")
-    os.utime(kernel, (1.0, 1.0))                  # older than any file of the package
-    assert refresh_kernel_cache(str(kernel), ("exudyn_twt.terramechanics._soil_laws",))
-    assert not refresh_kernel_cache(str(kernel), ("exudyn_twt.terramechanics._soil_laws", "exudyn_twt._no_such_law"))
+    from exudyn_twt.element import _law_modules
+    found = [importlib.import_module(name) for name in module._LAW_MODULES]
+    assert _element_laws in found and (_soil_laws in found) == (module is _fast)
+    files = _law_modules._LAWS_OF[os.path.realpath(module.__file__)]
+    assert {os.path.realpath(f) for f in files} == {os.path.realpath(m.__file__) for m in found}
 
 
 # -------------------------------------------------------------------- the laws' derivatives

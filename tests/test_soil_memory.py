@@ -19,13 +19,19 @@ B = 1.27          # lumped M1A1 track width [m]
 
 
 def closed_form(soil, d, zm, b=B):
-    """Wong's repeated-loading pressure written out for delta_0 < z_max (plain Bekker there)."""
+    """Wong's repeated-loading pressure written out for delta_0 < z_max (plain Bekker there),
+    with the line blended into the rut over z_e -+ w, w = min(delta_0, z_e): (l + e)^2 / (4 e),
+    e = k_u w (docs/theory.md Sec. 16)."""
     k = soil.kc / b + soil.kphi
     pm = k * zm ** soil.n
     ku = max(soil.unload_k0 + soil.unload_Au * zm, pm / zm)
     if d >= zm:
         return k * d ** soil.n
-    return max(pm - ku * (zm - d), 0.0)
+    line = pm - ku * (zm - d)
+    e = ku * min(soil.onset_sinkage, zm - pm / ku)
+    if line >= e:
+        return line
+    return (line + e) ** 2 / (4.0 * e) if line > -e else 0.0
 
 
 # ------------------------------------------------------------------ the law
@@ -41,9 +47,11 @@ def test_reload_below_the_previous_maximum_follows_the_unloading_line(name):
     pm = k * zm ** soil.n
     ku = soil.unload_k0 + soil.unload_Au * zm
     assert ku > pm / zm                          # Wong's line, not the secant bound, at 6 cm
-    on = p > 0.0
+    ze = zm - pm / ku
+    on = d >= ze + soil.onset_sinkage
     assert np.allclose(dp[on], ku, rtol=1e-12)   # a straight line of slope k_u
-    assert np.all(p[~on] == 0.0) and np.any(~on)  # ... ending at the rebound z_e > 0
+    rut = d <= ze - soil.onset_sinkage
+    assert np.all(p[rut] == 0.0) and np.any(rut)  # ... ending at the rebound z_e > 0, blended over -+ delta_0
     assert np.all(p <= k * d ** soil.n + 1e-9) or name == "LETE sand"
     # derivatives: central differences (h = 1e-8 m; the law is smooth away from its kinks)
     h = 1e-8
@@ -52,6 +60,33 @@ def test_reload_below_the_previous_maximum_follows_the_unloading_line(name):
     near_kink = np.abs(d - (zm - pm / ku)) < 1e-6
     assert np.allclose(dp[~near_kink], fd_d[~near_kink], rtol=1e-6, atol=1e-6 * ku)
     assert np.allclose(dz[~near_kink], fd_z[~near_kink], rtol=1e-6, atol=1e-6 * ku)
+
+
+@pytest.mark.parametrize("zm", [0.06, 0.012])
+def test_the_rut_edge_is_blended_c1_with_exact_derivatives(lete, zm):
+    # z_e = z_max - p_max / k_u, blended over z_e -+ w, w = min(delta_0, z_e): at 6 cm
+    # w = delta_0 = 2 mm; at 1.2 cm the secant bound makes z_e = 0 and w = z_e = 0 keeps p = 0
+    # at the original surface (no pressure above it)
+    k = lete.pressure_coefficient(B)
+    pm = k * zm ** lete.n
+    ku = max(lete.unload_k0 + lete.unload_Au * zm, pm / zm)
+    ze = zm - pm / ku
+    w = min(lete.onset_sinkage, ze)
+    if w <= 0.0:
+        assert lete.repeated_loading_pressure(np.array([-1e-3, 0.0]), B, zm)[0].tolist() == [0.0, 0.0]
+        return
+    d = np.linspace(ze - 1.5 * w, ze + 1.5 * w, 41)
+    p, dp, dz = lete.repeated_loading_pressure(d, B, zm)
+    assert np.allclose(p, [closed_form(lete, x, zm) for x in d], rtol=1e-12, atol=1e-9)
+    h = 1e-9
+    fd_d = (lete.repeated_loading_pressure(d + h, B, zm)[0] - lete.repeated_loading_pressure(d - h, B, zm)[0]) / (2 * h)
+    fd_z = (lete.repeated_loading_pressure(d, B, zm + h)[0] - lete.repeated_loading_pressure(d, B, zm - h)[0]) / (2 * h)
+    assert np.allclose(dp, fd_d, rtol=1e-5, atol=1e-5 * ku)
+    assert np.allclose(dz, fd_z, rtol=1e-5, atol=1e-5 * ku)
+    # C1 at the blend's edges: value and slope continuous
+    for edge in (ze - w, ze + w):
+        lo, hi = lete.repeated_loading_pressure(np.array([edge - 1e-12, edge + 1e-12]), B, zm)[:2]
+        assert abs(lo[1] - lo[0]) < 1e-9 * ku and abs(hi[1] - hi[0]) < 1e-6 * ku
 
 
 def test_reload_above_the_previous_maximum_rejoins_the_virgin_curve(lete):

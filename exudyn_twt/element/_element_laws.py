@@ -9,9 +9,9 @@ Each decorator states its fastmath flags (False or `_CONTRACT`): numba compiles 
 that says nothing with its first caller's flags and keeps that version for all callers, so
 a law's rounding would depend on which kernel compiled it first.
 
-numba caches a kernel by its own source file only: `_fast.py` and `_kernels.py` touch
-themselves at import when a module of their ``_LAW_MODULES`` (this one among them) is newer
-(`exudyn_twt.element._law_modules.refresh_kernel_cache`), so a change here recompiles them.
+numba caches a kernel by its own source file only: `_fast.py` and `_kernels.py` declare
+their ``_LAW_MODULES`` (this one among them; `exudyn_twt.element._law_modules`), whose
+source stamps join theirs, so a change here recompiles them.
 """
 from __future__ import annotations
 

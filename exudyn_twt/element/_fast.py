@@ -37,12 +37,12 @@ import math
 import numpy as np
 from numba import njit
 
-from exudyn_twt.element._law_modules import refresh_kernel_cache
+from exudyn_twt.element._law_modules import declare_law_modules
 
-# the law modules the kernels below call: numba's cache of this file is refreshed when one of them
-# is newer (exudyn_twt/element/_law_modules.py), before the kernels are declared
+# the law modules the kernels below call: their source stamps join this file's in numba's cache
+# index (exudyn_twt/element/_law_modules.py), so a changed law recompiles the kernels inlining it
 _LAW_MODULES = ("exudyn_twt.element._element_laws", "exudyn_twt.terramechanics._soil_laws")
-refresh_kernel_cache(__file__, _LAW_MODULES)
+declare_law_modules(__file__, _LAW_MODULES)
 
 from exudyn_twt.element._element_laws import (  # noqa: E402
     kink_moment, kink_stiffness, node_inertia, predicted_position, string_pull, wheel_contact_point)

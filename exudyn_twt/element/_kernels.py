@@ -18,11 +18,11 @@ import math
 import numpy as np
 from numba import njit
 
-from exudyn_twt.element._law_modules import refresh_kernel_cache
+from exudyn_twt.element._law_modules import declare_law_modules
 
-# the law modules the kernels below call (numba's cache of this file is refreshed when one is newer)
+# the law modules the kernels below call (their stamps join this file's in numba's cache index)
 _LAW_MODULES = ("exudyn_twt.element._element_laws",)
-refresh_kernel_cache(__file__, _LAW_MODULES)
+declare_law_modules(__file__, _LAW_MODULES)
 
 from exudyn_twt.element._element_laws import kink_moment, string_pull, wheel_contact_point  # noqa: E402
 

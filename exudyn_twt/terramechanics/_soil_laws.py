@@ -105,18 +105,41 @@ def unloading_stiffness(zm, pm, dpm, k0, Au):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
-def reload_line(z, zm, pv, dpv, pm, dpm, k0, Au):
+def reload_line(z, zm, pv, dpv, pm, dpm, k0, Au, d0):
     """Repeated loading (Wong): p [Pa], dp/dz [Pa/m] and dp/dz_max [Pa/m] at sinkage z of soil
     loaded before to z_max, given the virgin law's p_v, p_v' at z (pv, dpv) and at z_max (pm,
-    dpm): virgin above z_max, the line ``p_max - k_u (z_max - z)`` below it, 0 in the rut."""
+    dpm): virgin above z_max, the line ``p_max - k_u (z_max - z)`` below it, 0 in the rut.
+
+    The rut's edge z_e = z_max - p_max / k_u, where the rebounded soil meets the track again,
+    is a contact onset like the original surface's: the slope jumps from 0 to k_u. As the
+    virgin law's onset is regularised over delta_0 (``d0``, `onset_sinkage`), the line is
+    blended into the rut over z_e -+ w, w = min(delta_0, z_e): ``p = (l + e)^2 / (4 e)``,
+    l the line's value, e = k_u w (C1; w = z_e keeps p = 0 at and above the original
+    surface). Without it Newton stalls where the track lies along the rut's edge between the
+    wheels (measured: 87 compiled solves of 25 000 in a 12 s run with memory fell back to
+    the continuation; the blend over delta_0 = 2 mm let all the captured cases converge in
+    5-6 iterations)."""
     if not (zm > 0.0 and z < zm):
         return pv, dpv, 0.0
     ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
     gap = zm - z
     line = pm - ku * gap
-    if line > 0.0:
-        return line, ku, dpm - ku - dku * gap
-    return 0.0, 0.0, 0.0
+    dline_zm = dpm - ku - dku * gap
+    ze = zm - pm / ku
+    if ze < d0:
+        w = ze
+        dw = 1.0 - (dpm * ku - pm * dku) / (ku * ku)      # dz_e/dz_max
+    else:
+        w = d0
+        dw = 0.0
+    e = ku * w
+    if line >= e:
+        return line, ku, dline_zm
+    if line <= -e or not e > 0.0:
+        return 0.0, 0.0, 0.0
+    r = (line + e) / (2.0 * e)                # dp/dl in the blend
+    de = dku * w + ku * dw
+    return (line + e) * r * 0.5, r * ku, r * dline_zm + (r - r * r) * de
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
@@ -126,7 +149,7 @@ def repeated_loading(kind, z, zm, slab, k0, Au):
     if not (zm > 0.0 and z < zm):
         return pv, dpv, 0.0
     pm, dpm = virgin_pressure(kind, zm, slab)
-    return reload_line(z, zm, pv, dpv, pm, dpm, k0, Au)
+    return reload_line(z, zm, pv, dpv, pm, dpm, k0, Au, slab[P_D0])
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
@@ -258,13 +281,13 @@ def shear_array(p, j, z, cohesion, tan_phi, inv_K, d0):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
-def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au):
+def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au, d0):
     """`reload_line` over 1-D arrays: (p, dp/dz, dp/dz_max)."""
     p = np.empty_like(z)
     dp = np.empty_like(z)
     dz = np.empty_like(z)
     for i in range(z.size):
-        p[i], dp[i], dz[i] = reload_line(z[i], zm[i], pv[i], dpv[i], pm[i], dpm[i], k0, Au)
+        p[i], dp[i], dz[i] = reload_line(z[i], zm[i], pv[i], dpv[i], pm[i], dpm[i], k0, Au, d0)
     return p, dp, dz
 
 

@@ -340,7 +340,8 @@ def repeated_loading_pressure(soil: Any, sinkage: np.ndarray, width: float, max_
     pv, dpv = soil.pressure(d, width)
     pm, dpm = soil.pressure(zm, width)
     return _soils._reload_law(d, zm, np.asarray(pv, float), np.asarray(dpv, float), np.asarray(pm, float),
-                              np.asarray(dpm, float), float(unload_k0), float(unload_Au))
+                              np.asarray(dpm, float), float(unload_k0), float(unload_Au),
+                              float(getattr(soil, "onset_sinkage", 2e-3)))
 
 
 _GL20 = np.polynomial.legendre.leggauss(20)

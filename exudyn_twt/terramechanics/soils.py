@@ -417,7 +417,7 @@ class _PowerLawSoil:
         zm = np.ascontiguousarray(zm).ravel()
         pv, dpv = self.pressure(d, width)
         pm, dpm = self.pressure(zm, width)
-        p, dp, dz = _reload_law(d, zm, pv, dpv, pm, dpm, float(k0), float(Au))
+        p, dp, dz = _reload_law(d, zm, pv, dpv, pm, dpm, float(k0), float(Au), self.onset_sinkage)
         return p.reshape(shape), dp.reshape(shape), dz.reshape(shape)
 
 
@@ -596,13 +596,13 @@ class ReeceSoil(_PowerLawSoil):
         return (self.cohesion * self.kc_prime + self.unit_weight * b * self.kphi_prime) / b ** self.n
 
 
-def _reload_law(d, zm, pv, dpv, pm, dpm, k0, Au):
-    """Wong's unloading/reloading line below z_max, virgin above (`_soil_laws.reload_line`,
-    elementwise): p, dp/ddelta, dp/dz_max."""
+def _reload_law(d, zm, pv, dpv, pm, dpm, k0, Au, d0):
+    """Wong's unloading/reloading line below z_max, virgin above, blended into the rut over
+    delta_0 = ``d0`` (`_soil_laws.reload_line`, elementwise): p, dp/ddelta, dp/dz_max."""
     return _laws.reload_array(np.ascontiguousarray(d, dtype=float), np.ascontiguousarray(zm, dtype=float),
                               np.ascontiguousarray(pv, dtype=float), np.ascontiguousarray(dpv, dtype=float),
                               np.ascontiguousarray(pm, dtype=float), np.ascontiguousarray(dpm, dtype=float),
-                              float(k0), float(Au))
+                              float(k0), float(Au), float(d0))
 
 
 # ---------------------------------------------------------------------------
