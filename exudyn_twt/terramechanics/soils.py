@@ -171,13 +171,27 @@ def _check_width(width: float) -> float:
     return b
 
 
+@dataclass(frozen=True)
 class _PowerLawSoil:
-    """What the shipped soil laws share: validation, Janosi-Hanamoto shear, Wong's repeated
-    loading, the compiled law (kind and constants slab, `exudyn_twt.terramechanics._soil_laws`) and the
-    helpers. A subclass is a frozen dataclass that names its parameters in ``_PARAMS``,
-    their checks in ``_checks`` and its coefficient in ``pressure_coefficient``."""
+    """What the shipped soil laws share: the keyword fields (name, onset sinkage, source,
+    uncertain parameters, Wong's repeated-loading pair), validation, Janosi-Hanamoto shear,
+    Wong's repeated loading, the compiled law (kind and constants slab,
+    `exudyn_twt.terramechanics._soil_laws`) and the helpers. A subclass is a frozen dataclass
+    that adds its positional parameters, names them in ``_PARAMS``, their checks in
+    ``_checks`` and its coefficient in ``pressure_coefficient``."""
 
-    _PARAMS: tuple[str, ...] = ()
+    _: KW_ONLY
+    name: str = "custom"
+    onset_sinkage: float = 2e-3
+    source: str = ""
+    uncertain: tuple[str, ...] = ()
+    unload_k0: float | None = None
+    unload_Au: float | None = None
+
+    _PARAMS = ()
+
+    def __post_init__(self) -> None:
+        self._validate()
 
     def _checks(self) -> tuple:
         return ()
@@ -496,18 +510,8 @@ class BekkerSoil(_PowerLawSoil):
     cohesion: float
     friction_angle: float
     shear_modulus: float
-    _: KW_ONLY
-    name: str = "custom"
-    onset_sinkage: float = 2e-3
-    source: str = ""
-    uncertain: tuple[str, ...] = ()
-    unload_k0: float | None = None
-    unload_Au: float | None = None
 
     _PARAMS = _PARAMETERS
-
-    def __post_init__(self) -> None:
-        self._validate()
 
     def _checks(self) -> tuple:
         return (("kc", self.kc >= 0.0, "must be >= 0 [N/m^(n+1)]"),
@@ -565,18 +569,8 @@ class ReeceSoil(_PowerLawSoil):
     friction_angle: float
     shear_modulus: float
     unit_weight: float
-    _: KW_ONLY
-    name: str = "custom"
-    onset_sinkage: float = 2e-3
-    source: str = ""
-    uncertain: tuple[str, ...] = ()
-    unload_k0: float | None = None
-    unload_Au: float | None = None
 
     _PARAMS = _REECE_PARAMETERS
-
-    def __post_init__(self) -> None:
-        self._validate()
 
     def _checks(self) -> tuple:
         return (("kc_prime", self.kc_prime >= 0.0, "must be >= 0 [-]"),
