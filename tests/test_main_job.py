@@ -94,8 +94,6 @@ def test_the_stiff_track_runs_the_course_without_a_halved_step(tmp_path):
     js = json.loads((tmp_path / "summary.json").read_text())
     assert js["status"] == "ok" and js["simulated_time"] == pytest.approx(30.0)
     assert js["rejected_steps"] == 0
-    # the stiff solve's round-off floor, relative (the run checks each solve against its own
-    # bound): 1.03e-6 measured with the soil's 2 Gauss points per part (issue 16)
-    assert js["worst_committed_residual"] < 2e-6
+    assert js["worst_committed_residual"] < 1e-6
     EA = load_vehicle("m1a1").track.EA
     assert newton_absolute_tolerance(EA) == 1e-4 and newton_absolute_tolerance(10 * EA) == pytest.approx(1e-3)

@@ -184,9 +184,9 @@ def test_segment_pressure_is_the_repeated_loading_law_at_every_point(lete):
     zm = mem.max_sinkage_at(g.x)[0]
     expected = np.array([closed_form(lete, d, z, 0.635) for d, z in zip(g.sinkage, zm)])
     assert np.allclose(g.pressure, expected, rtol=1e-9, atol=1e-6)
-    # all three branches are present: virgin, reload line, rut (16 points: 2 per element)
-    assert np.sum(g.sinkage >= zm) >= 2 and np.sum((g.sinkage < zm) & (g.pressure > 0)) >= 2
-    assert np.sum(g.pressure == 0.0) >= 2
+    # all three branches are present: virgin, reload line, rut
+    assert np.sum(g.sinkage >= zm) >= 3 and np.sum((g.sinkage < zm) & (g.pressure > 0)) >= 3
+    assert np.sum(g.pressure == 0.0) >= 3
     assert seg.stats.fast == 1 and seg.stats.reference == 0      # memory runs compiled
     # the reference path (LAPACK, continuation) from the same state: the same law, the same shape
     ref = three_wheels(seeded_memory(), fast=False)[0].solve(q)
@@ -220,17 +220,16 @@ def test_jacobian_with_memory_matches_finite_differences():
 
 
 # ------------------------------------------------------------------ memory off
-# Forces after 10 committed steps of the reference path. First recorded with the code before
-# soil memory existed (commit c3070a3) and reproduced bitwise there; re-recorded when the
-# soil quadrature went from 3 to 2 Gauss points per part (issue 16: these forces moved by
-# 9.2e-5 of the largest, sum |J| by 2.1e-4). Held to 1e-12 relative to the largest force
-# (room for another CPU's FMA contraction), and the three ways of saying "no memory" bitwise
-# equal to each other.
-_GOLDEN_FORCES = [314063.00115296576, 101852.71000780072, 102483.35471238542, -9550.285107624124,
-                  205431.70920085307, 0.0, -35104.009118732734, 326259.84401656466, 0.0, -7210.237816421235,
-                  511710.9302690472, 0.0, 2425.663854736409, 225587.1023428571, 0.0, -10906.513086937215,
-                  179774.2993713057, 0.0, -109067.23153760268, 79650.8873373268, -37523.52959293037]
-_GOLDEN_SUMS = [80291357.25553417, -0.13018376684011151]     # sum |J|, sum of the samples' j
+# Forces after 10 committed steps of the reference path, recorded with the code before soil
+# memory existed (commit c3070a3), where they were reproduced bitwise. Since then the
+# compiled kernels contract multiply-adds (FMA; docs/theory.md Sec. 9b), which moves the
+# last bits: held to 1e-12 relative to the largest force here, and the three ways of
+# saying "no memory" bitwise equal to each other.
+_GOLDEN_FORCES = [314015.76031274867, 101850.5375835816, 102468.35750265943, -9551.677429649175,
+                  205430.74735397365, 0.0, -35112.12450726962, 326255.30030797806, 0.0, -7217.366113482429,
+                  511699.5815477788, 0.0, 2417.7950927790043, 225578.30216404112, 0.0, -10911.734981328413,
+                  179777.15834140687, 0.0, -109048.22898946893, 79651.41449255665, -37515.59312188457]
+_GOLDEN_SUMS = [80308452.58199327, -0.1952124837193151]     # sum |J|, sum of the samples' j
 
 
 @pytest.mark.parametrize("option", [{}, {"soil_memory": None}, {"soil_memory": False}])

@@ -18,7 +18,7 @@ from exudyn_twt.element.core.laws import _element_sums
 from exudyn_twt.element.core.records import GroundSamples, SegmentSolution, _Context, _GroundLoads, _GroundPoints
 
 
-_GAUSS_GROUND = np.polynomial.legendre.leggauss(2)
+_GAUSS_GROUND = np.polynomial.legendre.leggauss(3)
 
 
 class SoilContact:
