@@ -1,6 +1,7 @@
 """Fast path of the track segment: one compiled call per warm solve, one per commit.
 
-`solve_kernel` does, for a `TrackSegment` with a `BekkerSoil` (or no ground), everything
+`solve_kernel` does, for a `TrackSegment` with a compiled soil law (`soils.BekkerSoil`,
+`soils.ReeceSoil`, with or without soil memory; or no ground), everything
 `TrackSegment.solve` does in Python: tangent geometry and context, the first-order
 predictor, Newton with the backtracking line search (and its Levenberg-Marquardt
 retries), the element laws, the factorisation, and at convergence the condensed forces,

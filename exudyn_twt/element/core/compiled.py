@@ -27,7 +27,7 @@ FALLBACK_REASONS: dict[int, str] = {
     _fast.FAIL_GEOMETRY: "geometry",     # the end wheels too close for an external tangent
     _fast.FAIL_LENGTH: "length",         # unstretched length L <= 0
     _fast.FAIL_ELEMENT: "element",       # an element of (near) zero unstretched length
-    _fast.FAIL_NEWTON: "newton",         # the compiled Newton did not converge (the reference path continues)
+    _fast.FAIL_NEWTON: "newton",         # the compiled Newton did not converge (the continuation takes over)
     _fast.FAIL_PIVOT: "pivot",           # the band LU without pivoting met a small pivot
     _fast.FAIL_CONDENSE: "condense",     # the condensation's LU failed
     _fast.FAIL_MEMORY_WINDOW: "memory_window",  # the solution left the soil memory's window (moved > 1 m)
@@ -64,7 +64,8 @@ def _warn_reference_soil(soil: Any) -> None:
                   f"compiled path (docs/user-guide.md, 'A soil law of your own')", RuntimeWarning, stacklevel=4)
 
 
-#: Measured cost of the reference path against the compiled path (benchmarks/bench_soil_laws.py).
+#: Measured cost of the reference path against the compiled path: `twt run --course flat --duration
+#: 12 --soil-memory` took 71.7 s on the reference path against 6.7 s compiled without memory (issue 16).
 REFERENCE_PATH_COST = "10x"
 
 

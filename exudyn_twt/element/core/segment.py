@@ -74,10 +74,12 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         On non-convergence raise `TrackSolveError` (default) or return a solution with
         ``converged = False`` (forces then are those of the last iterate).
     fast : bool or None
-        Solve in one compiled call (`exudyn_twt.element._fast`) where possible: `BekkerSoil` or no
-        ground; anything else, and any solve the compiled Newton does not finish, falls
-        back to the Python reference path. False forces the reference path. Default
-        (None): the module switch `exudyn_twt.element.segment.FAST_PATH`.
+        Solve in one compiled call (`exudyn_twt.element._fast`) where possible: no ground, or a
+        soil law with a compiled form (`BekkerSoil`, `ReeceSoil`, any law with
+        ``compiled_law``; with or without soil memory). A law without one runs on the Python
+        reference path (one `RuntimeWarning` says so); a solve the compiled Newton does not
+        finish goes on with the reference path's continuation. False forces the reference
+        path. Default (None): the module switch `exudyn_twt.element.segment.FAST_PATH`.
     warm_start : bool
         Start the predictor from whichever of the committed state and the last trial
         solution since the commit is closer in q (within a time step an implicit
