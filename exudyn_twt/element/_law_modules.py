@@ -40,7 +40,10 @@ def law_stamp(path: Path) -> tuple:
     return (path.name, st.st_size, caching._hash_source_file(str(path), st.st_mtime, st.st_size))
 
 
-_numba_stamp = caching._SourceFileBackedLocatorMixin.get_source_stamp
+# numba's locator of cache files backed by a source file (private API, numba 0.60-0.68); without
+# it (another numba) the kernels keep numba's own stamp, and the warning says the guard is off
+_MIXIN = getattr(caching, "_SourceFileBackedLocatorMixin", None)
+_numba_stamp = getattr(_MIXIN, "get_source_stamp", None)
 
 
 def _stamp_with_laws(self) -> object:
@@ -51,7 +54,13 @@ def _stamp_with_laws(self) -> object:
     return (stamp,) + tuple(law_stamp(p) for p in laws)
 
 
-caching._SourceFileBackedLocatorMixin.get_source_stamp = _stamp_with_laws
+if _numba_stamp is not None and hasattr(caching, "_hash_source_file"):
+    _MIXIN.get_source_stamp = _stamp_with_laws
+else:                                   # pragma: no cover (another numba)
+    import warnings
+    warnings.warn("exudyn_twt: this numba has no _SourceFileBackedLocatorMixin.get_source_stamp: a changed law "
+                  "module will not recompile cached kernels (clear the numba cache after editing one)",
+                  RuntimeWarning, stacklevel=2)
 
 
 def declare_law_modules(kernel_file: str, law_modules: Iterable[str]) -> tuple[Path, ...]:

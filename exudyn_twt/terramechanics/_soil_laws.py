@@ -292,6 +292,16 @@ def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au, d0):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
+def grid_value_array(X, values, first, spacing):
+    """`grid_value` over a 1-D array of positions: (value, slope d/dX)."""
+    v = np.empty_like(X)
+    dv = np.empty_like(X)
+    for i in range(X.size):
+        v[i], dv[i] = grid_value(values, first, spacing, X[i])
+    return v, dv
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
 def ramped_max_sinkage_array(X, full, settled, first, spacing, lead_x, lead_sign, ramp):
     """`ramped_max_sinkage` over a 1-D array of positions: (z_max, dz_max/dX)."""
     z = np.empty_like(X)

@@ -133,17 +133,10 @@ class SoilMemory:
         return float(k0), float(Au)
 
     def _interp(self, values: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The record ``values`` at X [m] and its slope (`_soil_laws.grid_value`, as the compiled solve reads it)."""
         X = np.asarray(X, dtype=float)
-        nv = values.size
-        if nv < 2:
-            z = np.zeros_like(X)
-            return z, z.copy()
-        t = X / self.spacing - self.first
-        inside = (t >= 0.0) & (t <= nv - 1)
-        i = np.minimum(np.maximum(np.floor(t), 0.0), nv - 2).astype(np.int64)
-        v0 = values[i]
-        dv = values[i + 1] - v0
-        return (v0 + (t - i) * dv) * inside, dv * (inside / self.spacing)
+        v, dv = _laws.grid_value_array(np.ascontiguousarray(X).ravel(), values, float(self.first), self.spacing)
+        return v.reshape(X.shape), dv.reshape(X.shape)
 
     def max_sinkage_at(self, X: Any) -> tuple[np.ndarray, np.ndarray]:
         """z_max [m] at positions X [m] and its slope dz_max/dX [-] (0 outside the record)."""
