@@ -56,6 +56,12 @@ def fd_jacobians(seg, q, qdot, dt, h=1e-7, hv=1e-6):
     return J, Dm
 
 
+def undamped_soil(name: str = "LETE sand"):
+    """A shipped soil without its vertical damping (the paper's elastic soil): for checks against
+    closed forms and values recorded before the soils had one (docs/theory.md Sec. 17)."""
+    return soils.get(name).scaled(name=f"{name} (undamped)", vertical_damping=0)
+
+
 @pytest.fixture
 def lete():
     return soils.get("LETE sand")

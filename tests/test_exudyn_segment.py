@@ -59,8 +59,11 @@ def test_rig_settles_to_the_standalone_static_equilibrium(solver):
     sol = h.segment.solve(q, v, 0.0)
     Fmax = np.abs(sol.forces).max()
     # (dt = 0 here: the residual creep, |v| < 2e-3 m/s over the last 1 ms step, moves the
-    # shear displacement by ~1e-6 m, measured 3.3e-7 of the largest force)
-    assert np.allclose(hist.forces[-1], sol.forces, rtol=1e-6, atol=1e-6 * Fmax)
+    # shear displacement by ~1e-6 m, measured 3.3e-7 of the largest force; the soil's vertical
+    # damping carries at most R |v_z| per unit area of it, R b L |v_z| in all: 6.4 N, measured
+    # 0.38 N of 10.8 kN, docs/theory.md Sec. 17)
+    creep = h.segment.soil.vertical_damping * np.abs(v[:, 1]).max() * h.segment.track.width * (q[-1, 0] - q[0, 0])
+    assert np.allclose(hist.forces[-1], sol.forces, rtol=1e-6, atol=1e-6 * Fmax + creep)
     # ... which carry the rig (the track's own weight rests on the soil)
     W = info["supported_weight"]
     assert sol.forces[:, 1].sum() == pytest.approx(W, rel=2e-3)

@@ -6,6 +6,8 @@ import math
 import numpy as np
 import pytest
 
+from exudyn_twt.terramechanics import soils
+
 import exudyn as exu
 from exudyn.itemInterface import (
     CoordinateSpringDamper, LoadMassProportional, MarkerBodyMass, MarkerBodyPosition, MarkerNodeCoordinate,
@@ -142,11 +144,23 @@ def test_track_shear_is_a_stiffness_independent_of_the_step(settled_m1a1):
     assert np.allclose(C2 - C0, 2.0 * (C1 - C0), rtol=1e-9, atol=1e-9 * np.abs(C2).max())
 
 
-def test_settled_m1a1_has_lightly_damped_wheel_hop_modes_near_19_hz(settled_m1a1):
+def test_the_undamped_soil_leaves_the_wheel_hop_nearly_undamped():
+    # the soil's vertical damping set to 0 (the paper's elastic Bekker soil): the hop of
+    # stations 3-6 rings with damping ratios below 0.05 (measured 0.000-0.003 before the soil
+    # had a damping, docs/vehicle-run.md "The 19 Hz mode")
+    soil = soils.get("LETE sand").scaled(vertical_damping=0)
+    table = vehicle_modes(settled_vehicle("m1a1", "flat", soil, settle_time=0.6))
+    hop = [m for m in table.below(25.0) if m.frequency > 15.0 and abs(m.damping_ratio) < 0.05]
+    assert len(hop) >= 4 and all(18.0 < m.frequency < 22.0 for m in hop)
+
+
+def test_settled_m1a1_has_soil_damped_wheel_hop_modes_near_19_hz(settled_m1a1):
     _, table = settled_m1a1
     # the middle roadwheels spin freely: zero eigenvalues, not modes
     assert table.zero_eigenvalues >= 2
-    hop = [m for m in table.below(25.0) if m.frequency > 15.0 and abs(m.damping_ratio) < 0.05]
+    # the soil's vertical damping (R = 3e4 Pa s/m) damps the hop of stations 3-6: measured
+    # damping ratios 0.092-0.104 at 19.4-20.6 Hz
+    hop = [m for m in table.below(25.0) if m.frequency > 15.0 and 0.05 < m.damping_ratio < 0.2]
     assert len(hop) >= 4
     for m in hop:
         assert 18.0 < m.frequency < 22.0

@@ -13,7 +13,7 @@ from exudyn_twt.terramechanics import soils
 from exudyn_twt.terramechanics.soil_memory import SoilMemory, compaction_work, repeated_loading_pressure, roll
 from exudyn_twt.terramechanics.terrain import Terrain
 
-from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states
+from conftest import RADIUS, fd_jacobians, make_segment, seven_wheel_states, undamped_soil
 
 B = 1.27          # lumped M1A1 track width [m]
 
@@ -234,7 +234,8 @@ _GOLDEN_SUMS = [80308452.58199327, -0.1952124837193151]     # sum |J|, sum of th
 
 @pytest.mark.parametrize("option", [{}, {"soil_memory": None}, {"soil_memory": False}])
 def test_memory_off_gives_the_old_results(option):
-    seg = make_segment(fast=False, **option)
+    # recorded on the soil without its vertical damping (it did not exist then)
+    seg = make_segment(fast=False, soil=undamped_soil(), **option)
     q = seven_wheel_states()
     qd = np.zeros_like(q)
     qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
@@ -247,7 +248,7 @@ def test_memory_off_gives_the_old_results(option):
     np.testing.assert_allclose(float(np.abs(sol.jacobian).sum()), _GOLDEN_SUMS[0], rtol=1e-12)
     np.testing.assert_allclose(float(sol.ground.shear_displacement.sum()), _GOLDEN_SUMS[1], rtol=1e-9)
     if option:                                   # bitwise the same as giving no option
-        seg0 = make_segment(fast=False)
+        seg0 = make_segment(fast=False, soil=undamped_soil())
         q0 = seven_wheel_states()
         for _ in range(10):
             q0 = q0 + qd * 2e-3
@@ -305,7 +306,10 @@ def test_compiled_and_reference_paths_agree_with_memory_over_a_pass():
 
 
 # ------------------------------------------------------------------ passes
-def rig(memory, soil="LETE sand", n=3):
+def rig(memory, soil=None, n=3):
+    # the closed forms below (compaction work, elastic virgin soil) have no rate term: the soil
+    # without its vertical damping (docs/theory.md Sec. 17)
+    soil = undamped_soil() if soil is None else soil
     track = twt.Track(EA=8e7, mass_per_length=380.0, width=B)
     q = np.column_stack([np.arange(n) * 0.76 + 0.05, np.full(n, RADIUS - 0.01), np.zeros(n)])
     return twt.TrackSegment([twt.Wheel(RADIUS, 3e8)] * n, track, q, soil=soil, terrain=Terrain.flat(),

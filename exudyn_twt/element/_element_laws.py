@@ -225,3 +225,42 @@ def predicted_position(label, lab_c, nodes_c, vel_c, dt):
     y1 = (1.0 - t) * p0 + t * p1
     s1 = (p1 - p0) / span if inside else 0.0
     return y0, y1, s0, s1
+
+
+# ---------------------------------------------------------------- Sec. 17: committed track profile
+@njit(cache=True, error_model="numpy", fastmath=False)
+def polygon_height(X, nodes):
+    """Height Z [m] and slope dZ/dX [-] of the polygon through ``nodes`` (m, 2) at X [m]:
+    linear between nodes, held at the end nodes' Z beyond them (slope 0). The nodes' X may
+    run either way; the segment is found by bisection (largest i with X_i <= X along the
+    direction of the ends), so the answer depends on X and the nodes only."""
+    m = nodes.shape[0]
+    asc = nodes[m - 1, 0] >= nodes[0, 0]
+    sg = 1.0 if asc else -1.0
+    if sg * (X - nodes[0, 0]) <= 0.0:
+        return nodes[0, 1], 0.0
+    if sg * (X - nodes[m - 1, 0]) >= 0.0:
+        return nodes[m - 1, 1], 0.0
+    lo = 0
+    hi = m - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if sg * (X - nodes[mid, 0]) >= 0.0:
+            lo = mid
+        else:
+            hi = mid
+    dx = nodes[lo + 1, 0] - nodes[lo, 0]
+    if dx == 0.0:
+        return nodes[lo, 1], 0.0
+    slope = (nodes[lo + 1, 1] - nodes[lo, 1]) / dx
+    return nodes[lo, 1] + slope * (X - nodes[lo, 0]), slope
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def polygon_height_array(X, nodes):
+    """`polygon_height` over a 1-D array of positions: (Z, dZ/dX)."""
+    z = np.empty_like(X)
+    dz = np.empty_like(X)
+    for i in range(X.size):
+        z[i], dz[i] = polygon_height(X[i], nodes)
+    return z, dz

@@ -46,9 +46,10 @@ _LAW_MODULES = ("exudyn_twt.element._element_laws", "exudyn_twt.terramechanics._
 declare_law_modules(__file__, _LAW_MODULES)
 
 from exudyn_twt.element._element_laws import (  # noqa: E402
-    kink_moment, kink_stiffness, node_inertia, predicted_position, string_pull, wheel_contact_point)
+    kink_moment, kink_stiffness, node_inertia, polygon_height, predicted_position, string_pull, wheel_contact_point)
 from exudyn_twt.terramechanics._soil_laws import (  # noqa: E402
-    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, virgin_pressure)
+    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, virgin_pressure,
+    viscous_pressure)
 
 
 # The heavy kernels may contract a * b + c into one fused multiply-add (LLVM's "contract" flag
@@ -70,12 +71,13 @@ FAIL_CONDENSE = 6      # the condensation's LU failed
 # layout of the float constants vector ``cst``
 C_EA, C_EPS, C_WIDTH_TR, C_WEIGHT, C_B, C_BETA_REF, C_LREF, C_SIGA_REF, C_TOL, C_MU, C_GRAV, \
     C_EI, C_PIN, C_SK, C_SN, C_SD0, C_COH, C_TANPHI, C_SK_SHEAR, C_SPACING, C_PHI1_REF, C_PHIN_REF, \
-    C_MFIRST, C_MSP, C_LEADX, C_LEADS, C_RAMP, C_K0, C_AU = range(29)
-N_CST = 29
+    C_MFIRST, C_MSP, C_LEADX, C_LEADS, C_RAMP, C_K0, C_AU, C_RDAMP = range(30)
+N_CST = 30
 # C_SK, C_SN, C_SD0: the pressure law's slab (`_soil_laws.P_K`, `P_N`, `P_D0`); soil memory
 # (`soil_memory.SoilMemory`): C_MFIRST the grid index of the window's first cell, C_MSP the grid
 # spacing [m], C_LEADX, C_LEADS, C_RAMP the leading wheel's tangent point X [m], direction (+-1)
-# and switch-on ramp [m], C_K0, C_AU Wong's unloading stiffness k_0 [N/m^3], A_u [N/m^4]
+# and switch-on ramp [m], C_K0, C_AU Wong's unloading stiffness k_0 [N/m^3], A_u [N/m^4];
+# C_RDAMP the soil's vertical damping R [Pa s/m] (`_soil_laws.viscous_pressure`, Sec. 17)
 # layout of the int constants vector ``icst``: quadrature orders (wheel, ground), terrain sizes;
 # I_KIND the pressure law's kind (`_soil_laws.KIND_POWER`), I_MEM 1 with soil memory, I_NMEM the
 # cells of its window (stored in ``terr`` after the terrain: z_max, then the settled z_max)
@@ -715,7 +717,7 @@ def _inertia_forces(Y, istiff, yhat, P, D):
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
-              svals, sfirst, bk, bscr, sm):
+              svals, sfirst, bk, bscr, sm, nodes_c):
     """Nodal forces P with their 2x2 position-derivative blocks, written into the slot ``ev``
     (string and wheel contact, kink springs, inertia, soil quadrature: one compiled function
     each), plus the per-pair and per-point data the condensation needs.
@@ -738,13 +740,13 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
         return
     # --- soil contact (Sec. 5-7)
     _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, Y.shape[0] - 1, d, s, cx, dt, cst, icst, terr, gauss,
-                  svals, sfirst, bk, sm)
+                  svals, sfirst, bk, sm, nodes_c)
 
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, icst, terr, gauss, svals, sfirst,
-                  bk, sm):
+                  bk, sm, nodes_c):
     """The soil block of `_evaluate` (docs/theory.md Sec. 5-7): the elements split into parts at the
     terrain breakpoints and the sinkage levels, Gauss points, Bekker pressure and Janosi-Hanamoto
     shear, their sums added to E, P, D, U, Lo and gforce, the points' records in gi, gf (isc[2] their
@@ -788,6 +790,10 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
     Au = cst[C_AU]
     dpz = 0.0
     dzmx = 0.0
+    rdamp = cst[C_RDAMP]
+    # the soil's vertical damping needs a step and the committed track (Sec. 17)
+    damp = rdamp > 0.0 and dt > 0.0 and nodes_c.shape[0] >= 2
+    idt = 1.0 / dt if damp else 0.0
     coh = cst[C_COH]
     tanphi = cst[C_TANPHI]
     iKsh = 1.0 / cst[C_SK_SHEAR]
@@ -913,11 +919,18 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     ratio = sg * iL
                     jv = jc + (vAt + ratio * dvt) * dt
                     # pressure (Sec. 5, 16) and Janosi-Hanamoto shear (Sec. 6): `_soil_laws`
+                    px = 0.0
                     if mem:
                         zmx, dzmx = ramped_max_sinkage(Xa + x * dX, mfull, mold, mfirst, msp, leadx, leads, ramp)
                         p, dp, dpz = repeated_loading(kind, sink, zmx, slab, k0, Au)
+                        px = dpz * dzmx
                     else:
                         p, dp = virgin_pressure(kind, sink, slab)
+                    if damp:
+                        # the soil's sinkage at this X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X)
+                        zcp, dzcp = polygon_height(Xa + x * dX, nodes_c)
+                        p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, rdamp,
+                                                     idt)
                     tau, tau_p, tau_j, tau_d = janosi_hanamoto(p, jv, sink, coh, tanphi, iKsh, bk_d0)
                     f0 = b * (-p * sv + tau * iv)
                     f1 = b * (p * iv + tau * sv)
@@ -930,9 +943,9 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     djdxi = de * (js + dt * dvt * iL)
                     fxi0 = fd0 * kk + fj0 * djdxi
                     fxi1 = fd1 * kk + fj1 * djdxi
-                    if mem and dpz != 0.0:
-                        # z_max(X) moves with the point: df/dX at fixed sinkage and j (core/soil.py)
-                        px = dpz * dzmx
+                    if px != 0.0:
+                        # z_max(X) and the committed soil sinkage move with the point: df/dX at fixed
+                        # sinkage and j (core/soil.py)
                         gX0 = b * (-sv + tau_p * iv) * px
                         gX1 = b * (iv + tau_p * sv) * px
                         fxi0 += gX0 * dX
@@ -1987,7 +2000,7 @@ def _slot(wf, o, wi, oi, m, cp, cap):
 
 @njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst,
-                 icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm):
+                 icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm, nodes_c):
     """One Newton iteration of `solve_kernel` (docs/theory.md Sec. 9) from the slot ``ev`` (state Y)
     into the slot ``evt`` (trial state Yt): the Newton matrix, its block LU with Levenberg-Marquardt
     retries (mu) and the backtracking line search. Returns (status, ground points wanted, accepted,
@@ -2036,7 +2049,7 @@ def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, 
                     Yt[f + 1, 1] += alpha * du2[2 * f + 1, 0]
                 step_small = alpha * dmax < 1e-7 * L
                 _evaluate(Yt, evt, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr,
-                          gauss, svals, sfirst, bk, bscr, sm)
+                          gauss, svals, sfirst, bk, bscr, sm, nodes_c)
                 stt = evt[23][0]
                 if stt == -1:
                     return FAIL_WORK, evt[23][2], False, mu, mu_unit
@@ -2168,7 +2181,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     # --- Newton with a backtracking line search, then Levenberg-Marquardt (Sec. 9)
     cur = 0
     _evaluate(YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals,
-              sfirst, bk, bscr, sm)
+              sfirst, bk, bscr, sm, nodes_c)
     st0 = evA[23][0]
     if st0 == -1:
         return FAIL_WORK, 0, math.inf, evA[23][2], math.nan, -1
@@ -2195,7 +2208,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         Yt = YB if cur == 0 else YA
         stn, want, accepted, mu, mu_unit = _newton_step(
             ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
-            kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm)
+            kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm, nodes_c)
         if stn == FAIL_PIVOT:
             return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
         if stn == FAIL_WORK:

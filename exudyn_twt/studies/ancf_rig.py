@@ -235,6 +235,10 @@ class AncfTwoWheelRig:
         if soil is not None and not hasattr(soil, "compiled_law"):
             raise ValueError(f"AncfTwoWheelRig: soil must be a BekkerSoil, a ReeceSoil or None, got "
                              f"{type(soil).__name__}")
+        if soil is not None and getattr(soil, "vertical_damping", 0.0):
+            raise ValueError(f"AncfTwoWheelRig: the ANCF rig's ground law has no vertical damping; soil "
+                             f"{soil.name!r} has vertical_damping = {soil.vertical_damping!r} Pa s/m "
+                             f"(use normal_only(soil), or a soil with vertical_damping=0)")
         if wheel_motion is not None and not callable(wheel_motion):
             raise ValueError("AncfTwoWheelRig: wheel_motion must be callable t -> dZ [m] or None")
         self.params = p = params if params is not None else AncfRigParameters()
@@ -695,16 +699,19 @@ class SegmentTwoWheelRig:
 
 
 def normal_only(soil: BekkerSoil) -> BekkerSoil:
-    """``soil`` without shear (cohesion 0, friction angle 0): the pressure law both rigs share.
+    """``soil`` without shear (cohesion 0, friction angle 0) and without its vertical damping:
+    the pressure law both rigs share.
 
-    The node ground law of the ANCF rig carries no shear; the super-element shears the soil
-    where the track moves along it (with the wheels moving vertically: on the bump's ramps).
-    Reece's law is refused: its pressure depends on the cohesion.
+    The node ground law of the ANCF rig carries no shear and no rate term; the super-element
+    shears the soil where the track moves along it (with the wheels moving vertically: on the
+    bump's ramps) and damps it where it sinks (docs/theory.md Sec. 17). Reece's law is refused:
+    its pressure depends on the cohesion.
     """
     if not isinstance(soil, BekkerSoil):
         raise ValueError(f"normal_only: {soil.name!r} is a {type(soil).__name__}, whose pressure depends on the "
                          f"cohesion; only a BekkerSoil can drop its shear this way")
-    return dataclasses.replace(soil, cohesion=0.0, friction_angle=0.0, name=f"{soil.name}, normal law only")
+    return dataclasses.replace(soil, cohesion=0.0, friction_angle=0.0, vertical_damping=0.0,
+                               name=f"{soil.name}, normal law only")
 
 
 def solve_segment_pressed(elements: int, soil: BekkerSoil | None = None, *, slack: float = 0.08,

@@ -14,6 +14,9 @@ that Exudyn's own ``ComputeODE2Eigenvalues`` leaves out are added:
   displacement, i.e. the soil's shear acts as a stiffness -dF/dqdot / dt, not as a damper
   (``shear="stiffness"``, the default). ``shear="damping"`` keeps it as the damper the
   integrator's step ``step`` sees (dt-dependent, for comparison); ``"none"`` freezes j.
+- the soil's vertical damping (docs/theory.md Sec. 17): the element's pressure
+  ``R (z - z_c) / dt`` enters its Jacobian at a step as R/dt; at rest that part is the damper
+  ``-(J_dt - J_0) dt``, independent of the step.
 
 The elements are evaluated with dt = 0 (their static forces and Jacobian) through
 :meth:`exudyn_twt.adapter.exudyn.TrackSegmentHandle.fixed_step`; the model's time base and its
@@ -255,6 +258,9 @@ def _geometric_stiffness(mbs, q: np.ndarray, lam: np.ndarray, step: float) -> np
     return Kg
 
 
+_PROBE_STEP = 100.0     # s, the step of the element solves that give the shear stiffness and soil damping
+
+
 def linear_system(mbs, *, shear: str = "stiffness", step: float = 2e-3, geometric_step: float = 1e-7) -> LinearSystem:
     """Linearise the assembled ``mbs`` about its current coordinates at rest.
 
@@ -292,17 +298,23 @@ def linear_system(mbs, *, shear: str = "stiffness", step: float = 2e-3, geometri
         for h in handles:
             ltg = np.asarray(sd.GetObjectLTGODE2(h.object_number), dtype=np.int64)
             qa, _ = h.absolute(q[ltg], np.zeros(ltg.size))
-            # the damping matrix is exactly linear in dt: any probe step gives the same stiffness
-            sol = h.segment.solve(qa, np.zeros_like(qa), step)
-            Kb = -np.asarray(sol.jacobian, dtype=float)
-            Cb = np.zeros_like(Kb)
-            dF_dqdot = np.asarray(sol.damping, dtype=float)
+            zero = np.zeros_like(qa)
+            J0 = np.asarray(h.segment.solve(qa, zero, 0.0).jacobian, dtype=float)
+            # a long probe step: the soil's vertical damping R (z - z_c)/dt (docs/theory.md Sec. 17)
+            # puts R/dt into the Jacobian and into the condensation of the track's nodes; over
+            # _PROBE_STEP that is 3e-5 of the soil's stiffness (R = 3e4 Pa s/m), so the nodes condense
+            # statically and, at rest (z = z_c), (J_T - J_0) T is the damper the soil adds (first
+            # order in R / (T dp/dz)), and the shear's dF/dqdot / T its stiffness (exactly linear
+            # in dt, docs/theory.md Sec. 7)
+            probe = h.segment.solve(qa, zero, _PROBE_STEP)
+            Kb = -J0
+            Cb = -(np.asarray(probe.jacobian, dtype=float) - J0) * _PROBE_STEP
             if shear == "stiffness":
-                Kb = Kb - dF_dqdot / step
+                Kb = Kb - np.asarray(probe.damping, dtype=float) / _PROBE_STEP
             elif shear == "damping":
-                Cb = -dF_dqdot
+                Cb = Cb - np.asarray(probe.damping, dtype=float) * (step / _PROBE_STEP)
             block = np.ix_(ltg, ltg)
-            K[block] += Kb + np.asarray(sol.jacobian, dtype=float)     # Exudyn's K holds -jacobian already
+            K[block] += Kb + J0     # Exudyn's K holds -jacobian (at dt = 0) already
             C[block] += Cb
             blocks.append((ltg, Kb, Cb))
     return LinearSystem(mass=M, stiffness=K, damping=C, constraints=Gt, coordinates=q, track_blocks=blocks)

@@ -153,6 +153,30 @@ def repeated_loading(kind, z, zm, slab, k0, Au):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
+def viscous_pressure(p, dp, px, z, zs, dzs, R, inv_dt):
+    """Normal pressure with the soil's vertical damping: ``p + R (z - max(z_s, 0)) / dt``,
+    clipped at 0 (soil does not pull), with its derivatives.
+
+    The damping term is Chrono SCM's (SCMTerrain, ``damping_R``: a pressure R [Pa s/m] times the
+    soil's vertical speed), the speed taken over the step as (z - z_s)/dt at a fixed ground
+    point: z [m] the sinkage now, z_s [m] the soil's sinkage at the same X at the last commit
+    (``<= 0``: the soil there was untouched, at its surface), dzs its slope dz_s/dX.
+    p, dp [Pa, Pa/m] are the law's pressure and dp/dz, px [Pa/m] its dp/dX at fixed sinkage
+    (soil memory; 0 without). Returns (pressure [Pa], d/dz [Pa/m], d/dX at fixed z [Pa/m]).
+    docs/theory.md Sec. 17."""
+    c = R * inv_dt
+    if zs > 0.0:
+        pt = p + c * (z - zs)
+        ptx = px - c * dzs
+    else:
+        pt = p + c * z
+        ptx = px
+    if not pt > 0.0:
+        return 0.0, 0.0, 0.0
+    return pt, dp + c, ptx
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
 def grid_value(values, first, spacing, X):
     """Linear interpolation of a terrain grid ``values[i]`` at ``x = (first + i) spacing`` [m]:
     the value at X [m] and its slope d/dX; 0 and 0 outside the grid."""
@@ -289,6 +313,17 @@ def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au, d0):
     for i in range(z.size):
         p[i], dp[i], dz[i] = reload_line(z[i], zm[i], pv[i], dpv[i], pm[i], dpm[i], k0, Au, d0)
     return p, dp, dz
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def viscous_array(p, dp, px, z, zs, dzs, R, inv_dt):
+    """`viscous_pressure` over 1-D arrays: (p, dp/dz, dp/dX)."""
+    pt = np.empty_like(p)
+    dpt = np.empty_like(p)
+    pxt = np.empty_like(p)
+    for i in range(p.size):
+        pt[i], dpt[i], pxt[i] = viscous_pressure(p[i], dp[i], px[i], z[i], zs[i], dzs[i], R, inv_dt)
+    return pt, dpt, pxt
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)

@@ -134,6 +134,8 @@ _REECE_PARAMETERS = (
 
 
 _UNLOAD_PARAMETERS = ("unload_k0", "unload_Au")
+#: keyword parameters besides the law's own: Wong's repeated-loading pair and the vertical damping
+_OPTIONAL_PARAMETERS = _UNLOAD_PARAMETERS + ("vertical_damping",)
 
 
 def _check_unloading(k0: Any, Au: Any) -> None:
@@ -187,6 +189,7 @@ class _PowerLawSoil:
     uncertain: tuple[str, ...] = ()
     unload_k0: float | None = None
     unload_Au: float | None = None
+    vertical_damping: float = 0.0
 
     _PARAMS = ()
 
@@ -226,6 +229,12 @@ class _PowerLawSoil:
             value = getattr(self, key)
             if value is not None:
                 object.__setattr__(self, key, float(value))
+        R = self.vertical_damping
+        if isinstance(R, bool) or not isinstance(R, (int, float, np.number)) \
+                or not (math.isfinite(float(R)) and float(R) >= 0.0):
+            raise _ParameterError("vertical_damping", f"vertical_damping must be a finite number >= 0 [Pa s/m], "
+                                                      f"got {R!r}")
+        object.__setattr__(self, "vertical_damping", float(R))
         if not isinstance(self.name, str):
             raise ValueError(f"name must be a string, got {self.name!r}")
         if not isinstance(self.source, str):
@@ -236,7 +245,7 @@ class _PowerLawSoil:
                 f"{self.uncertain!r}"
             )
         uncertain = tuple(self.uncertain)
-        known = self._PARAMS + _UNLOAD_PARAMETERS
+        known = self._PARAMS + _OPTIONAL_PARAMETERS
         for key in uncertain:
             if key not in known:
                 raise ValueError(
@@ -287,7 +296,7 @@ class _PowerLawSoil:
         **factors : float
             Finite factors >= 0 [-] by parameter (the law's parameters, e.g. ``n``, ``kc``,
             ``kphi``, ``cohesion``, ``friction_angle`` (the angle in rad, not its tangent),
-            ``shear_modulus``, ``onset_sinkage``, ``unload_k0``, ``unload_Au``).
+            ``shear_modulus``, ``onset_sinkage``, ``unload_k0``, ``unload_Au``, ``vertical_damping``).
 
         Returns
         -------
@@ -295,7 +304,7 @@ class _PowerLawSoil:
             Validated as any soil (a factor that makes a parameter invalid, e.g. ``n=0``,
             raises ValueError naming it).
         """
-        known = self._PARAMS + _UNLOAD_PARAMETERS
+        known = self._PARAMS + _OPTIONAL_PARAMETERS
         changes: dict[str, float] = {}
         for key, factor in factors.items():
             if key not in known:
@@ -468,7 +477,7 @@ class BekkerSoil(_PowerLawSoil):
     uncertain : tuple of str, optional (keyword only)
         Names of the parameters whose values are uncertain (estimates), a subset of
         ``n, kc, kphi, cohesion, friction_angle, shear_modulus, onset_sinkage,
-        unload_k0, unload_Au``.
+        unload_k0, unload_Au, vertical_damping``.
     unload_k0 : float or None, optional (keyword only)
         Repeated loading (Wong): unloading/reloading stiffness at zero previous sinkage
         k_0 [N/m^3], >= 0; None (default) if the soil has no repeated-loading data.
@@ -476,6 +485,11 @@ class BekkerSoil(_PowerLawSoil):
         Repeated loading (Wong): growth of the unloading/reloading stiffness with the
         largest previous sinkage A_u [N/m^4], >= 0; ``k_u = k_0 + A_u z_max``. Give both
         or neither. Used only by :meth:`repeated_loading_pressure` (soil memory).
+    vertical_damping : float, optional (keyword only)
+        The soil's vertical damping R [Pa s/m], >= 0, default 0: a pressure ``R dz/dt``
+        added while the soil is pressed at sinkage rate dz/dt (Chrono SCM's ``damping_R``;
+        docs/theory.md Sec. 17). It acts in the track segment's dynamic solves
+        (`_soil_laws.viscous_pressure`), not in :meth:`pressure`, which is the static law.
 
     Notes
     -----
@@ -558,7 +572,7 @@ class ReeceSoil(_PowerLawSoil):
         Shear deformation modulus K [m], > 0.
     unit_weight : float
         Soil weight density gamma [N/m^3], >= 0.
-    name, onset_sinkage, source, uncertain, unload_k0, unload_Au : optional (keyword only)
+    name, onset_sinkage, source, uncertain, unload_k0, unload_Au, vertical_damping : optional (keyword only)
         As for `BekkerSoil`.
     """
 
@@ -607,7 +621,7 @@ def _reload_law(d, zm, pv, dpv, pm, dpm, k0, Au, d0):
 _FILE_REQUIRED = {"bekker": ("name", "n", "kc", "kphi", "cohesion", "shear_modulus"),
                   "reece": ("name", "law", "n", "kc_prime", "kphi_prime", "cohesion", "shear_modulus", "unit_weight")}
 _FILE_OPTIONAL = ("law", "friction_angle_deg", "friction_angle", "onset_sinkage", "source", "uncertain",
-                  "unload_k0", "unload_Au")
+                  "unload_k0", "unload_Au", "vertical_damping")
 
 
 def soils_dir() -> Path:
@@ -635,7 +649,7 @@ def load(path: str | Path) -> BekkerSoil | ReeceSoil:
         Optional: ``onset_sinkage`` [m], ``source`` (str), ``uncertain`` (list of
         parameter names; ``friction_angle_deg`` is accepted for ``friction_angle``),
         ``unload_k0`` [N/m^3] and ``unload_Au`` [N/m^4] (Wong's repeated loading, both
-        or neither).
+        or neither), ``vertical_damping`` [Pa s/m].
 
     Returns
     -------
@@ -682,7 +696,7 @@ def load(path: str | Path) -> BekkerSoil | ReeceSoil:
         if key in data and not isinstance(data[key], str):
             raise ValueError(f"{path}: key {key!r} must be a string, got {data[key]!r}")
     params = cls._PARAMS
-    numeric = [k for k in params + _UNLOAD_PARAMETERS + ("friction_angle_deg",) if k in data]
+    numeric = [k for k in params + _OPTIONAL_PARAMETERS + ("friction_angle_deg",) if k in data]
     for key in numeric:
         value = data[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -709,15 +723,15 @@ def load(path: str | Path) -> BekkerSoil | ReeceSoil:
     uncertain = []
     for u in uncertain_raw:
         u2 = "friction_angle" if u == "friction_angle_deg" else u
-        if u2 not in params + _UNLOAD_PARAMETERS:
+        if u2 not in params + _OPTIONAL_PARAMETERS:
             raise ValueError(
                 f"{path}: key 'uncertain' lists unknown parameter {u!r}; "
-                f"known parameters: {', '.join(params + _UNLOAD_PARAMETERS)}"
+                f"known parameters: {', '.join(params + _OPTIONAL_PARAMETERS)}"
             )
         uncertain.append(u2)
 
     kwargs: dict[str, Any] = {}
-    for key in ("onset_sinkage",) + _UNLOAD_PARAMETERS:
+    for key in ("onset_sinkage",) + _OPTIONAL_PARAMETERS:
         if key in data:
             kwargs[key] = data[key]
     try:
@@ -784,7 +798,7 @@ def _differs(soil: Any, shipped: Any) -> bool:
     """Whether ``soil`` is another law or has other parameter values than ``shipped``."""
     if type(soil) is not type(shipped):
         return True
-    return any(getattr(soil, k) != getattr(shipped, k) for k in type(soil)._PARAMS + _UNLOAD_PARAMETERS)
+    return any(getattr(soil, k, None) != getattr(shipped, k) for k in type(soil)._PARAMS + _OPTIONAL_PARAMETERS)
 
 
 def names() -> list[str]:

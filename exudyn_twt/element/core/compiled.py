@@ -167,6 +167,7 @@ class CompiledSolve:
             cst[_fast.C_COH] = soil.cohesion
             cst[_fast.C_TANPHI] = math.tan(soil.friction_angle)
             cst[_fast.C_SK_SHEAR] = soil.shear_modulus
+            cst[_fast.C_RDAMP] = self._vertical_damping
             terr = (self._tx, self._tslope, self._tinter, self._levels)
             self._commit_terrain = (np.asarray(self.terrain.x, float), self._tslope,
                                     np.asarray(self.terrain._x0, float), np.asarray(self.terrain._z0, float))
@@ -237,6 +238,8 @@ class CompiledSolve:
             lab_c, nodes_c, vel_c = cm.labels, cm.nodes, cm.velocities
         else:
             lab_c, nodes_c, vel_c = _EMPTY_1D, _EMPTY_NODES, _EMPTY_NODES
+            if self._damped(dt):                # the soil's damping reads the committed track
+                nodes_c = cm.nodes
         shear = cm.shear
         cst, icst, wheel, terr, gauss = self._fast_const
         window = self._memory_window

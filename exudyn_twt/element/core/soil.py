@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 
 from exudyn_twt.element import _fast, _kernels
+from exudyn_twt.element import _element_laws
+from exudyn_twt.terramechanics import _soil_laws
 from exudyn_twt.terramechanics._soil_laws import shear_from_memory
 from exudyn_twt.element.mesh import ShearField
 from exudyn_twt.element.core.laws import _element_sums
@@ -47,6 +49,11 @@ class SoilContact:
         self._lead = (float(cm.B[0]), 1.0)    # leading tangent point X [m], direction of travel
         return soil_memory
 
+    def _damped(self, dt: float) -> bool:
+        """Whether the soil's vertical damping acts in a solve over ``dt`` [s]: it needs a damping
+        rate, a step and a committed track shape (docs/theory.md Sec. 17)."""
+        return self._vertical_damping > 0.0 and dt > 0.0 and self._committed.nodes is not None
+
     @property
     def soil_memory(self):
         """The `SoilMemory` this segment reads and writes, or None."""
@@ -64,8 +71,10 @@ class SoilContact:
         if ep.size == 0:
             return _GroundLoads(force=np.zeros(2), samples=None, points=None)
         Delta = Y[ep + 1] - Y[ep]
-        f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink,
-                                             None if self._memory is None else Y[ep, 0] + xi * Delta[:, 0])
+        damped = self._damped(ctx.dt)
+        X = Y[ep, 0] + xi * Delta[:, 0] if (self._memory is not None or damped) else None
+        f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink, X,
+                                             Y[ep, 1] + xi * Delta[:, 1] if damped else None)
         djdxi = ctx.d[ep] * (pts.jslope + ctx.dt * pts.dvt / ctx.L)
         fxi = fd * dsink[:, None] + fj * djdxi[:, None]
         gX = pts.gX
@@ -181,13 +190,14 @@ class SoilContact:
                 Dm[3 * w] += dfv
         return total
 
-    def _ground_points(self, ctx: _Context, shear: ShearField, ep, xi, slope, sink, X=None):
+    def _ground_points(self, ctx: _Context, shear: ShearField, ep, xi, slope, sink, X=None, Z=None):
         """Soil load per unit length at points (element ep, local xi) and its derivatives
         df/dsinkage and df/dj, plus the point data the sensitivities and samples need.
 
         With soil memory, ``X`` [m] are the points' positions: the pressure follows the
         repeated-loading law for the frozen z_max(X), and ``pts.gX`` is df/dX at fixed
-        sinkage and j."""
+        sinkage and j. With the soil's vertical damping, ``Z`` [m] are the points' heights
+        too: the pressure adds R times the soil's sinkage rate since the commit (Sec. 17)."""
         b = self.track.width
         inv = 1.0 / np.sqrt(1.0 + slope * slope)
         sinv = slope * inv
@@ -198,12 +208,19 @@ class SoilContact:
         vAt = vA[0] * inv + vA[1] * sinv            # rim velocities along the terrain tangent
         dvt = (vB[0] - vA[0]) * inv + (vB[1] - vA[1]) * sinv
         j = jc + (vAt + ratio * dvt) * ctx.dt
-        if X is None:
+        px = None
+        if self._memory is None:
             p, dp = self.soil.pressure(sink, b)
         else:
             from exudyn_twt.terramechanics.soil_memory import repeated_loading_pressure
             zmax, dzmax_dX = self._memory.effective_max_sinkage(X, *self._lead, self.radii[-1 if self._lead[1] > 0 else 0])
             p, dp, dp_dzmax = repeated_loading_pressure(self.soil, sink, b, zmax, *self._unload)
+            px = dp_dzmax * dzmax_dX                 # dp/dX at fixed sinkage
+        if Z is not None:
+            # the soil's sinkage at the points' X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X)
+            zc, dzc = _element_laws.polygon_height_array(X, np.ascontiguousarray(self._committed.nodes, dtype=float))
+            p, dp, px = _soil_laws.viscous_array(p, dp, np.zeros_like(p) if px is None else px, sink, sink + Z - zc,
+                                                 slope - dzc, self._vertical_damping, 1.0 / ctx.dt)
         tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
         n = ep.size
         f = np.empty((n, 2))
@@ -219,8 +236,7 @@ class SoilContact:
         fj = (b * tau_j)[:, None] * tt
         pts = _GroundPoints(ep=ep, xi=xi, s=s_g, jslope=jslope, dvt=dvt, ratio=ratio, tt=tt, fj=fj, p=p, tau=tau,
                             j=j)
-        if X is not None:
-            px = dp_dzmax * dzmax_dX                 # dp/dX at fixed sinkage
+        if px is not None:
             gX = np.empty((n, 2))
             gX[:, 0] = b * (-sinv + tau_p * inv) * px
             gX[:, 1] = b * (inv + tau_p * sinv) * px
