@@ -19,19 +19,45 @@ R = 3.0e4          # Pa s/m, the shipped soils' value (models/soils/README.md)
 DT = 2e-3          # s, the main job's step
 
 
+def damped(p, z, zs, zf=0.0, c=R / DT):
+    """docs/theory.md Sec. 17 written out: the rate from the soil's last sinkage or its floor, no pull."""
+    return np.maximum(p + c * (z - np.maximum(np.maximum(zs, zf), 0.0)), 0.0)
+
+
 def test_viscous_pressure_is_r_times_the_sinkage_rate_and_never_pulls():
     p, dp, px = 8.0e4, 3.0e6, 1.0e5
     c = R / DT
+    law = _soil_laws.viscous_pressure
     # the soil sank to zs = 20 mm at the commit, now z = 21 mm: rate 0.5 m/s, 15 kPa more
-    assert _soil_laws.viscous_pressure(p, dp, px, 0.021, 0.020, 0.1, R, 1 / DT) == \
-        pytest.approx((p + c * 0.001, dp + c, px - c * 0.1), rel=1e-14)
+    assert law(p, dp, px, 0.021, 0.020, 0.1, 0.0, 0.0, R, 1 / DT) == pytest.approx((p + c * 0.001, dp + c, px - c * 0.1),
+                                                                                 rel=1e-14)
     # untouched soil (zs <= 0) counts from its surface and has no X slope
-    assert _soil_laws.viscous_pressure(p, dp, px, 0.004, -0.002, 0.3, R, 1 / DT) == \
-        pytest.approx((p + c * 0.004, dp + c, px), rel=1e-14)
-    # unloading faster than the law's pressure falls: the soil lets go, it does not pull
-    assert _soil_laws.viscous_pressure(p, dp, px, 0.010, 0.020, 0.1, R, 1 / DT) == (0.0, 0.0, 0.0)
+    assert law(p, dp, px, 0.004, -0.002, 0.3, 0.0, 0.0, R, 1 / DT) == pytest.approx((p + c * 0.004, dp + c, px),
+                                                                                  rel=1e-14)
+    # over a rut (soil memory): the track above the rebounded floor zf = 15 mm touches nothing; it
+    # counts from the floor, with the floor's X slope
+    assert law(0.0, 0.0, 0.0, 0.012, 0.010, 0.1, 0.015, -0.2, R, 1 / DT) == (0.0, 0.0, 0.0)
+    assert law(p, dp, px, 0.016, 0.010, 0.1, 0.015, -0.2, R, 1 / DT) == pytest.approx((p + c * 0.001, dp + c,
+                                                                                    px + c * 0.2), rel=1e-14)
+    # unloading much faster than the law's pressure falls: the soil lets go, it does not pull
+    assert law(p, dp, px, 0.010, 0.020, 0.1, 0.0, 0.0, R, 1 / DT) == (0.0, 0.0, 0.0)
     # no damping: the law's pressure unchanged, bitwise
-    assert _soil_laws.viscous_pressure(p, dp, px, 0.021, 0.020, 0.1, 0.0, 1 / DT) == (p, dp, px)
+    assert law(p, dp, px, 0.021, 0.020, 0.1, 0.0, 0.0, 0.0, 1 / DT) == (p, dp, px)
+
+
+def test_the_rebound_floor_is_where_the_repeated_loading_pressure_starts():
+    soil = soils.get("LETE sand")
+    kind, slab = soil.compiled_law(1.27)
+    for zm in (0.004, 0.03, 0.08):
+        zf, dzf = _soil_laws.rebound_floor(kind, zm, slab, soil.unload_k0, soil.unload_Au)
+        z = np.linspace(0.0, zm, 20001)
+        p = np.array([_soil_laws.repeated_loading(kind, zz, zm, slab, soil.unload_k0, soil.unload_Au)[0] for zz in z])
+        first = z[np.argmax(p > 0.0)]
+        assert first == pytest.approx(zf, abs=2 * zm / 20000)
+        h = 1e-7
+        fd = (_soil_laws.rebound_floor(kind, zm + h, slab, soil.unload_k0, soil.unload_Au)[0]
+              - _soil_laws.rebound_floor(kind, zm - h, slab, soil.unload_k0, soil.unload_Au)[0]) / (2 * h)
+        assert dzf == pytest.approx(fd, rel=1e-5, abs=1e-9)
 
 
 @pytest.mark.parametrize("reverse", [False, True])
@@ -86,7 +112,7 @@ def test_every_ground_points_pressure_is_the_law_plus_r_times_its_rate(fast):
     h = seg.terrain.height(g.x)
     zs = np.maximum(h - np.interp(g.x, committed[order, 0], committed[order, 1]), 0.0)
     p, _ = seg.soil.pressure(g.sinkage, seg.track.width)
-    expected = np.maximum(p + R * (g.sinkage - zs) / DT, 0.0)
+    expected = damped(p, g.sinkage, zs)
     assert np.abs(g.pressure - expected).max() < 1e-9 * expected.max()
     rate = (g.sinkage - zs) / DT
     assert rate.max() > 0.1 and rate.min() < -0.01          # loading and unloading points both
@@ -111,6 +137,35 @@ def test_compiled_and_reference_paths_agree_and_the_jacobian_is_exact():
     # the damping changes the forces (a missing term would leave them at the undamped values)
     f0, _, _ = roll(seven_wheels(0.0, fast=True), 30)
     assert np.abs(fa - f0).max() > 1e-3 * np.abs(f0).max()
+
+
+def test_with_soil_memory_both_paths_agree_and_the_jacobian_is_exact():
+    # the three-wheel rig of tests/test_soil_memory.py over a seeded rut, its middle wheel
+    # bouncing: the rate counts from the rut's floor (rebound_floor) with its X slope.
+    # Measured: paths 1e-12 of the largest force, Jacobian 3.0e-6 of its largest entry
+    from test_soil_memory import seeded_memory, three_wheels
+    runs = []
+    for fast in (True, False):
+        seg, q = three_wheels(seeded_memory(settled=0.6), fast=fast)
+        q = q.copy()
+        qd = np.zeros_like(q)
+        qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
+        forces = []
+        for k in range(20):
+            q[:, 0] += 2e-3
+            q[:, 2] += -2.2 / RADIUS * 1e-3
+            q[1, 1] += 3e-4 * np.sin(1.3 * k)
+            sol = seg.solve(q, qd, 1e-3)
+            forces.append(sol.forces.copy())
+            seg.commit(sol)
+        assert seg.soil.vertical_damping > 0 and (seg.stats.fast if fast else seg.stats.reference) == 20
+        runs.append((np.array(forces), seg, q, qd))
+    (fa, seg, q, qd), (fb, _, _, _) = runs
+    assert np.abs(fa - fb).max() < 1e-10 * np.abs(fb).max()
+    q[1, 1] += 2e-4
+    sol = seg.solve(q, qd, 1e-3)
+    J, _ = fd_jacobians(seg, q, qd, 1e-3)
+    assert np.abs(sol.jacobian - J).max() < 1e-5 * np.abs(sol.jacobian).max()
 
 
 def test_a_static_solve_has_no_damping_bitwise():

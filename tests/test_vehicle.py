@@ -223,7 +223,8 @@ def test_open_belt_length_closed_form():
 def test_drive_reaches_about_11_mps_in_30_s(raw, v):
     """Speed at 30 s from the file's torque: Newton on the lumped vehicle with the
     rotating parts' inertia, the Bekker compaction resistance of a uniform plate
-    (doubled for the peaky pressure of a pitch track) and 0.5 % of the weight."""
+    (doubled for the peaky pressure of a pitch track), 0.5 % of the weight and the soil damping's
+    measured 3 kN."""
     from exudyn_twt.terramechanics import soils
 
     sand = soils.get(raw["soil"]["name"])
@@ -238,7 +239,9 @@ def test_drive_reaches_about_11_mps_in_30_s(raw, v):
     k = sand.kc / b + sand.kphi
     z0 = (W / (b * l) / k) ** (1 / sand.n)
     Rc = 2 * b * k * z0 ** (sand.n + 1) / (sand.n + 1)  # both tracks
-    R = 2 * Rc + 0.005 * m * G
+    # + the soil's vertical damping at speed: 3 kN, measured on the flat course (the ground's net
+    # force 20 kN instead of 23 kN at one torque; models/vehicles/README.md [8])
+    R = 2 * Rc + 0.005 * m * G + 3.0e3 * (sand.vertical_damping > 0)
     t = np.linspace(0.0, 30.0, 3001)
     torque = np.interp(t, raw["drive"]["time"], raw["drive"]["torque"])
     a = np.maximum(torque / rs["radius"] - R, 0.0) / m_eff

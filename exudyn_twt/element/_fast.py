@@ -48,7 +48,7 @@ declare_law_modules(__file__, _LAW_MODULES)
 from exudyn_twt.element._element_laws import (  # noqa: E402
     kink_moment, kink_stiffness, node_inertia, polygon_height, predicted_position, string_pull, wheel_contact_point)
 from exudyn_twt.terramechanics._soil_laws import (  # noqa: E402
-    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, virgin_pressure,
+    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, rebound_floor, repeated_loading, virgin_pressure,
     viscous_pressure)
 
 
@@ -927,10 +927,16 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     else:
                         p, dp = virgin_pressure(kind, sink, slab)
                     if damp:
-                        # the soil's sinkage at this X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X)
+                        # the soil's sinkage at this X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X);
+                        # with memory the rut's floor
                         zcp, dzcp = polygon_height(Xa + x * dX, nodes_c)
-                        p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, rdamp,
-                                                     idt)
+                        zfl = 0.0
+                        dzfl = 0.0
+                        if mem:
+                            zfl, dzfl = rebound_floor(kind, zmx, slab, k0, Au)
+                            dzfl *= dzmx
+                        p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, zfl, dzfl,
+                                                     rdamp, idt)
                     tau, tau_p, tau_j, tau_d = janosi_hanamoto(p, jv, sink, coh, tanphi, iKsh, bk_d0)
                     f0 = b * (-p * sv + tau * iv)
                     f1 = b * (p * iv + tau * sv)

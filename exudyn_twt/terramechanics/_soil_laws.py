@@ -153,27 +153,54 @@ def repeated_loading(kind, z, zm, slab, k0, Au):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
-def viscous_pressure(p, dp, px, z, zs, dzs, R, inv_dt):
-    """Normal pressure with the soil's vertical damping: ``p + R (z - max(z_s, 0)) / dt``,
-    clipped at 0 (soil does not pull), with its derivatives.
+def rebound_floor(kind, zm, slab, k0, Au):
+    """The sinkage [m] below which soil loaded before to z_max carries nothing (the rebounded rut
+    floor where `reload_line`'s blend starts, z_e - w; 0 for virgin soil), and its derivative
+    by z_max [-]."""
+    if not zm > 0.0:
+        return 0.0, 0.0
+    pm, dpm = virgin_pressure(kind, zm, slab)
+    ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
+    ze = zm - pm / ku
+    d0 = slab[P_D0]
+    if ze < d0:
+        return 0.0, 0.0
+    return ze - d0, 1.0 - (dpm * ku - pm * dku) / (ku * ku)
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def viscous_pressure(p, dp, px, z, zs, dzs, zf, dzf, R, inv_dt):
+    """Normal pressure with the soil's vertical damping, ``max(p + R (z - z_r) / dt, 0)`` with
+    z_r = max(z_s, z_f, 0), with its derivatives.
 
     The damping term is Chrono SCM's (SCMTerrain, ``damping_R``: a pressure R [Pa s/m] times the
-    soil's vertical speed), the speed taken over the step as (z - z_s)/dt at a fixed ground
-    point: z [m] the sinkage now, z_s [m] the soil's sinkage at the same X at the last commit
-    (``<= 0``: the soil there was untouched, at its surface), dzs its slope dz_s/dX.
-    p, dp [Pa, Pa/m] are the law's pressure and dp/dz, px [Pa/m] its dp/dX at fixed sinkage
-    (soil memory; 0 without). Returns (pressure [Pa], d/dz [Pa/m], d/dX at fixed z [Pa/m]).
-    docs/theory.md Sec. 17."""
+    soil's vertical speed), the speed taken over the step as (z - z_r)/dt at a fixed ground
+    point: z [m] the sinkage now, z_s [m] the soil's sinkage at the same X at the last commit,
+    z_f [m] the floor below which the soil carries nothing (0 for virgin soil; the rebounded
+    rut floor with soil memory, `rebound_floor`), so that the rate counts from where the soil
+    was or from where it begins: a track over a rut's floor touches nothing and is not damped.
+    dzs, dzf are their slopes d/dX. p, dp [Pa, Pa/m] are the law's pressure and dp/dz, px
+    [Pa/m] its dp/dX at fixed sinkage (soil memory; 0 without). Soil does not pull: where
+    unloading is faster than the law's pressure falls the pressure is 0 (the kink lies where
+    the track lifts off, as the law's own contact onset; a C1 blend of it was tried and made
+    Newton stall in the soil-memory run). Returns (pressure [Pa], d/dz [Pa/m], d/dX at fixed z
+    [Pa/m]); R = 0 returns the law's values unchanged. docs/theory.md Sec. 17."""
     c = R * inv_dt
-    if zs > 0.0:
-        pt = p + c * (z - zs)
-        ptx = px - c * dzs
+    if c == 0.0:
+        return p, dp, px
+    if zs >= zf and zs > 0.0:
+        zr = zs
+        dzr = dzs
+    elif zf > 0.0:
+        zr = zf
+        dzr = dzf
     else:
-        pt = p + c * z
-        ptx = px
-    if not pt > 0.0:
+        zr = 0.0
+        dzr = 0.0
+    x = p + c * (z - zr)
+    if not x > 0.0:
         return 0.0, 0.0, 0.0
-    return pt, dp + c, ptx
+    return x, dp + c, px - c * dzr
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
@@ -316,14 +343,24 @@ def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au, d0):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
-def viscous_array(p, dp, px, z, zs, dzs, R, inv_dt):
+def viscous_array(p, dp, px, z, zs, dzs, zf, dzf, R, inv_dt):
     """`viscous_pressure` over 1-D arrays: (p, dp/dz, dp/dX)."""
     pt = np.empty_like(p)
     dpt = np.empty_like(p)
     pxt = np.empty_like(p)
     for i in range(p.size):
-        pt[i], dpt[i], pxt[i] = viscous_pressure(p[i], dp[i], px[i], z[i], zs[i], dzs[i], R, inv_dt)
+        pt[i], dpt[i], pxt[i] = viscous_pressure(p[i], dp[i], px[i], z[i], zs[i], dzs[i], zf[i], dzf[i], R, inv_dt)
     return pt, dpt, pxt
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def rebound_floor_array(kind, zm, slab, k0, Au):
+    """`rebound_floor` over a 1-D array of z_max: (floor, dfloor/dz_max)."""
+    f = np.empty_like(zm)
+    df = np.empty_like(zm)
+    for i in range(zm.size):
+        f[i], df[i] = rebound_floor(kind, zm[i], slab, k0, Au)
+    return f, df
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)

@@ -217,10 +217,17 @@ class SoilContact:
             p, dp, dp_dzmax = repeated_loading_pressure(self.soil, sink, b, zmax, *self._unload)
             px = dp_dzmax * dzmax_dX                 # dp/dX at fixed sinkage
         if Z is not None:
-            # the soil's sinkage at the points' X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X)
+            # the soil's sinkage at the points' X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X);
+            # with memory the rut's floor (docs/theory.md Sec. 17)
             zc, dzc = _element_laws.polygon_height_array(X, np.ascontiguousarray(self._committed.nodes, dtype=float))
+            zf = np.zeros_like(sink)
+            dzf = np.zeros_like(sink)
+            if self._memory is not None:
+                kind, slab = self.soil.compiled_law(b)
+                zf, dzf = _soil_laws.rebound_floor_array(kind, zmax, slab, *self._unload)
+                dzf = dzf * dzmax_dX
             p, dp, px = _soil_laws.viscous_array(p, dp, np.zeros_like(p) if px is None else px, sink, sink + Z - zc,
-                                                 slope - dzc, self._vertical_damping, 1.0 / ctx.dt)
+                                                 slope - dzc, zf, dzf, self._vertical_damping, 1.0 / ctx.dt)
         tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
         n = ep.size
         f = np.empty((n, 2))
