@@ -143,21 +143,10 @@ def test_with_soil_memory_both_paths_agree_and_the_jacobian_is_exact():
     # the three-wheel rig of tests/test_soil_memory.py over a seeded rut, its middle wheel
     # bouncing: the rate counts from the rut's floor (rebound_floor) with its X slope.
     # Measured: paths 1e-12 of the largest force, Jacobian 3.0e-6 of its largest entry
-    from test_soil_memory import seeded_memory, three_wheels
+    from test_soil_memory import roll_over_seeded_rut
     runs = []
     for fast in (True, False):
-        seg, q = three_wheels(seeded_memory(settled=0.6), fast=fast)
-        q = q.copy()
-        qd = np.zeros_like(q)
-        qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
-        forces = []
-        for k in range(20):
-            q[:, 0] += 2e-3
-            q[:, 2] += -2.2 / RADIUS * 1e-3
-            q[1, 1] += 3e-4 * np.sin(1.3 * k)
-            sol = seg.solve(q, qd, 1e-3)
-            forces.append(sol.forces.copy())
-            seg.commit(sol)
+        seg, q, qd, forces, _ = roll_over_seeded_rut(fast, 20, bounce=3e-4)
         assert seg.soil.vertical_damping > 0 and (seg.stats.fast if fast else seg.stats.reference) == 20
         runs.append((np.array(forces), seg, q, qd))
     (fa, seg, q, qd), (fb, _, _, _) = runs

@@ -278,6 +278,26 @@ def test_an_empty_memory_is_virgin_soil_bitwise(fast):
     assert b.forces[-1, 0] < a.forces[-1, 0] and b.forces[0, 0] > a.forces[0, 0]
 
 
+def roll_over_seeded_rut(fast: bool, steps: int, bounce: float = 0.0):
+    """The three-wheel rig over `seeded_memory(settled=0.6)` at 2 m/s, 1 ms steps, each solved
+    and committed (the middle wheel moving vertically by ``bounce`` sin(1.3 k) [m] per step).
+    Returns (segment, q, qdot, forces per step, Jacobians per step)."""
+    seg, q = three_wheels(seeded_memory(settled=0.6), fast=fast)
+    q = q.copy()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
+    forces, jac = [], []
+    for k in range(steps):
+        q[:, 0] += 2.0 * 1e-3
+        q[:, 2] += -2.2 / RADIUS * 1e-3
+        q[1, 1] += bounce * math.sin(1.3 * k)
+        sol = seg.solve(q, qd, 1e-3)
+        forces.append(sol.forces.copy())
+        jac.append(sol.jacobian.copy())
+        seg.commit(sol)
+    return seg, q, qd, forces, jac
+
+
 def test_compiled_and_reference_paths_agree_with_memory_over_a_pass():
     # 40 committed steps over a seeded record (virgin, reload and rut branches, the leading
     # wheel's switch-on ramp, the entry/exit work): the compiled solve against the reference
@@ -285,18 +305,7 @@ def test_compiled_and_reference_paths_agree_with_memory_over_a_pass():
     # 5.7e-14 of the largest Jacobian entry, z_max 1.4e-17 m).
     runs = []
     for fast in (True, False):
-        seg, q = three_wheels(seeded_memory(settled=0.6), fast=fast)
-        q = q.copy()
-        qd = np.zeros_like(q)
-        qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
-        forces, jac = [], []
-        for _ in range(40):
-            q[:, 0] += 2.0 * 1e-3
-            q[:, 2] += -2.2 / RADIUS * 1e-3
-            sol = seg.solve(q, qd, 1e-3)
-            forces.append(sol.forces.copy())
-            jac.append(sol.jacobian.copy())
-            seg.commit(sol)
+        seg, q, qd, forces, jac = roll_over_seeded_rut(fast, 40)
         assert seg.stats.fast == (40 if fast else 0)
         runs.append((np.array(forces), np.array(jac), seg.soil_memory.max_sinkage.copy()))
     (fa, ja, za), (fb, jb, zb) = runs
