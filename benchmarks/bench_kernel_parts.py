@@ -160,7 +160,7 @@ class Blocks:
                                                 "KF", "du", "dqs", "cw", "s", "radii", "kwheel"))
         YA[:] = Yo
         self.evaluate = (YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
-                         svals, sfirst, bk, bscr, sm)
+                         svals, sfirst, bk, bscr, sm, nodes_c)
         _call(_fast._evaluate, self.evaluate)
         (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
          isc) = evA
@@ -221,7 +221,7 @@ class Blocks:
         if icst[_fast.I_GROUND]:
             ev_stages.append(("  soil contact", _fast._soil_contact,
                               (YA, P, D, U, Lo, E, gforce, gi, gf, isc, m - 1, d, s, cx, dt, cst, icst, terr, gauss,
-                               svals, sfirst, bk, sm)))
+                               svals, sfirst, bk, sm, nodes_c)))
         if npt:
             self.stages["condensation"].insert(2, ("  soil context coefficients", _fast._soil_coefficients,
                                                    (gi, gf, isc[2], s, d, ma, mb, cx[_fast.X_L], dt, ce, C4, Pe,
