@@ -26,7 +26,7 @@ pytest.importorskip("exudyn_twt.element.segment")
 import exudyn_twt as twt  # noqa: E402
 from _fake_segment import WrongSign  # noqa: E402
 from conftest import load_example  # noqa: E402
-from exudyn_twt.adapter.exudyn import validate_graphics_data  # noqa: E402
+from exudyn_twt.adapter.exudyn import TrackElementError, validate_graphics_data  # noqa: E402
 
 SOLVERS = [exu.DynamicSolverType.GeneralizedAlpha, exu.DynamicSolverType.TrapezoidalIndex2]
 SOLVER_IDS = ["GeneralizedAlpha", "TrapezoidalIndex2"]
@@ -312,3 +312,28 @@ def test_lazy_jacobian_condenses_once_per_step_under_modified_newton():
     # the rig's first commit could drop its history on the last bit of L: 3e-6 m here)
     assert np.allclose(q_lazy, q_eager, rtol=0, atol=1e-10)
     assert len(checked) == 5 and max(checked) < 1e-9
+
+
+def test_the_adapter_takes_the_prepared_entry_and_refuses_a_bad_state_as_before():
+    """The adapter calls the segment's pre-validated entry with its own arrays (no second
+    check, no copy); a state that is not finite still stops with the segment's own error,
+    named by the element, as through the checked `solve`."""
+    SC, mbs, h, info = example.build_model()
+    run(mbs, SOLVERS[0], 0.005)
+    seg = h.segment
+    assert h._prepared_entry(seg) is not None
+    n = 3 * seg.n_wheels
+    q, v = [0.0] * n, [0.0] * n
+    q[4] = float("nan")
+    t = h._t_accepted + 1e-3
+    with pytest.raises(TrackElementError) as prepared:
+        h._solve(t, q, v, 1e-3)
+    qa, va = h.absolute(q, v)
+    with pytest.raises(ValueError) as checked:
+        seg.solve(qa, va, 1e-3)
+    assert isinstance(prepared.value.__cause__, ValueError) and str(prepared.value.__cause__) == str(checked.value)
+    assert "rigTrack" in str(prepared.value) and "q[1, 1] is not finite" in str(prepared.value)
+    # the solution of a good state is bitwise the checked solve's
+    sol = h._solve(t, [0.0] * n, v, 1e-3)
+    ref = seg.solve(*h.absolute([0.0] * n, v), 1e-3)
+    assert np.array_equal(sol.forces, ref.forces) and np.array_equal(sol.jacobian, ref.jacobian)

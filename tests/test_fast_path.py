@@ -358,3 +358,52 @@ def test_a_forces_only_solve_across_a_re_mesh_leaves_no_misfit_predictor(fast):
         seg.commit(sol)
         remeshed += seg._committed.mesh is not before and not seg._committed.same_topology
     assert remeshed >= 2
+
+
+FIELDS = ("forces", "jacobian", "damping", "nodes", "s", "tension", "ground_force", "wheel_contact_forces")
+
+
+@pytest.mark.parametrize("pitch", [0.19, None])
+def test_the_prepared_entry_gives_the_solution_of_solve_bit_for_bit(pitch):
+    """`TrackSegment._solve_prepared` (the Exudyn adapter's and the loop's entry) against the
+    public `solve`: two identical segments rolled through the same steps (a forces-only trial
+    solve, then a full solve that is committed), every field bitwise equal, also the cold first
+    solve and the committed shear field."""
+    checked, prepared = pair(pitch=pitch, elements=30, fast=(True, True))
+    q = seven_wheel_states()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.0 / (RADIUS * 0.99)
+    dt = 1e-3
+    for step in range(12):
+        trial = q + qd * dt + 1e-4 * np.sin(np.arange(q.size) + step).reshape(q.shape)
+        q = q + qd * dt
+        a0 = checked.solve(trial, qd, dt, jacobian=False)
+        b0 = prepared._solve_prepared(trial.copy(), qd.copy(), dt, False)
+        a, b = checked.solve(q, qd, dt), prepared._solve_prepared(q.copy(), qd.copy(), dt, True)
+        for x, y, jac in ((a0, b0, False), (a, b, True)):
+            for name in FIELDS:
+                if jac or name not in ("jacobian", "damping"):
+                    assert np.array_equal(getattr(x, name), getattr(y, name)), (step, name)
+            assert (x.iterations, x.residual) == (y.iterations, y.residual)
+        assert b0.jacobian is None and b.jacobian is not None
+        checked.commit(a)
+        prepared.commit(b)
+        assert np.array_equal(checked.shear_field.values, prepared.shear_field.values)
+    assert checked.stats == prepared.stats and prepared.stats.fast == 24
+
+
+def test_the_prepared_entry_refuses_a_state_that_is_not_finite_as_solve_does():
+    seg, _ = pair(fast=(True, True))
+    q = seven_wheel_states()
+    seg.commit(seg.solve(q))
+    bad = q.copy()
+    bad[2, 1] = np.nan
+    with pytest.raises(ValueError) as checked:
+        seg.solve(bad, np.zeros_like(q), 1e-3)
+    with pytest.raises(ValueError) as prepared:
+        seg._solve_prepared(bad, np.zeros_like(q), 1e-3, True)
+    assert str(prepared.value) == str(checked.value) and "q[2, 1] is not finite" in str(checked.value)
+    qd = np.zeros_like(q)
+    qd[4, 2] = np.inf
+    with pytest.raises(ValueError, match=r"qdot\[4, 2\] is not finite"):
+        seg._solve_prepared(q.copy(), qd, 1e-3, True)

@@ -123,3 +123,53 @@ def test_a_span_state_the_kernel_refuses_gives_the_span_solves_error():
     with pytest.raises(ValueError, match="too close") as slow:
         loop.solve(bad)
     assert str(fast.value) == str(slow.value)
+
+
+def test_the_prepared_entry_gives_the_solution_of_solve_bit_for_bit():
+    """`TrackLoop._solve_prepared` (the Exudyn adapter's entry: no copies, the segment's own
+    pre-validated entry) against `solve` on two identical loops, through steps with commits."""
+    (checked, q), (prepared, _) = closed_loop(), closed_loop()
+    qd = np.zeros_like(q)
+    qd[:7, 0], qd[:7, 2] = 1.0, -1.0 / RADIUS
+    for step in range(6):
+        q = q + 1e-3 * qd
+        for jac in (False, True):
+            a = checked.solve(q, qd, 1e-3, jacobian=jac)
+            b = prepared._solve_prepared(q.copy(), qd.copy(), 1e-3, jac)
+            assert np.array_equal(a.forces, b.forces) and b._group_raw is not None
+            if jac:
+                assert np.array_equal(a.jacobian, b.jacobian) and np.array_equal(a.damping, b.damping)
+            assert a.tension_range() == b.tension_range()
+            assert np.array_equal(a.pieces[0].nodes, b.pieces[0].nodes)
+        checked.commit(a)
+        prepared.commit(b)
+    assert [s.solves for s in checked.stats] == [s.solves for s in prepared.stats]
+
+
+def test_a_solve_set_on_a_piece_or_overridden_by_a_subclass_is_called():
+    """The pre-validated entry is taken only for the piece's own class `solve`: a wrapper set on
+    the instance (a test's counter, a user's hook) or a subclass's override is called instead."""
+    from exudyn_twt.element.loop import prepared_solve
+
+    loop, q = closed_loop()
+    seg = loop.pieces[0][0]
+    assert prepared_solve(seg) is not None and prepared_solve(loop) is not None
+    calls = []
+    solve = seg.solve
+
+    def counting(q, qdot=None, dt=0.0, jacobian=True):
+        calls.append(dt)
+        return solve(q, qdot, dt, jacobian)
+
+    seg.solve = counting
+    loop._solve_prepared(q.copy(), np.zeros_like(q), 1e-3, True)
+    loop.solve(q)
+    assert calls == [1e-3, 0.0]
+
+    class Wrapped(type(seg)):
+        def solve(self, q, qdot=None, dt=0.0, jacobian=True):
+            calls.append("subclass")
+            return super().solve(q, qdot, dt, jacobian)
+
+    assert prepared_solve(Wrapped.__new__(Wrapped)) is None
+    assert prepared_solve(object()) is None

@@ -391,6 +391,9 @@ class TrackSegmentHandle:
         self.reference = np.array([np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), dtype=float)
                                    for n in self.wheel_nodes])
         self._ref_flat = self.reference.ravel().copy()
+        self._shape = (self.n_wheels, 3)
+        self._entry_of: Any = None           # the segment whose pre-validated entry `_entry` is
+        self._entry: Callable | None = None
         self.use_jacobian = bool(jacobian)
         self.graphics = graphics if graphics is not None else GraphicsOptions()
         self.stats = ElementStats()
@@ -465,12 +468,12 @@ class TrackSegmentHandle:
         self._ref_flat = ref.ravel().copy()
 
     def absolute(self, q, q_t) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) absolute coordinates and velocities from Exudyn's displacement lists."""
-        qa = np.array(q, dtype=float)
-        qa += self._ref_flat
-        qa.shape = (self.n_wheels, 3)
+        """(N, 3) absolute coordinates and velocities from Exudyn's displacement lists (new
+        float64 C-contiguous arrays: what a pre-validated solve entry takes)."""
+        qa = np.add(q, self._ref_flat)
+        qa.shape = self._shape
         va = np.array(q_t, dtype=float)
-        va.shape = (self.n_wheels, 3)
+        va.shape = self._shape
         return qa, va
 
     @property
@@ -509,17 +512,37 @@ class TrackSegmentHandle:
             return 0.0
         return max(t - ta, 0.0)
 
+    def _prepared_entry(self, segment: Any) -> Callable | None:
+        """The segment's pre-validated solve entry (`exudyn_twt.element.loop.prepared_solve`),
+        looked up once per segment object; None if it has none or its ``solve`` was replaced
+        on the instance (then that ``solve`` is called, as before)."""
+        if self._entry_of is not segment:
+            from exudyn_twt.element.loop import prepared_solve
+            self._entry, self._entry_of = prepared_solve(segment), segment
+        entry = self._entry
+        if entry is None or "solve" in segment.__dict__:
+            return None
+        return entry
+
     def _solve(self, t: float, q, q_t, dt: float, jacobian: bool = True):
         key = (tuple(q), tuple(q_t), dt)
-        sol = self._cache.get(key)
+        cache = self._cache
+        sol = cache.get(key)
         if sol is not None and (not jacobian or _has_jacobian(sol)):
             self.stats.cache_hits += 1
-            self._cache.move_to_end(key)
+            cache.move_to_end(key)
             return sol
         qa, va = self.absolute(q, q_t)
+        seg = self.segment
+        # the adapter's own arrays and step: the segment checks only finiteness (in its one
+        # compiled pass); a state it refuses goes through its checked solve, which raises
+        entry = self._prepared_entry(seg) if type(dt) is float else None
         t0 = _time.perf_counter()
         try:
-            sol = self.segment.solve(qa, va, dt) if jacobian else self.segment.solve(qa, va, dt, jacobian=False)
+            if entry is not None:
+                sol = entry(qa, va, dt, bool(jacobian))
+            else:
+                sol = seg.solve(qa, va, dt) if jacobian else seg.solve(qa, va, dt, jacobian=False)
         except Exception as exc:
             err = self._error(t, dt, exc)
             raise err from exc
@@ -532,9 +555,9 @@ class TrackSegmentHandle:
         it = _get(sol, "iterations")
         if it is not None:
             self.stats.max_iterations = max(self.stats.max_iterations, int(it))
-        self._cache[key] = sol
-        while len(self._cache) > self._cache_size:
-            self._cache.popitem(last=False)
+        cache[key] = sol
+        while len(cache) > self._cache_size:
+            cache.popitem(last=False)
         return sol
 
     def _error(self, t: float, dt: float, exc: BaseException | None, sol=None) -> TrackElementError:

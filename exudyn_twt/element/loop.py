@@ -15,10 +15,12 @@ are read (Exudyn asks for the Jacobian once per step with modified Newton).
 """
 from __future__ import annotations
 
+import math
+import operator
 import time as _time
 from collections.abc import Sequence as _SequenceABC
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from numba import njit
@@ -29,6 +31,30 @@ from exudyn_twt.element.segment import TrackSolveError, TrackSpan
 __all__ = ["TrackLoop", "LoopSolution", "PieceStats"]
 
 _perf = _time.perf_counter
+
+
+def prepared_solve(piece: Any) -> Callable | None:
+    """The pre-validated entry ``piece._solve_prepared(q, qdot, dt, jacobian)`` of a piece whose
+    ``solve`` is the one that entry stands for (`TrackSegment`, `TrackLoop`), else None: a
+    subclass that overrides ``solve`` keeps it. A ``solve`` set on the instance (a wrapper, a
+    test's counter) is looked for at each call (``"solve" in piece.__dict__``), not here.
+
+    The entry takes q, qdot as float64 C-contiguous (n, 3) arrays the piece may keep, dt as a
+    finite float >= 0 [s] and jacobian as a bool, and gives bitwise the solution of ``solve``.
+    """
+    cls = type(piece)
+    for klass in cls.__mro__:
+        if "_solve_prepared" in klass.__dict__:
+            if klass.__dict__.get("solve") is not getattr(cls, "solve", None):
+                return None
+            return getattr(piece, "_solve_prepared")
+    return None
+
+
+def _prepared_inputs(dt: Any, jacobian: Any) -> bool:
+    """Whether ``dt`` and ``jacobian`` are what a pre-validated entry takes (a finite float >=
+    0, a bool); else the pieces' own ``solve`` checks (and refuses) them."""
+    return type(dt) is float and 0.0 <= dt < math.inf and type(jacobian) is bool
 
 
 @dataclass
@@ -132,6 +158,7 @@ class _SpanGroup:
         self.rows = {k: i for i, k in enumerate(members)}
         self.dofs, self.radii, self.pars = dofs, radii, pars
         self._pairs = tuple(zip(members, pieces))
+        self.size = len(members)
         self.pending_solves = 0              # group calls not yet in the members' PieceStats
         self.pending_time = 0.0
 
@@ -220,22 +247,35 @@ class LoopSolution:
     recorder of the loop records the ground segment's track shape and pressure.
     """
 
-    __slots__ = ("forces", "flat_forces", "converged", "iterations", "residual", "pieces", "_loop", "_raw",
-                 "_group_raw", "_jacobian", "_damping", "_has_jacobian")
+    __slots__ = ("forces", "flat_forces", "converged", "iterations", "residual", "pieces", "_loop", "_raws",
+                 "_group_raw", "_group_rows", "_jacobian", "_damping", "_has_jacobian")
 
-    def __init__(self, loop: "TrackLoop", flat_forces: np.ndarray, pieces: _Pieces, raw: list,
-                 converged: bool, iterations: int, residual: float, has_jacobian: bool):
+    def __init__(self, loop: "TrackLoop", flat_forces: np.ndarray, pieces: _Pieces, group_raw: np.ndarray | None,
+                 group_rows: dict, converged: bool, iterations: int, residual: float, has_jacobian: bool):
         self._loop = loop
         self.flat_forces = flat_forces
         self.forces = flat_forces.reshape(loop.n_wheels, 3)
         self.pieces = pieces
-        self._raw = raw
+        self._group_raw = group_raw          # the compiled spans' kernel outputs (rows: group_rows)
+        self._group_rows = group_rows        # piece index -> its row in group_raw
+        self._raws = None
         self.converged = converged
         self.iterations = iterations
         self.residual = residual
         self._has_jacobian = has_jacobian
         self._jacobian = self._damping = None
-        self._group_raw = None
+
+    @property
+    def _raw(self) -> list:
+        """Per piece: its row of the compiled spans' output (`_spans_forces`), or None (a piece
+        solved by its own ``solve``)."""
+        if self._raws is None:
+            raws = [None] * len(self.pieces._items)
+            gr = self._group_raw
+            for k, i in self._group_rows.items():
+                raws[k] = gr[i]
+            self._raws = raws
+        return self._raws
 
     def __getattr__(self, name: str) -> Any:
         if name in ("nodes", "s", "length", "tension", "ground_force", "ground", "wheel_contact_forces",
@@ -330,6 +370,7 @@ class TrackLoop:
                 self._rows.append((dofs, idx))
                 self._blocks.append((dofs[:, None] * nq + dofs[None, :]).ravel())
         self._group = _span_group(self, [compiled_span(p) for p, _ in self.pieces])
+        self._plan: _CallPlan | None = None
 
     @property
     def stats(self) -> list[PieceStats]:
@@ -366,39 +407,59 @@ class TrackLoop:
         else:
             qdot = np.array(qdot, dtype=float)
             qdot.shape = (nw, 3)
-        forces = np.zeros(3 * nw)
-        n = len(self.pieces)
-        items: list = [None] * n
-        raws: list = [None] * n
-        done: Any = ()
+        return self._solve(q, qdot, dt, jacobian, _prepared_inputs(dt, jacobian))
+
+    def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool) -> LoopSolution:
+        """`solve` for a caller that prepared its inputs (the Exudyn adapter): q, qdot float64
+        C-contiguous (n_wheels, 3) arrays [m, m, rad], [m/s, m/s, rad/s] that the loop and its
+        pieces may keep, dt a finite float >= 0 [s], jacobian a bool. No copies; the pieces'
+        pre-validated entries are called where they have one (`prepared_solve`). Bitwise the
+        solution of ``solve(q, qdot, dt, jacobian)``."""
+        return self._solve(q, qdot, dt, jacobian, True)
+
+    def _call_plan(self) -> "_CallPlan":
+        """The per-call plan of `_solve` (rebuilt when an entry of ``pieces`` or the span group was
+        replaced)."""
+        plan = self.__dict__.get("_plan")
+        pieces = self.pieces
+        if (plan is None or plan.group_of is not self._group or len(pieces) != len(plan.entries)
+                or not all(map(operator.is_, pieces, plan.entries))):
+            plan = self._plan = _CallPlan(self)
+        return plan
+
+    def _solve(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool, prepared: bool) -> LoopSolution:
+        """Both entries' solve on the loop's own (n_wheels, 3) float arrays q, qdot; ``prepared``:
+        dt and jacobian are of the pre-validated entries' types (`_prepared_inputs`)."""
+        plan = self._call_plan()
+        forces = np.zeros(3 * self.n_wheels)
+        items: list = [None] * plan.n
+        done: dict = plan.no_rows
         group_raw = None
-        grp = self._group
-        if grp is not None and grp.intact(self.pieces):
-            raw = np.empty((len(grp.members), 93))
+        grp = plan.group
+        if grp is not None:
+            raw = np.empty((grp.size, 93))
             t0 = _perf()
             bad = grp.kernel(q.reshape(-1), grp.dofs, grp.radii, grp.pars, forces, raw)
             if bad == -1:
                 grp.pending_solves += 1          # added to the members' stats when read
                 grp.pending_time += _perf() - t0
-                for i, k in enumerate(grp.members):
-                    raws[k] = raw[i]
                 done = grp.rows
                 group_raw = raw
             else:
                 forces[:] = 0.0     # one by one below: the refusing span's solve names the error
         converged, iterations, residual = True, 0, 0.0
-        for k in range(n):
+        for k, piece, pdict, entry, rows, wheels, st, name in plan.calls:
             if k in done:
                 continue
-            piece, idx = self.pieces[k]
-            rows, wheels = self._rows[k]
-            st = self._stats[k]
             t0 = _perf()
             try:
-                s = piece.solve(q[wheels], qdot[wheels], dt, jacobian=jacobian)
+                if prepared and entry is not None and "solve" not in pdict:
+                    s = entry(q[wheels], qdot[wheels], dt, jacobian)
+                else:
+                    s = piece.solve(q[wheels], qdot[wheels], dt, jacobian=jacobian)
             except TrackSolveError as exc:
-                raise TrackSolveError(f"{self.piece_names[k]}: {exc}", residual=exc.residual,
-                                      iterations=exc.iterations, worst_node=exc.worst_node) from exc
+                raise TrackSolveError(f"{name}: {exc}", residual=exc.residual, iterations=exc.iterations,
+                                      worst_node=exc.worst_node) from exc
             finally:
                 st.solve_time += _perf() - t0
             st.solves += 1
@@ -410,10 +471,8 @@ class TrackLoop:
                 iterations = int(s.iterations)
             if s.residual > residual:
                 residual = float(s.residual)
-        sol = LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), raws, converged, iterations,
-                           residual, bool(jacobian))
-        sol._group_raw = group_raw
-        return sol
+        return LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), group_raw, done, converged, iterations,
+                            residual, bool(jacobian))
 
     def _assemble(self, sol: LoopSolution) -> tuple[np.ndarray, np.ndarray]:
         """The union Jacobian and damping matrix of ``sol`` (sum of the pieces' blocks)."""
@@ -457,6 +516,26 @@ class TrackLoop:
         history and are skipped."""
         if not isinstance(sol, LoopSolution) or len(sol.pieces) != len(self.pieces):
             raise ValueError(f"{self.name}: commit() needs a solution of this loop")
+        compiled = sol._group_rows
         for k, (piece, _) in enumerate(self.pieces):
-            if sol._raw[k] is None:
+            if k not in compiled:
                 piece.commit(sol.pieces[k])
+
+
+class _CallPlan:
+    """What `TrackLoop._solve` reads per call, made once for the loop's current pieces: the
+    compiled span group if it is intact, and per other piece (index, piece, its ``__dict__``,
+    its pre-validated entry (`prepared_solve`) or None, its rows and wheels in the union, its
+    `PieceStats` and name)."""
+
+    __slots__ = ("entries", "group_of", "n", "group", "calls", "no_rows")
+
+    def __init__(self, loop: TrackLoop) -> None:
+        self.entries = list(loop.pieces)
+        self.n = len(self.entries)
+        grp = self.group_of = loop._group
+        self.group = grp if grp is not None and grp.intact(self.entries) else None
+        self.no_rows: dict = {}
+        self.calls = tuple((k, piece, getattr(piece, "__dict__", {}), prepared_solve(piece), loop._rows[k][0],
+                            loop._rows[k][1], loop._stats[k], loop.piece_names[k])
+                           for k, (piece, _) in enumerate(self.entries))

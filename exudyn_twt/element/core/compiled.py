@@ -253,7 +253,7 @@ class CompiledSolve:
         if work is None:
             work = self._fast_work[m] = self._fast_work_arrays(m, max(64, 12 * (m - 1)))
         for _ in range(8):
-            wf, wi, cap, size, views, pool = work
+            wf, wi, cap, size, views, pool, places = work
             out = _free_buffer(pool, size)     # owned by the solution (no copies of the outputs)
             status, it, res, npt, tmin, definite = _fast.solve_kernel(
                 q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
@@ -274,34 +274,33 @@ class CompiledSolve:
             if not _fast.memory_end_forces(q, qdot, wheel[0], cst, icst, terr, jacobian, F, J, Dm, out[g:g + 2], Y,
                                            window.x_lo + 0.1, window.x_hi - 0.1):
                 status = FAIL_MEMORY_WINDOW
-        self._newton_failed = status == _fast.FAIL_NEWTON
         if status != _fast.OK:
+            self._newton_failed = status == _fast.FAIL_NEWTON
             reason = FALLBACK_REASONS.get(status, f"status {status}")
             fb = self.stats.fallbacks
             fb[reason] = fb.get(reason, 0) + 1
             return None
+        # the fields' places in ``out`` (`_fast_work_arrays`): no dictionary look-ups per solve
+        ctx_a, nodes_a, nodes_b, nodes_shape, dq_a, dq_b, dqd_b, du_shape = places
         if jacobian and nf:
-            a, b, shape = views["du_dq"]
-            du_dq = out[a:b].reshape(shape)
-            a, b, shape = views["du_dqdot"]
-            du_dqdot = out[a:b].reshape(shape)
+            du_dq = out[dq_a:dq_b].reshape(du_shape)
+            du_dqdot = out[dq_b:dqd_b].reshape(du_shape)
         elif jacobian:
             du_dq = du_dqdot = None
         else:
             du_dq = base.du_dq if base is not None else None
             du_dqdot = base.du_dqdot if base is not None else None
-        a = views["context"][0]
-        state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[a:a + 10], self._weight_per_length)
-        sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state)
-        sol._tmin = tmin
-        sol._definite = definite
+        state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[ctx_a:ctx_a + 10], self._weight_per_length)
+        sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state, tmin, definite)
         if du_dq is not None:
-            self._remember_trial(q, qdot, sol.nodes, du_dq, du_dqdot)
+            nodes = sol.__dict__["nodes"] = out[nodes_a:nodes_b].reshape(nodes_shape)   # what `sol.nodes` gives
+            self._remember_trial(q, qdot, nodes, du_dq, du_dqdot)
         return sol
 
     def _fast_work_arrays(self, m: int, cap: int) -> tuple:
         """Work arrays of `_fast.solve_kernel` for m nodes and ``cap`` ground points, the size
-        of its output array and the fields' places in it (`_fast.out_layout`)."""
+        of its output array, the fields' places in it (`_fast.out_layout`) by name, the pool of
+        output arrays and the places `_solve_fast` reads (context, nodes, du/dq, du/dqdot)."""
         N = self.n_wheels
         nfl, nin = _fast.work_size(m, N, cap)
         lay = [int(v) for v in _fast.out_layout(m, N, cap)]
@@ -312,4 +311,6 @@ class CompiledSolve:
                   (nf, 3 * N), (nf, 3 * N))
         views = {nm: (lay[i], lay[i + 1], sh) for i, (nm, sh) in enumerate(zip(names, shapes))}
         views["length"] = lay[8] + 8
-        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views, []
+        # what `_solve_fast` reads after each solve: the context, nodes and sensitivities
+        places = (lay[8], lay[3], lay[4], shapes[3], lay[10], lay[11], lay[12], shapes[10])
+        return np.zeros(nfl), np.zeros(nin, dtype=np.int64), cap, lay[12], views, [], places

@@ -127,9 +127,10 @@ class _FastSolution(SegmentSolution):
 
     @classmethod
     def of_output(cls, out: np.ndarray, views: dict, npt: int, jacobian: bool, iterations: int,
-                  residual: float, state: Any) -> "_FastSolution":
+                  residual: float, state: Any, tmin: float = math.nan, definite: int = -1) -> "_FastSolution":
         """A solution on the output array ``out`` (the dataclass constructor is kept for
-        `dataclasses.replace`, which passes every field)."""
+        `dataclasses.replace`, which passes every field); ``tmin`` the smallest element tension
+        [N] and ``definite`` the compiled stability verdict (1, 0; -1 not checked) of the solve."""
         self = cls.__new__(cls)
         d = self.__dict__
         d["_out"] = out
@@ -139,6 +140,8 @@ class _FastSolution(SegmentSolution):
         d["iterations"] = iterations
         d["residual"] = residual
         d["_state"] = state
+        d["_tmin"] = tmin
+        d["_definite"] = definite
         if not jacobian:
             d["jacobian"] = d["damping"] = None
         return self

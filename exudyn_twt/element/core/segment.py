@@ -321,7 +321,39 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             dt = require_number("TrackSegment.solve", "dt", dt)
         if not (0.0 <= dt < math.inf):
             raise ValueError(f"dt must be a finite non-negative step size in s, got {dt!r}")
-        jacobian = bool(jacobian)
+        return self._solve_checked(q, qdot, dt, bool(jacobian), dists)
+
+    def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool) -> SegmentSolution:
+        """`solve` for a caller that prepared its inputs (the Exudyn adapter, `TrackLoop`).
+
+        Parameters
+        ----------
+        q, qdot : np.ndarray, shape (N, 3)
+            float64 C-contiguous wheel states [m, m, rad] and velocities [m/s, m/s, rad/s],
+            owned by the segment from here on (it may keep them as its trial state).
+        dt : float
+            A Python float >= 0, finite [s].
+        jacobian : bool
+            A Python bool.
+
+        Returns
+        -------
+        SegmentSolution
+            Bitwise the solution of ``solve(q, qdot, dt, jacobian)``. Only the types and
+            shapes are taken on trust: one compiled pass still checks finiteness (and
+            measures the predictor's distances, as in `solve`); a state that is not finite
+            goes to `solve`, which raises its error.
+        """
+        tr = self._trial
+        fin, dtr, dcm = _fast.input_check(q, qdot, q if tr is None else tr.q, self._committed.q)
+        if not fin:
+            return self.solve(q, qdot, dt, jacobian)
+        return self._solve_checked(q, qdot, dt, jacobian, (dtr, dcm))
+
+    def _solve_checked(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
+                       dists: tuple[float, float] | None) -> SegmentSolution:
+        """`solve` after its input checks (q, qdot finite (N, 3) float arrays, dt a float >= 0;
+        ``dists``: `_base`'s distances if measured)."""
         base = self._base(q, dists)
         newton_failed = False
         if self._fast_ok:
