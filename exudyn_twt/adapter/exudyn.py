@@ -47,7 +47,6 @@ import inspect
 import math
 import time as _time
 import warnings
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -344,6 +343,58 @@ def _ensure_composer(mbs) -> _PostStepComposer:
 # the handle: owns the user functions of one registered segment
 # ---------------------------------------------------------------------------
 
+class _SolutionCache:
+    """The last few solutions by state key ``(tuple(q), tuple(q_t), dt)``, least recently used
+    first out: what the ``OrderedDict`` it replaces did (a hit moves to the end, a replaced
+    value keeps its place, a new key goes to the end, the oldest leave first).
+
+    A key is found by comparing it with the few kept ones (``==``, most recent first) instead
+    of hashing it: a tuple of floats does not keep its hash, and hashing 2 x 3N floats at every
+    look-up and insertion was 1.3 % of the main job's instructions (callgrind). Equal keys are
+    the same under both (``==`` decides in a dict too)."""
+
+    __slots__ = ("keys", "values")
+
+    def __init__(self) -> None:
+        self.keys: list = []
+        self.values: list = []
+
+    def __len__(self) -> int:
+        return len(self.keys)
+
+    def clear(self) -> None:
+        self.keys.clear()
+        self.values.clear()
+
+    def find(self, key: tuple) -> int:
+        """The place of ``key``, or -1."""
+        keys = self.keys
+        for i in range(len(keys) - 1, -1, -1):
+            if keys[i] == key:
+                return i
+        return -1
+
+    def get(self, key: tuple) -> Any:
+        """The solution kept for ``key`` (its place unchanged), or None."""
+        i = self.find(key)
+        return None if i < 0 else self.values[i]
+
+    def touch(self, i: int) -> None:
+        """Entry ``i`` becomes the most recent."""
+        if i != len(self.keys) - 1:
+            self.keys.append(self.keys.pop(i))
+            self.values.append(self.values.pop(i))
+
+    def put(self, key: tuple, value: Any, size: int) -> None:
+        """Keep ``value`` for ``key``, a key not kept, as the most recent (at most ``size``
+        entries: the oldest leave)."""
+        keys, values = self.keys, self.values
+        keys.append(key)
+        values.append(value)
+        while len(keys) > size:
+            del keys[0], values[0]
+
+
 @dataclass
 class ElementStats:
     """Counters of one registered element (reset with ``handle.reset_stats()``)."""
@@ -398,7 +449,7 @@ class TrackSegmentHandle:
         self.graphics = graphics if graphics is not None else GraphicsOptions()
         self.stats = ElementStats()
         self.recorder = _Recorder(record_interval)
-        self._cache: OrderedDict = OrderedDict()
+        self._cache = _SolutionCache()
         self._cache_size = max(1, int(cache_size))
         self._t_accepted: float | None = None
         self._trial_t: float | None = None
@@ -407,6 +458,7 @@ class TrackSegmentHandle:
         self.last_error: TrackElementError | None = None
         self.object_number = None   # set by add_track_segment
         self._jac_out: np.ndarray | None = None
+        self._jac_scratch: np.ndarray | None = None
         self._ltg: np.ndarray | None = None      # the item's ODE2 coordinate indices in mbs
         self.lazy_jacobian = bool(lazy_jacobian)
         self._wheel_check_pending = True     # `_warn_unheld_wheels` at the first force call
@@ -527,11 +579,13 @@ class TrackSegmentHandle:
     def _solve(self, t: float, q, q_t, dt: float, jacobian: bool = True):
         key = (tuple(q), tuple(q_t), dt)
         cache = self._cache
-        sol = cache.get(key)
-        if sol is not None and (not jacobian or _has_jacobian(sol)):
-            self.stats.cache_hits += 1
-            cache.move_to_end(key)
-            return sol
+        kept = cache.find(key)
+        if kept >= 0:
+            sol = cache.values[kept]
+            if not jacobian or _has_jacobian(sol):
+                self.stats.cache_hits += 1
+                cache.touch(kept)
+                return sol
         qa, va = self.absolute(q, q_t)
         seg = self.segment
         # the adapter's own arrays and step: the segment checks only finiteness (in its one
@@ -555,9 +609,10 @@ class TrackSegmentHandle:
         it = _get(sol, "iterations")
         if it is not None:
             self.stats.max_iterations = max(self.stats.max_iterations, int(it))
-        cache[key] = sol
-        while len(cache) > self._cache_size:
-            cache.popitem(last=False)
+        if kept >= 0:
+            cache.values[kept] = sol              # kept without its Jacobian: replaced in its place
+        else:
+            cache.put(key, sol, self._cache_size)
         return sol
 
     def _error(self, t: float, dt: float, exc: BaseException | None, sol=None) -> TrackElementError:
@@ -660,14 +715,15 @@ class TrackSegmentHandle:
         if sol is None:
             return np.full((3 * self.n_wheels, 3 * self.n_wheels), np.nan)
         jac = np.asarray(sol.jacobian, dtype=float)
-        # one buffer for every call: Exudyn copies what the function returns
+        # two buffers for every call: Exudyn copies what the function returns
         out = self._jac_out
         if out is None or out.shape != jac.shape:
             out = self._jac_out = np.empty(jac.shape)
+            self._jac_scratch = np.empty(jac.shape)
         np.multiply(jac, -fODE2, out=out)
         damp = _get(sol, "damping")
         if damp is not None and fODE2_t != 0.0:
-            out -= fODE2_t * np.asarray(damp, dtype=float)
+            out -= np.multiply(np.asarray(damp, dtype=float), fODE2_t, out=self._jac_scratch)
         return out
 
     def _post_step(self, mbs, t) -> None:
