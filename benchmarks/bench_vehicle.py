@@ -14,9 +14,10 @@ runs N times and keeps the best (least CPU time).
 
 - Exudyn's own: the solve minus all Python callbacks (Newton, LU, Jacobians of the other
   items, and the conversion of the callbacks' arguments and results);
-- ground segment: inside ``TrackSegment.solve``;
-- loop Python: the track loop's ``solve`` minus the ground segment (the five spans'
-  compiled call, the sum of the pieces' forces);
+- ground segment: inside the segment's solve (``TrackSegment._solve_prepared``, the
+  pre-validated entry the loop calls; ``solve`` on a checkout without it);
+- loop Python: the track loop's solve (``TrackLoop._solve_prepared``, the adapter's entry)
+  minus the ground segment (the five spans' compiled call, the sum of the pieces' forces);
 - adapter Python: the loop item's force and Jacobian callbacks minus the loop's solve
   (cache, Jacobian assembly and scaling);
 - commit: the loop's post-step hook (history commit, recorder);
@@ -83,8 +84,14 @@ class PartTimer:
         handle = model.info["loop_handle"]
         loop = handle.segment
         seg = loop.pieces[0][0]
-        seg.solve = self.timed("segment", seg.solve)
-        loop.solve = self.timed("loop_total", loop.solve)
+        # the entries the run calls: the pre-validated ones where the pieces have them (a
+        # wrapped ``solve`` on the instance would send the adapter and the loop down the
+        # checked path instead); their looked-up entries are forgotten so the wrappers are taken
+        for obj, name in ((seg, "segment"), (loop, "loop_total")):
+            entry = "_solve_prepared" if hasattr(obj, "_solve_prepared") else "solve"
+            setattr(obj, entry, self.timed(name, getattr(obj, entry)))
+        if hasattr(loop, "_plan"):
+            loop._plan = handle._entry_of = None
         mbs.SetObjectParameter(handle.object_number, "forceUserFunction", self.timed("force_uf", handle._force_uf))
         mbs.SetObjectParameter(handle.object_number, "jacobianUserFunction",
                                self.timed("jacobian_uf", handle._jacobian_uf))
