@@ -78,7 +78,7 @@ from exudyn_twt.support.spectra import spectrum
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "CSV_COLUMNS", "check_inputs",
            "check_step_count", "earlier_results", "RESULT_FILES", "MAX_STEPS",
-           "SAMPLE_COLUMNS", "read_timeseries"]
+           "SAMPLE_COLUMNS", "read_timeseries", "segment_tolerance_input"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -381,12 +381,24 @@ def check_step_count(duration: float, step: float, settle_time: float = 0.0) -> 
     return max(1, int(round(n)))
 
 
+def segment_tolerance_input(name: str, value: Any) -> float | None:
+    """None, or ``value`` as the ground segment's Newton tolerance on the relative residual,
+    a float in (0, 1); `InputError` naming ``name`` (e.g. ``--segment-tolerance``) otherwise."""
+    if value is None:
+        return None
+    x = number_input(name, value)
+    if not 0.0 < x < 1.0:
+        raise InputError(f"{name} must be a relative residual between 0 and 1 (exclusive), got {value!r}")
+    return x
+
+
 def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, track: str = "adaptive", *,
                  duration: float = DEFAULT_DURATION, out: str | Path = "twt-results",
                  sample_interval: float = DEFAULT_SAMPLE, step: float = DEFAULT_STEP, settle_time: float = DEFAULT_SETTLE,
                  snapshot_times: Any = None, gif_interval: float = 0.2, pressure_interval: float = 0.05,
                  spectrum_window: Any = None, drive: str = "file", torque_scale: float = 1.0,
-                 x_start: float = 0.0, overwrite: bool = False) -> SimpleNamespace:
+                 x_start: float = 0.0, segment_tolerance: float | None = None,
+                 overwrite: bool = False) -> SimpleNamespace:
     """Validate the inputs of :func:`run` and load the vehicle, course and soil.
 
     Nothing is written. The arguments are those of :func:`run`.
@@ -419,6 +431,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     gif_interval = positive_input("gif_interval", gif_interval)
     pressure_interval = positive_input("pressure_interval", pressure_interval)
     x_start = number_input("--x-start", x_start)
+    segment_tolerance = segment_tolerance_input("--segment-tolerance", segment_tolerance)
     torque_scale = number_input("--torque-scale", torque_scale)
     if torque_scale <= 0.0:
         raise InputError(f"--torque-scale must be > 0 (it scales the vehicle file's sprocket torque), "
@@ -478,7 +491,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     return SimpleNamespace(vehicle=veh, terrain=terrain, soil=soil, out=out, snapshots=snaps, duration=duration,
                            sample_interval=sample_interval, step=step, settle_time=settle_time,
                            gif_interval=gif_interval, pressure_interval=pressure_interval, x_start=x_start,
-                           torque_scale=torque_scale)
+                           torque_scale=torque_scale, segment_tolerance=segment_tolerance)
 
 
 def _snapshot_plan(course, veh, duration: float, times, paper: bool, features=None) -> tuple[list, float, list]:
@@ -590,12 +603,13 @@ class VehicleRun:
                  drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
                  model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
                  course_features: list | None = None, track_elements: int | None = None,
-                 track_adaptive: bool | None = None, soil_memory: bool = False) -> None:
+                 track_adaptive: bool | None = None, soil_memory: bool = False,
+                 segment_tolerance: float | None = None) -> None:
         inp = check_inputs(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
                            step=step, settle_time=settle_time, snapshot_times=snapshot_times,
                            gif_interval=gif_interval, pressure_interval=pressure_interval,
                            spectrum_window=spectrum_window, drive=drive, torque_scale=torque_scale,
-                           x_start=x_start, overwrite=overwrite)
+                           x_start=x_start, segment_tolerance=segment_tolerance, overwrite=overwrite)
         self.inputs = inp
         self.out, self.vehicle = inp.out, inp.vehicle
         self.course, self.track, self.drive = course, track, drive
@@ -662,7 +676,7 @@ class VehicleRun:
                                         settle_time=self.settle_time,
                                         record_interval=max(self.sample_interval, 0.05), post_step=self._post_step,
                                         x_start=inp.x_start, track_elements=self.track_elements,
-                                        track_adaptive=self.track_adaptive,
+                                        track_adaptive=self.track_adaptive, segment_tolerance=inp.segment_tolerance,
                                         **({"soil_memory": True} if self.soil_memory else {}))
         except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained
             self.progress.close()
@@ -1045,7 +1059,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         drive: str = "file", torque_scale: float = 1.0, x_start: float = 0.0, adaptive_step: bool = True,
         model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
         course_features: list | None = None, track_elements: int | None = None,
-        track_adaptive: bool | None = None, soil_memory: bool = False) -> RunResult:
+        track_adaptive: bool | None = None, soil_memory: bool = False,
+        segment_tolerance: float | None = None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     Every input is checked (:func:`check_inputs`) before the results folder is created
@@ -1071,6 +1086,10 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     track_elements, track_adaptive: overrides of the track variant's band element count
     and mesh mode (:func:`exudyn_twt.vehicles.vehicle_model.make_track`; None: the variant's own).
 
+    segment_tolerance: the ground segment's internal Newton tolerance on the relative
+    residual, 0 < value < 1 (None: the segment's default 1e-10); the summary records the one
+    used as ``internal_tolerance``.
+
     Returns the summary (also in ``summary.json``); ``summary["status"]`` is ``"ok"``,
     ``"interrupted"`` or ``"failed"`` (with ``summary["error"]``).
 
@@ -1088,7 +1107,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                       spectrum_window=spectrum_window, figures=figures, drive=drive, torque_scale=torque_scale,
                       x_start=x_start, adaptive_step=adaptive_step, model_hook=model_hook, overwrite=overwrite,
                       paper_snapshots=paper_snapshots, course_features=course_features,
-                      track_elements=track_elements, track_adaptive=track_adaptive, soil_memory=soil_memory).run()
+                      track_elements=track_elements, track_adaptive=track_adaptive, soil_memory=soil_memory,
+                      segment_tolerance=segment_tolerance).run()
 
 
 class _Skipped(Exception):
@@ -1947,6 +1967,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="factor on the vehicle file's sprocket torque profile, > 0 "
                              "(default: 1; --drive file only)")
     parser.add_argument("--x-start", type=float, default=0.0, help="hull CoM X on the course at t = 0 [m] (default: 0)")
+    parser.add_argument("--segment-tolerance", type=float, default=None, metavar="TOL",
+                        help="the ground segment's internal Newton tolerance on the relative residual, 0 < TOL < 1 "
+                             "(default: 1e-10); the summary's internal_tolerance")
     parser.add_argument("--fixed-step", action="store_true",
                         help="keep every step at --step (default: adaptive, Exudyn halves a step whose Newton "
                              "fails, then grows it back)")
@@ -1980,7 +2003,8 @@ def main(args: argparse.Namespace) -> int:
             snapshot_times=args.snapshots, paper_snapshots=not args.no_paper_snapshots, gif=not args.no_gif,
             progress=not args.quiet, drive=args.drive,
             torque_scale=args.torque_scale, x_start=args.x_start, adaptive_step=not args.fixed_step,
-            overwrite=args.overwrite, soil_memory=getattr(args, "soil_memory", False))
+            overwrite=args.overwrite, soil_memory=getattr(args, "soil_memory", False),
+            segment_tolerance=getattr(args, "segment_tolerance", None))
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     if s.get("warning"):

@@ -437,6 +437,8 @@ class TrackWheelTerrain(SubsystemBuilder):
     ``build`` returns (loop handle, ground-segment view, [(span label, span view), ...]).
     The record is the vehicle file's ``track`` table; the mechanical track actually used
     (variant, elements, mesh mode) is passed in, as are soil and terrain.
+    ``segment_tolerance``: the ground segment's internal Newton tolerance on the relative
+    residual (`TrackSegment`'s ``tolerance``; None: its default); the spans are closed-form.
     """
 
     kind = "track"
@@ -444,7 +446,7 @@ class TrackWheelTerrain(SubsystemBuilder):
     def build(self, ctx: BuildContext, *, track: Any, elements: int, adaptive: bool, pretension: float,
               soil: Any, terrain: Any, wheel: Wheel, contact_stiffness: float, idler_radius: float,
               sprocket_radius: float, roller_radii: list, min_pitch_fraction: float, soil_memory: Any,
-              record_interval: float | None) -> tuple[Any, Any, list]:
+              record_interval: float | None, segment_tolerance: float | None = None) -> tuple[Any, Any, list]:
         wheel_nodes = ctx.nodes["wheels"]
         g = ctx.gravity
         q_seg = np.array([ctx.reference_state(n) for n in wheel_nodes])
@@ -454,7 +456,8 @@ class TrackWheelTerrain(SubsystemBuilder):
         ground_segment = TrackSegment([wheel] * len(wheel_nodes), track, q_seg, soil=soil, terrain=terrain,
                                       elements=elements, adaptive=adaptive, pretension=pretension, gravity=g,
                                       name="ground segment", min_pitch_fraction=min_pitch_fraction,
-                                      soil_memory=soil_memory)
+                                      soil_memory=soil_memory,
+                                      **({} if segment_tolerance is None else {"tolerance": segment_tolerance}))
         pieces = [(ground_segment, wheel_nodes, "groundSegment")]
         chain = [("roadwheel front", wheel_nodes[-1], wheel),
                  ("idler", ctx.nodes["idler"], Wheel(idler_radius, contact_stiffness))]

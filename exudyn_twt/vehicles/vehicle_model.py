@@ -229,7 +229,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         graphics: bool = False, post_step: Callable | None = None,
                         min_pitch_fraction: float = 0.25,
                         track_inertia: bool = True, track_elements: int | None = None,
-                        track_adaptive: bool | None = None, soil_memory: Any = None) -> VehicleModel:
+                        track_adaptive: bool | None = None, soil_memory: Any = None,
+                        segment_tolerance: float | None = None) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     Parameters
@@ -256,6 +257,9 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     soil_memory : passed to the ground segment (`TrackSegment`'s ``soil_memory``: a
         `~exudyn_twt.terramechanics.soil_memory.SoilMemory`, True for a new one, None/False for none);
         with memory the ground segment solves on the Python reference path
+    segment_tolerance : the ground segment's internal Newton tolerance on the relative
+        residual (`TrackSegment`'s ``tolerance``, > 0; None: its default 1e-10). The
+        settling probe that places the vehicle keeps the default.
     """
     from exudyn_twt.terramechanics.courses import get_course
 
@@ -316,7 +320,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
         ctx, track=track, elements=elements, adaptive=adaptive, pretension=T0, soil=soil, terrain=terrain,
         wheel=wheel, contact_stiffness=rw.contact_stiffness, idler_radius=v.idler.radius,
         sprocket_radius=v.sprocket.radius, roller_radii=[r.radius for r in v.support_rollers],
-        min_pitch_fraction=min_pitch_fraction, soil_memory=soil_memory, record_interval=record_interval)
+        min_pitch_fraction=min_pitch_fraction, soil_memory=soil_memory, record_interval=record_interval,
+        segment_tolerance=segment_tolerance)
 
     mbs.Assemble()
     nodes = ctx.nodes
