@@ -63,7 +63,7 @@ import numpy as np
 
 __all__ = ["Variant", "Study", "StudyResults", "VariantResult", "MODES", "validate_variant", "run_variant",
            "band_mean_square", "pitch_band_mean_square", "series_metrics", "earlier_study_results",
-           "STUDY_FILES", "STUDY_PATTERNS", "mpi_available"]
+           "STUDY_FILES", "STUDY_PATTERNS", "mpi_available", "run_study"]
 
 MODES = ("coupled", "one-way")
 """How a variant is run: a full coupled vehicle run, or one-way (recorded wheel motion fed to a segment)."""
@@ -71,9 +71,10 @@ MODES = ("coupled", "one-way")
 WHEEL = 3
 """Index of the 4th (central) roadwheel of the 7 (the same from the rear and from the front)."""
 
-STUDY_FILES = ("study.json", "series.npz", "table.csv", "table.json")
-"""Files a study writes into its results folder."""
-STUDY_PATTERNS = ("fig19*.png", "fig20*.png", "fig21*.png", "spectra*.png", "forces*.png")
+STUDY_FILES = ("study.json", "series.npz", "table.csv", "table.json", "members.csv", "ratios.csv", "ratios.json",
+               "conclusions.txt")
+"""Files a study writes into its results folder (``twt compare``'s tables among them)."""
+STUDY_PATTERNS = ("fig19*.png", "fig20*.png", "fig21*.png", "spectra*.png", "forces*.png", "ratios*.png")
 """Figures of a study (``twt compare``) in its results folder."""
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
@@ -123,6 +124,12 @@ class Variant:
     window : (float, float) or None
         One-way only: the time range [s] of the recorded motion fed to the segment
         (None: all of it).
+    x_start : float
+        Coupled only: the hull CoM's X on the course at t = 0 [m] (``twt run --x-start``;
+        an ensemble's perturbation, :mod:`exudyn_twt.studies.ensemble`).
+    segment_tolerance : float or None
+        The ground segment's internal Newton tolerance on the relative residual, in (0, 1)
+        (``twt run --segment-tolerance``; None: the segment's default 1e-10).
     overrides : dict
         Further vehicle-file values by dotted key (``{"track.pitch": 0.2}``), see
         :meth:`exudyn_twt.vehicles.vehicle.Vehicle.with_overrides`.
@@ -143,6 +150,8 @@ class Variant:
     torque_scale: float = 1.0
     wheel_motion: str | None = None
     window: tuple[float, float] | None = None
+    x_start: float = 0.0
+    segment_tolerance: float | None = None
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -197,6 +206,7 @@ def validate_variant(v: Variant) -> Variant:
         The first bad field, naming the variant, the field and the value (an unknown
         track model, a negative EA factor, an unknown soil, ...).
     """
+    from exudyn_twt.runs.run import segment_tolerance_input
     from exudyn_twt.terramechanics import soils as _soils
     from exudyn_twt.terramechanics.courses import get_course
     from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS, make_track
@@ -231,6 +241,8 @@ def validate_variant(v: Variant) -> Variant:
     if v.drive not in ("file", "speed"):
         raise ValueError(f"variant {n!r}: drive must be 'file' or 'speed', got {v.drive!r}")
     ts = _number(n, "torque_scale", v.torque_scale, minimum=0.0, strict=True)
+    x_start = _number(n, "x_start", v.x_start)
+    tol = segment_tolerance_input(f"variant {n!r}: segment_tolerance", v.segment_tolerance)
     if v.drive == "speed" and ts != 1.0:
         raise ValueError(f"variant {n!r}: torque_scale applies to drive 'file' only, got {v.torque_scale!r}")
     if not isinstance(v.overrides, Mapping):
@@ -250,6 +262,9 @@ def validate_variant(v: Variant) -> Variant:
         if window is not None:
             raise ValueError(f"variant {n!r}: window is for one-way variants (a coupled run starts at rest; "
                              "choose the analysed window in StudyResults.table)")
+    elif x_start != 0.0:
+        raise ValueError(f"variant {n!r}: x_start is for coupled variants (a one-way segment follows the "
+                         f"recorded wheel motion), got {v.x_start!r}")
     elif not isinstance(v.wheel_motion, str) or not v.wheel_motion:
         raise ValueError(f"variant {n!r}: a one-way variant needs wheel_motion (a wheels.npz, a results folder "
                          "or the name of a coupled variant of the study)")
@@ -265,7 +280,8 @@ def validate_variant(v: Variant) -> Variant:
             veh.check_soil_carries(law)
         except ValueError as exc:
             raise ValueError(f"variant {n!r}: soil: {exc}") from None
-    return dataclasses.replace(v, ea_factor=ea, torque_scale=ts, window=window, overrides=dict(v.overrides))
+    return dataclasses.replace(v, ea_factor=ea, torque_scale=ts, window=window, x_start=x_start,
+                               segment_tolerance=tol, overrides=dict(v.overrides))
 
 
 def _wheels_file(ref: str | Path) -> Path:
@@ -479,7 +495,8 @@ def _run_coupled(v: Variant, job: Mapping[str, Any], out: dict) -> None:
                   settle_time=s["settle_time"], sample_interval=s["sample_interval"], progress=False,
                   figures=bool(s.get("run_figures", False)), gif=False, paper_snapshots=False, drive=v.drive,
                   torque_scale=v.torque_scale, overwrite=bool(job.get("overwrite", False)), model_hook=hook,
-                  track_elements=v.elements, track_adaptive=v.adaptive)
+                  track_elements=v.elements, track_adaptive=v.adaptive, x_start=v.x_start,
+                  segment_tolerance=v.segment_tolerance)
     d = read_timeseries(Path(job["folder"]) / "timeseries.csv")
     out["t"] = d.get("t", np.zeros(0))
     out["force"] = d.get(f"Fz_station{WHEEL + 1}", np.zeros(0))
@@ -541,8 +558,9 @@ def _run_one_way(v: Variant, job: Mapping[str, Any], out: dict) -> None:
         start = {"length": L0}
     else:
         start = {"pretension": float(veh.static_track_tension())}
+    tol = {} if v.segment_tolerance is None else {"tolerance": v.segment_tolerance}
     seg = TrackSegment([wheel] * q.shape[1], track, q[0], soil=soil, terrain=terrain, elements=elements,
-                       adaptive=adaptive, min_pitch_fraction=0.25, name=f"{v.name} segment", **start)
+                       adaptive=adaptive, min_pitch_fraction=0.25, name=f"{v.name} segment", **start, **tol)
     out["info"] = _track_info({"track": track, "elements": elements, "adaptive": adaptive}, soil)
     out["info"]["start"] = {k: float(x) for k, x in start.items()}
     out["info"]["wheel_motion"] = str(path)
@@ -914,6 +932,33 @@ class Study:
         (out / "study.json").write_text(json.dumps({"settings": settings, **res.summary()}, indent=2,
                                                    default=float))
         return res
+
+
+def run_study(study: Study, out: str | Path, *, command: str, processes: int = 1, use_mpi: bool = False,
+              overwrite: bool = False, progress: bool = True) -> StudyResults:
+    """A command's study run: the kernels compiled once here (not in every worker process),
+    then :meth:`Study.run`.
+
+    Ctrl-C (also as an error raised because of it inside a compiled kernel) prints one line,
+    ``twt <command>: interrupted; no table written``, naming the variants whose
+    ``timeseries.csv`` is kept in ``out``, and raises ``KeyboardInterrupt``.
+    """
+    from exudyn_twt.element.precompile import ensure_compiled
+    from exudyn_twt.support.errors import caused_by_interrupt
+    try:
+        ensure_compiled(progress=(lambda text: print(f"twt {command}: {text}", file=sys.stderr)) if progress
+                        else None)
+        return study.run(out, processes=processes, use_mpi=use_mpi, overwrite=overwrite, progress=progress)
+    except BaseException as exc:
+        if not caused_by_interrupt(exc):   # Ctrl-C inside a compiled kernel may come as a SystemError
+            raise
+        kept = sorted(p.parent.name for p in Path(out).glob("*/timeseries.csv"))
+        print(f"twt {command}: interrupted; no table written"
+              + (f"; the rows computed so far are kept in {out}/<variant>/timeseries.csv ({', '.join(kept)})"
+                 if kept else ""), file=sys.stderr)
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise KeyboardInterrupt from exc
 
 
 def _map(jobs: list[dict], processes: int, use_mpi: bool) -> list[dict]:
