@@ -30,6 +30,8 @@ COMMANDS = {
     "run": ("exudyn_twt.runs.run", "main job: M1A1 full vehicle on the Profile-4-like course (results folder)"),
     "dbp": ("exudyn_twt.studies.dbp", "drawbar pull vs slip of the ground segment on flat soil, with Wong's closed form"),
     "compare": ("exudyn_twt.studies.compare", "track models of the paper's Figs. 19-21, one-way and coupled, in parallel (study)"),
+    "ensemble": ("exudyn_twt.studies.ensemble", "the main job's reported features over runs started 1e-6 m apart on the "
+                 "course: mean, spread (a chaotic feature's uncertainty)"),
     "modes": ("exudyn_twt.studies.modes", "linear modes of the vehicle settled at rest: frequency, damping ratio and the bodies "
               "that move (Exudyn linearisation with the track element's Jacobian)"),
     "precompile": ("exudyn_twt.element.precompile", "compile the numba kernels into the cache now (CI, images: the next run "
