@@ -78,7 +78,7 @@ from exudyn_twt.support.spectra import spectrum
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "CSV_COLUMNS", "check_inputs",
            "check_step_count", "earlier_results", "RESULT_FILES", "MAX_STEPS",
-           "SAMPLE_COLUMNS", "read_timeseries", "segment_tolerance_input"]
+           "SAMPLE_COLUMNS", "read_timeseries", "segment_tolerance_input", "time_inputs"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -381,6 +381,18 @@ def check_step_count(duration: float, step: float, settle_time: float = 0.0) -> 
     return max(1, int(round(n)))
 
 
+def time_inputs(duration: Any, step: Any, settle_time: Any) -> tuple[float, float, float]:
+    """``--duration``, ``--step`` (each > 0) and ``--settle-time`` (>= 0) as floats [s], with
+    their step count checked (:func:`check_step_count`); `InputError` naming the option otherwise."""
+    duration = positive_input("--duration", duration)
+    step = positive_input("--step", step)
+    settle_time = number_input("--settle-time", settle_time)
+    if settle_time < 0.0:
+        raise InputError(f"--settle-time must be >= 0 s, got {settle_time!r}")
+    check_step_count(duration, step, settle_time)
+    return duration, step, settle_time
+
+
 def segment_tolerance_input(name: str, value: Any) -> float | None:
     """None, or ``value`` as the ground segment's Newton tolerance on the relative residual,
     a float in (0, 1); `InputError` naming ``name`` (e.g. ``--segment-tolerance``) otherwise."""
@@ -421,13 +433,8 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     from exudyn_twt.vehicles.vehicle import load_vehicle
     from exudyn_twt.vehicles.vehicle_model import TRACK_VARIANTS
 
-    duration = positive_input("--duration", duration)
+    duration, step, settle_time = time_inputs(duration, step, settle_time)
     sample_interval = positive_input("--sample-interval", sample_interval)
-    step = positive_input("--step", step)
-    settle_time = number_input("--settle-time", settle_time)
-    if settle_time < 0.0:
-        raise InputError(f"--settle-time must be >= 0 s, got {settle_time!r}")
-    check_step_count(duration, step, settle_time)
     gif_interval = positive_input("gif_interval", gif_interval)
     pressure_interval = positive_input("pressure_interval", pressure_interval)
     x_start = number_input("--x-start", x_start)

@@ -212,7 +212,7 @@ def ensemble(out: str | Path = "twt-ensemble", *, size: int = DEFAULT_SIZE,
         Every member failed.
     """
     from exudyn_twt.runs.features import reported_features
-    from exudyn_twt.runs.run import check_step_count, read_timeseries, segment_tolerance_input
+    from exudyn_twt.runs.run import read_timeseries, segment_tolerance_input, time_inputs
     from exudyn_twt.studies.study import Study, run_study, write_table
     from exudyn_twt.support.folders import check_out_folder, files_in
 
@@ -220,12 +220,7 @@ def ensemble(out: str | Path = "twt-ensemble", *, size: int = DEFAULT_SIZE,
     perturbation = positive_input("--perturbation", perturbation, "m")
     x_start = number_input("--x-start", x_start)
     processes = _count("--processes", processes, 1)
-    duration = positive_input("--duration", duration)
-    step = positive_input("--step", step)
-    settle_time = number_input("--settle-time", settle_time)
-    if settle_time < 0.0:
-        raise InputError(f"--settle-time must be >= 0 s, got {settle_time!r}")
-    check_step_count(duration, step, settle_time)
+    duration, step, settle_time = time_inputs(duration, step, settle_time)
     segment_tolerance = segment_tolerance_input("--segment-tolerance", segment_tolerance)
     variants = ensemble_variants(size, perturbation, x_start=x_start, track=track, vehicle=str(vehicle),
                                  course=str(course), soil=soil, segment_tolerance=segment_tolerance)
