@@ -323,3 +323,42 @@ def test_segment_tolerance_cli_and_variant_checks(tmp_path, capsys):
     assert check_inputs(out=out).segment_tolerance is None
     with pytest.raises(ValueError, match="x_start is for coupled"):
         validate_variant(Variant("ow", mode="one-way", wheel_motion="ref", x_start=1e-6))
+
+
+# ---------------------------------------------------------------------------
+# benchmarks/convergence_table.py's verdicts (synthetic rows)
+# ---------------------------------------------------------------------------
+
+def _load_convergence_table():
+    import importlib.util
+    import sys
+    name = "convergence_table"
+    if name not in sys.modules:
+        path = Path(__file__).resolve().parent.parent / "benchmarks" / "convergence_table.py"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+def test_convergence_table_verdicts_on_synthetic_runs():
+    ct = _load_convergence_table()
+    rows = []
+    for h in (2e-3, 1e-3, 5e-4, 2.5e-4):
+        for tol in ((1e-10, 1e-8) if h > 3e-4 else (1e-10,)):
+            rows.append({"step": h, "tolerance": tol,
+                         "final_speed": 11.0 + 80.0 * h + (0.001 if tol == 1e-8 else 0.0),   # first order in h
+                         "max_sinkage": 0.19 + (1e-5 if h == 1e-3 else 0.0)})              # within its spread
+    ens = {"final_speed": {"mean": 11.16, "std": 0.002, "members": 8, "resolved": True},
+           "max_sinkage": {"mean": 0.19, "std": 1e-4, "members": 8, "resolved": True}}
+    assert ct.observed_order(rows, "final_speed") == pytest.approx(1.0)
+    tol, step = ct.effects(rows, "final_speed", ens["final_speed"])
+    assert [lab for lab, _, _ in tol] == ["2 ms", "1 ms", "0.5 ms"] and all(ok for _, _, ok in tol)
+    assert [d for _, d, _ in step] == pytest.approx([-0.08, -0.12, -0.14])
+    assert not any(ok for _, _, ok in step)
+    text = ct.markdown(rows, ens)
+    speed = next(ln for ln in text.splitlines() if ln.startswith("| final_speed"))
+    sink = next(ln for ln in text.splitlines() if ln.startswith("| max_sinkage"))
+    assert speed.endswith("| the step changes it beyond the spread |") and "| 1.0 |" in speed
+    assert sink.endswith("| converged up to chaos |")
