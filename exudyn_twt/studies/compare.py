@@ -371,8 +371,10 @@ def ratio_figure(ratios: Sequence[Mapping[str, Any]], path: Path, ensemble: int)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
-    from exudyn_twt.runs.plotting import legend_below, model_colours
+    from exudyn_twt.runs.plotting import model_colours
     from exudyn_twt.studies.ensemble import SPREAD_FACTOR
     panels = []
     for r in ratios:
@@ -397,18 +399,25 @@ def ratio_figure(ratios: Sequence[Mapping[str, Any]], path: Path, ensemble: int)
                 err = SPREAD_FACTOR * r["ratio_std"] if math.isfinite(r["ratio_std"]) else 0.0
                 lo = max(r["ratio_mean"] - err, 1e-3)
                 ax.errorbar([x], [r["ratio_mean"]], yerr=[[r["ratio_mean"] - lo], [err]], fmt=markers[metric],
-                            color=colours[model], ms=5, capsize=3, mfc="white" if r["verdict"] == "within" else None,
-                            label=f"{METRIC_LABELS[metric]}" if i == 0 else None)
+                            color=colours[model], ms=5, capsize=3, mfc="white" if r["verdict"] == "within" else None)
                 ax.plot([x, x], [r["ratio_min"], r["ratio_max"]], "_", color=colours[model], ms=8)
         ax.axhline(1.0, color="black", lw=0.8)
         ax.set_yscale("log")
+        plain = FuncFormatter(lambda y, _: f"{y:.3g}")
+        ax.yaxis.set_major_formatter(plain)
+        lo, hi = ax.get_ylim()
+        # minor ticks labelled within a decade; over more they crowd
+        ax.yaxis.set_minor_formatter(plain if hi / lo < 5.0 else NullFormatter())
+        ax.tick_params(axis="y", which="minor", labelsize=7)
         ax.set_xticks(range(len(models)), models)
         ax.set_title(f"{m}, {rng}", fontsize=9)
         ax.grid(alpha=0.3, which="both", axis="y")
     axes[0, 0].set_ylabel("ratio to the adaptive reference")
     fig.suptitle(f"ratio to the adaptive reference over {ensemble} member(s): mean, +-{SPREAD_FACTOR:g} std "
                  "(bars), min and max (dashes); hollow: within the spread", fontsize=9)
-    legend_below(fig, ncols=3)
+    handles = [Line2D([], [], ls="none", marker=markers[m], color="0.3", label=METRIC_LABELS[m]) for m, _ in METRICS]
+    handles += [Line2D([], [], ls="none", marker="s", color=colours[m], label=m) for m in models]
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8, frameon=False)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return Path(path)
