@@ -55,10 +55,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from exudyn_twt.studies.ensemble import DEFAULT_PERTURBATION, DEFAULT_SIZE
+from exudyn_twt.studies.ensemble import (DEFAULT_PERTURBATION, DEFAULT_SIZE, SPREAD_FACTOR, member_offsets,
+                                         spread_verdict)
 from exudyn_twt.support.errors import InputError, RunFailure, positive_input
 
-__all__ = ["compare", "add_arguments", "main", "FIGURES", "RANGES"]
+__all__ = ["compare", "add_arguments", "main", "FIGURES", "RANGES", "METRICS", "CLAIMS", "DEFAULT_ENSEMBLE",
+           "ratio_statistics", "conclusions", "format_conclusions", "format_ratios", "ratio_figure"]
 
 FIGURES = {"band": "fig19_band.png", "fixed": "fig20_fixed.png", "stiff": "fig21_stiff.png"}
 """The paper's comparison figures: Fig. 19 band, Fig. 20 fixed mesh, Fig. 21 stiff track."""
@@ -183,8 +185,6 @@ def compare(out: str | Path = "twt-compare", *, mode: str = "both", window: Sequ
     """
     from exudyn_twt.studies.study import Study, Variant, run_study, write_table
 
-    from exudyn_twt.studies.ensemble import member_offsets
-
     win, duration, tracks, processes, ref, ensemble = _check(mode, window, duration, variants, processes,
                                                              reference, substeps, ensemble)
     if ensemble > 1:
@@ -267,7 +267,6 @@ def ratio_statistics(members: Sequence[Mapping[str, Any]]) -> list[dict]:
         ``difference`` (mean - 1), ``verdict`` (``higher``, ``lower``, ``within`` the spread,
         ``not judged``), ``value_mean``, ``value_std`` (the metric itself [N, N^2]).
     """
-    from exudyn_twt.studies.ensemble import spread_verdict
     ref_ok = {(r["member"], r["mode"], r["range"]) for r in members
               if r["model"] == REFERENCE and r["status"] == "ok"}
     groups: dict[tuple, list] = {}
@@ -329,7 +328,6 @@ def _ratio_text(c: Mapping[str, Any]) -> str:
 def format_conclusions(found: Sequence[Mapping[str, Any]], ensemble: int) -> str:
     """The conclusions as text: per claim the cases that support or contradict it (the
     difference beyond the spread), then those that allow no conclusion."""
-    from exudyn_twt.studies.ensemble import SPREAD_FACTOR
     if ensemble < 2:
         return ("conclusions: none drawn: one run per model has no spread (run with --ensemble N, N >= 2, "
                 "to judge the paper's conclusions)")
@@ -375,7 +373,6 @@ def ratio_figure(ratios: Sequence[Mapping[str, Any]], path: Path, ensemble: int)
     from matplotlib.ticker import FuncFormatter, NullFormatter
 
     from exudyn_twt.runs.plotting import model_colours
-    from exudyn_twt.studies.ensemble import SPREAD_FACTOR
     panels = []
     for r in ratios:
         if (r["mode"], r["range"]) not in panels:
