@@ -232,6 +232,26 @@ def test_ensemble_refuses_a_folder_with_results(tiny_ensemble, capsys):
     assert (out / "ensemble.csv").read_text() == before
 
 
+def test_ensemble_overwrite_replaces_its_results_and_keeps_other_files(tmp_path, capsys):
+    out = tmp_path / "ens"
+    args = ["ensemble", "--size", "2", "--perturbation", "1e-4", "--course", COURSE, "--duration", "0.2",
+            "--settle-time", "0.1", "--processes", "1", "--out", str(out), "--quiet"]
+    assert cli.main(args) == 0
+    (out / "notes.txt").write_text("mine")
+    first = (out / "ensemble.csv").read_text()
+    assert cli.main(args + ["--overwrite"]) == 0
+    assert (out / "notes.txt").read_text() == "mine"
+    again = _rows(out / "ensemble.csv")
+    assert [r["member"] for r in again] == ["member_00", "member_01"]
+    # the same runs again: the same features (the wall times differ)
+    assert [r["wheel4_peak"] for r in again] == [r["wheel4_peak"] for r in _rows_text(first)]
+    assert "max_sinkage" in capsys.readouterr().out
+
+
+def _rows_text(text: str) -> list[dict]:
+    return list(csv.DictReader(text.splitlines()))
+
+
 @pytest.mark.parametrize("args, word", [
     (["--size", "1"], "--size"),
     (["--size", "0"], "--size"),
