@@ -48,7 +48,7 @@ declare_law_modules(__file__, _LAW_MODULES)
 from exudyn_twt.element._element_laws import (  # noqa: E402
     kink_moment, kink_stiffness, node_inertia, polygon_height, predicted_position, string_pull, wheel_contact_point)
 from exudyn_twt.terramechanics._soil_laws import (  # noqa: E402
-    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, rebound_floor, repeated_loading, virgin_pressure,
+    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, repeated_loading_floor, virgin_pressure,
     viscous_pressure)
 
 
@@ -920,21 +920,21 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     jv = jc + (vAt + ratio * dvt) * dt
                     # pressure (Sec. 5, 16) and Janosi-Hanamoto shear (Sec. 6): `_soil_laws`
                     px = 0.0
+                    zfl = 0.0                          # the rut's floor (soil memory with damping)
+                    dzfl = 0.0
                     if mem:
                         zmx, dzmx = ramped_max_sinkage(Xa + x * dX, mfull, mold, mfirst, msp, leadx, leads, ramp)
-                        p, dp, dpz = repeated_loading(kind, sink, zmx, slab, k0, Au)
+                        if damp:
+                            p, dp, dpz, zfl, dzfl = repeated_loading_floor(kind, sink, zmx, slab, k0, Au)
+                            dzfl *= dzmx
+                        else:
+                            p, dp, dpz = repeated_loading(kind, sink, zmx, slab, k0, Au)
                         px = dpz * dzmx
                     else:
                         p, dp = virgin_pressure(kind, sink, slab)
                     if damp:
-                        # the soil's sinkage at this X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X);
-                        # with memory the rut's floor
+                        # the soil's sinkage at this X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X)
                         zcp, dzcp = polygon_height(Xa + x * dX, nodes_c)
-                        zfl = 0.0
-                        dzfl = 0.0
-                        if mem:
-                            zfl, dzfl = rebound_floor(kind, zmx, slab, k0, Au)
-                            dzfl *= dzmx
                         p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, zfl, dzfl,
                                                      rdamp, idt)
                     tau, tau_p, tau_j, tau_d = janosi_hanamoto(p, jv, sink, coh, tanphi, iKsh, bk_d0)

@@ -153,6 +153,17 @@ def repeated_loading(kind, z, zm, slab, k0, Au):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
+def floor_of(zm, pm, dpm, k0, Au, d0):
+    """`rebound_floor` from the virgin law's p_max, p_max' at z_max > 0 (pm, dpm) and the onset
+    sinkage d0 [m]: (floor [m], dfloor/dz_max [-])."""
+    ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
+    ze = zm - pm / ku
+    if ze < d0:
+        return 0.0, 0.0
+    return ze - d0, 1.0 - (dpm * ku - pm * dku) / (ku * ku)
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
 def rebound_floor(kind, zm, slab, k0, Au):
     """The sinkage [m] below which soil loaded before to z_max carries nothing (the rebounded rut
     floor where `reload_line`'s blend starts, z_e - w; 0 for virgin soil), and its derivative
@@ -160,12 +171,22 @@ def rebound_floor(kind, zm, slab, k0, Au):
     if not zm > 0.0:
         return 0.0, 0.0
     pm, dpm = virgin_pressure(kind, zm, slab)
-    ku, dku = unloading_stiffness(zm, pm, dpm, k0, Au)
-    ze = zm - pm / ku
-    d0 = slab[P_D0]
-    if ze < d0:
-        return 0.0, 0.0
-    return ze - d0, 1.0 - (dpm * ku - pm * dku) / (ku * ku)
+    return floor_of(zm, pm, dpm, k0, Au, slab[P_D0])
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def repeated_loading_floor(kind, z, zm, slab, k0, Au):
+    """`repeated_loading` and `rebound_floor` at one point, the virgin law at z_max evaluated once:
+    (p [Pa], dp/dz [Pa/m], dp/dz_max [Pa/m], floor [m], dfloor/dz_max [-])."""
+    pv, dpv = virgin_pressure(kind, z, slab)
+    if not zm > 0.0:
+        return pv, dpv, 0.0, 0.0, 0.0
+    pm, dpm = virgin_pressure(kind, zm, slab)
+    zf, dzf = floor_of(zm, pm, dpm, k0, Au, slab[P_D0])
+    if not z < zm:
+        return pv, dpv, 0.0, zf, dzf
+    p, dp, dpz = reload_line(z, zm, pv, dpv, pm, dpm, k0, Au, slab[P_D0])
+    return p, dp, dpz, zf, dzf
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
