@@ -15,8 +15,10 @@ that Exudyn's own ``ComputeODE2Eigenvalues`` leaves out are added:
   (``shear="stiffness"``, the default). ``shear="damping"`` keeps it as the damper the
   integrator's step ``step`` sees (dt-dependent, for comparison); ``"none"`` freezes j.
 - the soil's vertical damping (docs/theory.md Sec. 17): the element's pressure
-  ``R (z - z_c) / dt`` enters its Jacobian at a step as R/dt; at rest that part is the damper
-  ``-(J_dt - J_0) dt``, independent of the step.
+  ``R (z - z_r) / dt`` enters its Jacobian at a step as R/dt; at rest that part is the damper
+  ``-(J_T - J_0) T``, taken over a long probe step T = ``_PROBE_STEP`` (where the track's nodes
+  condense statically), independent of the integrator's step; the shear's stiffness comes
+  from the same probe.
 
 The elements are evaluated with dt = 0 (their static forces and Jacobian) through
 :meth:`exudyn_twt.adapter.exudyn.TrackSegmentHandle.fixed_step`; the model's time base and its

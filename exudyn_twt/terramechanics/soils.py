@@ -138,6 +138,16 @@ _UNLOAD_PARAMETERS = ("unload_k0", "unload_Au")
 _OPTIONAL_PARAMETERS = _UNLOAD_PARAMETERS + ("vertical_damping",)
 
 
+def check_vertical_damping(value: Any) -> float:
+    """A soil's ``vertical_damping`` R [Pa s/m] as a float (None: 0); ValueError naming it unless
+    it is a finite real number >= 0 (docs/theory.md Sec. 17)."""
+    value = 0.0 if value is None else value
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+            or not (math.isfinite(float(value)) and float(value) >= 0.0):
+        raise ValueError(f"vertical_damping must be a finite number >= 0 [Pa s/m], got {value!r}")
+    return float(value)
+
+
 def _check_unloading(k0: Any, Au: Any) -> None:
     """Validate Wong's repeated-loading pair (k_0 [N/m^3], A_u [N/m^4]): both or neither,
     finite and >= 0; the error names the bad parameter."""
@@ -229,12 +239,10 @@ class _PowerLawSoil:
             value = getattr(self, key)
             if value is not None:
                 object.__setattr__(self, key, float(value))
-        R = self.vertical_damping
-        if isinstance(R, bool) or not isinstance(R, (int, float, np.number)) \
-                or not (math.isfinite(float(R)) and float(R) >= 0.0):
-            raise _ParameterError("vertical_damping", f"vertical_damping must be a finite number >= 0 [Pa s/m], "
-                                                      f"got {R!r}")
-        object.__setattr__(self, "vertical_damping", float(R))
+        try:
+            object.__setattr__(self, "vertical_damping", check_vertical_damping(self.vertical_damping))
+        except ValueError as exc:
+            raise _ParameterError("vertical_damping", str(exc)) from None
         if not isinstance(self.name, str):
             raise ValueError(f"name must be a string, got {self.name!r}")
         if not isinstance(self.source, str):

@@ -148,12 +148,12 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             self._onset = float(onset) if onset else None
             self._levels = np.array([0.0] if self._onset is None else [0.0, self._onset])
         # the soil's vertical damping R [Pa s/m] (docs/theory.md Sec. 17); a law without one has none
-        damping = getattr(soil, "vertical_damping", 0.0) if self.has_ground else 0.0
-        damping = 0.0 if damping is None else damping
-        if isinstance(damping, bool) or not isinstance(damping, (int, float, np.number)) \
-                or not (math.isfinite(float(damping)) and float(damping) >= 0.0):
-            raise ValueError(f"soil vertical_damping must be a finite number >= 0 [Pa s/m], got {damping!r}")
-        self._vertical_damping = float(damping)
+        from exudyn_twt.terramechanics.soils import check_vertical_damping
+        try:
+            self._vertical_damping = check_vertical_damping(getattr(soil, "vertical_damping", 0.0)) \
+                if self.has_ground else 0.0
+        except ValueError as exc:
+            raise ValueError(f"TrackSegment: soil {exc}") from None
         gravity, pretension = _check_gravity_pretension("TrackSegment", gravity, pretension)
         tolerance = require_number("TrackSegment", "tolerance", tolerance)
         if not (math.isfinite(tolerance) and tolerance > 0.0):
