@@ -843,7 +843,7 @@ def _check_nodes(mbs, wheel_nodes) -> None:
 def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interval: float | None = None,
                       name: str | None = None, jacobian: bool = True, graphics: bool | GraphicsOptions = True,
                       cache_size: int = 4, reject_unsolved: bool = False,
-                      lazy_jacobian: bool = False, check_nodes: bool = True,
+                      lazy_jacobian: bool = False, check_nodes: bool = True, plane: Any = None,
                       _caller: str = "add_track_segment") -> TrackSegmentHandle:
     """Register a track segment as an Exudyn ``ObjectGenericODE2`` over its wheel nodes.
 
@@ -879,6 +879,12 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
     check_nodes : True (default): refuse wheel nodes that do not start at the segment's
         ``q_ref`` or that their bodies draw as circles of another radius (5 %); False skips
         both checks (for a model that starts the wheels away from ``q_ref`` on purpose)
+    plane : :class:`~exudyn_twt.adapter.three_d.TrackPlane` or None
+        None (default): the wheels are ``NodeRigidBody2D`` nodes of a planar model. A
+        TrackPlane: one track side of a 3D model; the wheels are ``NodeRigidBodyEP`` nodes
+        and the element works in the side's vertical plane along the hull's heading
+        (:mod:`exudyn_twt.adapter.three_d`); the handle is a
+        :class:`~exudyn_twt.adapter.three_d.TrackHandle3D`
 
     Returns
     -------
@@ -900,9 +906,15 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
     for attr in ("solve", "commit"):
         if not callable(getattr(segment, attr, None)):
             raise TypeError(f"add_track_segment: segment has no method {attr}()")
-    _check_nodes(mbs, wheel_nodes)
-    if check_nodes:
-        check_wheel_nodes(mbs, segment, wheel_nodes, _caller)
+    if plane is None:
+        _check_nodes(mbs, wheel_nodes)
+        if check_nodes:
+            check_wheel_nodes(mbs, segment, wheel_nodes, _caller)
+    else:
+        from exudyn_twt.adapter import three_d
+        plane = three_d.check_plane(mbs, plane, wheel_nodes, _caller)
+        if check_nodes:
+            three_d.check_wheel_nodes_3d(mbs, segment, wheel_nodes, plane, _caller)
 
     count_key = "exudyn_twt.segmentCount"
     k = int(mbs.sys.get(count_key, 0))
@@ -913,12 +925,18 @@ def add_track_segment(mbs, segment, wheel_nodes: Sequence[int], *, record_interv
     if lazy_jacobian and not _takes_jacobian_flag(segment):
         raise TypeError("add_track_segment: lazy_jacobian=True needs segment.solve(q, qdot, dt, jacobian)")
     gopt = graphics if isinstance(graphics, GraphicsOptions) else GraphicsOptions()
-    handle = TrackSegmentHandle(mbs, segment, wheel_nodes, name=name, record_interval=record_interval,
-                                jacobian=jacobian, cache_size=cache_size, graphics=gopt,
-                                reject_unsolved=reject_unsolved, lazy_jacobian=lazy_jacobian)
+    options = dict(name=name, record_interval=record_interval, jacobian=jacobian, cache_size=cache_size,
+                   graphics=gopt, reject_unsolved=reject_unsolved, lazy_jacobian=lazy_jacobian)
+    if plane is None:
+        handle = TrackSegmentHandle(mbs, segment, wheel_nodes, **options)
+        item_nodes = wheel_nodes
+    else:
+        handle = three_d.TrackHandle3D(mbs, segment, wheel_nodes, plane=plane, **options)
+        item_nodes = handle.item_nodes
+    n_coords = len(handle.reference.ravel())
     show = bool(graphics) if not isinstance(graphics, GraphicsOptions) else True
     vis = VObjectGenericODE2(show=show, graphicsDataUserFunction=(handle.graphics_data if show else 0))
-    kwargs = dict(name=name, nodeNumbers=wheel_nodes, massMatrix=np.zeros((3 * n, 3 * n)),
+    kwargs = dict(name=name, nodeNumbers=item_nodes, massMatrix=np.zeros((n_coords, n_coords)),
                   forceUserFunction=handle._force_uf, visualization=vis)
     if jacobian:
         kwargs["jacobianUserFunction"] = handle._jacobian_uf
@@ -986,7 +1004,7 @@ class TrackPieceView:
 def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, name: str = "trackLoop",
                    record_interval: float | None = None, graphics: bool | GraphicsOptions = False,
                    cache_size: int = 4, lazy_jacobian: bool = False,
-                   check_nodes: bool = True) -> tuple[TrackSegmentHandle, list[TrackPieceView]]:
+                   check_nodes: bool = True, plane: Any = None) -> tuple[TrackSegmentHandle, list[TrackPieceView]]:
     """Register several track pieces (segment, spans) as ONE ``ObjectGenericODE2``.
 
     Parameters
@@ -996,7 +1014,7 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
         Each piece has ``n_wheels``, ``solve(q, qdot, dt, jacobian)`` and ``commit(sol)``;
         its ``NodeRigidBody2D`` wheel nodes in the piece's order. Nodes shared by pieces
         (a roadwheel at the end of the ground segment and of a span) are one node.
-    name, record_interval, graphics, cache_size, lazy_jacobian, check_nodes : as for
+    name, record_interval, graphics, cache_size, lazy_jacobian, check_nodes, plane : as for
         :func:`add_track_segment` (the recorder records the first piece's track shape and ground
         samples, with the loop's forces on all its nodes; each piece's nodes are checked against
         its own ``q_ref``).
@@ -1020,7 +1038,7 @@ def add_track_loop(mbs, pieces: Sequence[tuple[Any, Sequence[int], str]], *, nam
     loop = TrackLoop([(p, [union.index(int(nd)) for nd in nodes], nm) for p, nodes, nm in pieces], name=name)
     handle = add_track_segment(mbs, loop, union, record_interval=record_interval, name=name, graphics=graphics,
                                cache_size=cache_size, lazy_jacobian=lazy_jacobian, check_nodes=check_nodes,
-                               _caller="add_track_loop")
+                               plane=plane, _caller="add_track_loop")
     return handle, [TrackPieceView(handle, i, nm) for i, (_, _, nm) in enumerate(pieces)]
 
 

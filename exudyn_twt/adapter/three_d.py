@@ -1,0 +1,385 @@
+"""The planar track element on Exudyn 3D rigid bodies: one track side of a 3D vehicle.
+
+A track side works in its own vertical plane (``../shared/spec/three-d.md`` Sec. 1): the
+plane through the hull point (0, y_s, 0)_H spanned by the hull's heading e_x (the
+horizontal projection of the hull's x axis) and the world vertical e_z. The planar
+element (a :class:`~exudyn_twt.element.segment.TrackSegment` or a
+:class:`~exudyn_twt.element.loop.TrackLoop`) solves exactly the problem it solves in 2D,
+on each wheel's in-plane state
+
+- X = (p - O) . e_x, Z = p . e_z (p the wheel centre, O the plane's origin, below),
+- phi = the wheel's turn about n = e_x x e_z (= -e_y) since the start, from the turn of
+  a body-fixed vector that lay along e_x at the start (unwrapped step by step),
+
+and rates X_t = v . e_x, Z_t = v . e_z, phi_t = omega . n. Its forces (F_X, F_Z, M) go
+back as the world force F_X e_x + F_Z e_z on the wheel centre and the torque M n.
+
+The plane's origin O moves with the hull sideways but not along the heading, so that a
+world-fixed ground point keeps its X (the element's committed ground states stay where
+they were): at every state, O = P - X_P e_x with P the horizontal position of the hull
+point and X_P its X in the plane of the last accepted step. A straight run along the
+world x axis therefore has X = world x exactly, the 2D model's coordinate.
+
+The wheel nodes are ``NodeRigidBodyEP`` (Euler parameters: no singular orientation for
+a spinning wheel or a yawing hull; Exudyn's default for ``CreateRigidBody``). The
+Exudyn item is one ``ObjectGenericODE2`` over the side's wheel nodes and the hull node.
+Its Jacobian is the planar element's, mapped with the same linear map B as the forces
+(K_3D = B^T K_2D B, D_3D = B^T D_2D B); what it drops:
+
+- the derivative of B itself (the turn of e_x with the hull's yaw, and of the Euler
+  parameters' G matrix): terms of the size force x rotation, the geometric stiffness of
+  the mapping; Newton converges without them (iteration counts in docs/three-d.md);
+- the dependence of X on the hull node's coordinates: X_w = (p_w - P) . e_x + X_P, whose
+  derivative by the hull position is e_x,c - e_x (zero at the committed heading) and by
+  the yaw (p_w - P) . e_y (zero for a wheel in the side's plane).
+
+What the projection drops: a wheel's plane differs from the vertical plane by the hull's
+roll; the element sees the wheel's centre and spin in the vertical plane, and the
+out-of-plane parts of the track's forces (cos(roll) - 1, about 0.15 % at 3 deg) are not
+modelled.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+import exudyn as exu
+
+from exudyn_twt.adapter.exudyn import TrackSegmentHandle
+
+__all__ = ["TrackPlane", "TrackHandle3D", "ep_rotation", "ep_G", "planar_start"]
+
+EP_NODE_TYPE = "RigidBodyEP"
+_NC = 7            # ODE2 coordinates of a NodeRigidBodyEP: position (3) and Euler parameters (4)
+
+
+@dataclass(frozen=True)
+class TrackPlane:
+    """Where a track side of a 3D vehicle lies.
+
+    Parameters
+    ----------
+    hull_node : int
+        The hull's ``NodeRigidBodyEP`` node number (its heading and position define the plane).
+    side_offset : float
+        y_s [m]: the side's offset along the hull's y axis from the hull node's position
+        (left +, right -; +/- half the track gauge).
+    """
+
+    hull_node: int
+    side_offset: float
+
+    def __post_init__(self) -> None:
+        y = float(self.side_offset)
+        if not math.isfinite(y):
+            raise ValueError(f"TrackPlane: side_offset must be a finite length in m, got {self.side_offset!r}")
+        object.__setattr__(self, "side_offset", y)
+        object.__setattr__(self, "hull_node", int(self.hull_node))
+
+
+def ep_rotation(ep: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of Euler parameters ``ep`` (..., 4) = (e0, e1, e2, e3),
+    Exudyn's convention (body to world)."""
+    e0, e1, e2, e3 = np.moveaxis(np.asarray(ep, dtype=float), -1, 0)
+    A = np.empty(np.shape(e0) + (3, 3))
+    A[..., 0, 0] = 1.0 - 2.0 * (e2 * e2 + e3 * e3)
+    A[..., 0, 1] = 2.0 * (e1 * e2 - e0 * e3)
+    A[..., 0, 2] = 2.0 * (e1 * e3 + e0 * e2)
+    A[..., 1, 0] = 2.0 * (e1 * e2 + e0 * e3)
+    A[..., 1, 1] = 1.0 - 2.0 * (e1 * e1 + e3 * e3)
+    A[..., 1, 2] = 2.0 * (e2 * e3 - e0 * e1)
+    A[..., 2, 0] = 2.0 * (e1 * e3 - e0 * e2)
+    A[..., 2, 1] = 2.0 * (e2 * e3 + e0 * e1)
+    A[..., 2, 2] = 1.0 - 2.0 * (e1 * e1 + e2 * e2)
+    return A
+
+
+def ep_G(ep: np.ndarray) -> np.ndarray:
+    """The matrices G (..., 3, 4) with world angular velocity omega = G ep_t (Exudyn's
+    ``EulerParameters2G``); a world torque M acts on the Euler parameters as G^T M."""
+    e0, e1, e2, e3 = np.moveaxis(np.asarray(ep, dtype=float), -1, 0)
+    G = np.empty(np.shape(e0) + (3, 4))
+    G[..., 0, :] = np.stack([-e1, e0, -e3, e2], axis=-1)
+    G[..., 1, :] = np.stack([-e2, e3, e0, -e1], axis=-1)
+    G[..., 2, :] = np.stack([-e3, -e2, e1, e0], axis=-1)
+    return 2.0 * G
+
+
+def _node_start(mbs, node: int) -> np.ndarray:
+    data = mbs.GetNode(int(node))
+    ref = np.asarray(data.get("referenceCoordinates"), dtype=float)
+    init = np.asarray(data.get("initialCoordinates", np.zeros_like(ref)), dtype=float)
+    return ref + init
+
+
+def _node_start_rate(mbs, node: int) -> np.ndarray:
+    data = mbs.GetNode(int(node))
+    return np.asarray(data.get("initialCoordinates_t", np.zeros(_NC)), dtype=float)
+
+
+def check_ep_node(mbs, node: int, caller: str, role: str) -> None:
+    """Refuse a node that is not a ``NodeRigidBodyEP`` of this mbs (the message names it)."""
+    try:
+        data = mbs.GetNode(int(node))
+    except Exception as exc:
+        raise ValueError(f"{caller}: {role} {node!r} is not a node number of this mbs") from exc
+    typ = data.get("nodeType", "")
+    if typ != EP_NODE_TYPE:
+        raise TypeError(f"{caller}: {role} node {int(node)} is a {typ!r} node; a track side on 3D bodies needs "
+                        "NodeRigidBodyEP nodes (mbs.CreateRigidBody's default nodeType, "
+                        "exu.NodeType.RotationEulerParameters)")
+
+
+class _Frame:
+    """The side's plane at the last accepted state and the map of a state to the plane.
+
+    Coordinates ``c`` and rates ``ct`` are flat arrays of the item's nodes (the wheels,
+    then the hull), 7 each (absolute: reference + displacement).
+    """
+
+    def __init__(self, n_wheels: int, side_offset: float, c0: np.ndarray):
+        self.n = int(n_wheels)
+        self.y_s = float(side_offset)
+        C = c0.reshape(self.n + 1, _NC)
+        ex, P = self._heading_and_point(C[self.n])
+        self.origin = P - float(P @ ex) * ex        # X along the heading = world coordinate along it
+        self.heading = ex
+        A = ep_rotation(C[:self.n, 3:])
+        ex3 = np.array([ex[0], ex[1], 0.0])
+        self.body_vector = np.einsum("nji,j->ni", A, ex3)    # A^T e_x: body-fixed, along e_x at the start
+        self.alpha = np.zeros(self.n)
+        self.phi = np.zeros(self.n)
+
+    def _heading_and_point(self, hull: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        A_h = ep_rotation(hull[3:])
+        hx = A_h[:2, 0]
+        norm = math.hypot(hx[0], hx[1])
+        if not norm > 1e-9:
+            raise ValueError("track side on 3D bodies: the hull's x axis is vertical (no heading)")
+        ex = hx / norm
+        P = hull[:2] + self.y_s * A_h[:2, 1]
+        return ex, P
+
+    def map(self, c: np.ndarray, ct: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+        """(qa (N, 3), va (N, 3), B (3N, 7(N+1)), frame data) of absolute coordinates ``c``
+        and rates ``ct``; the frame data commit the plane at this state (:meth:`commit`)."""
+        n = self.n
+        C = c.reshape(n + 1, _NC)
+        Ct = ct.reshape(n + 1, _NC)
+        ex, P = self._heading_and_point(C[n])
+        X_P = float((P - self.origin) @ self.heading)
+        origin = P - X_P * ex
+        pos = C[:n, :3]
+        ep = C[:n, 3:]
+        qa = np.empty((n, 3))
+        va = np.empty((n, 3))
+        qa[:, 0] = (pos[:, :2] - origin) @ ex
+        qa[:, 1] = pos[:, 2]
+        A = ep_rotation(ep)
+        b = np.einsum("nij,nj->ni", A, self.body_vector)
+        alpha = np.arctan2(b[:, 2], b[:, 0] * ex[0] + b[:, 1] * ex[1])
+        turn = np.remainder(alpha - self.alpha + math.pi, 2.0 * math.pi) - math.pi
+        phi = self.phi + turn
+        qa[:, 2] = phi
+        G = ep_G(ep)
+        normal = np.array([ex[1], -ex[0], 0.0])             # e_x x e_z = -e_y
+        gn = np.einsum("i,nij->nj", normal, G)             # (N, 4): dphi/d ep
+        va[:, 0] = Ct[:n, :2] @ ex
+        va[:, 1] = Ct[:n, 2]
+        va[:, 2] = np.einsum("nj,nj->n", gn, Ct[:n, 3:])
+        B = np.zeros((3 * n, _NC * (n + 1)))
+        rows = 3 * np.arange(n)
+        cols = _NC * np.arange(n)
+        B[rows, cols] = ex[0]
+        B[rows, cols + 1] = ex[1]
+        B[rows + 1, cols + 2] = 1.0
+        for k in range(4):
+            B[rows + 2, cols + 3 + k] = gn[:, k]
+        return qa, va, B, (origin, ex, alpha, phi)
+
+    def commit(self, data: tuple) -> None:
+        origin, ex, alpha, phi = data
+        self.origin = np.array(origin, dtype=float)
+        self.heading = np.array(ex, dtype=float)
+        self.alpha = np.array(alpha, dtype=float)
+        self.phi = np.array(phi, dtype=float)
+
+    def world_point(self, X: np.ndarray, Z: np.ndarray, lateral: float = 0.0) -> np.ndarray:
+        """World points (K, 3) of in-plane points (X, Z) of the committed plane, ``lateral``
+        [m] along e_y off it."""
+        ex = self.heading
+        ey = np.array([-ex[1], ex[0]])
+        xy = self.origin + np.multiply.outer(np.asarray(X, dtype=float), ex) + lateral * ey
+        return np.column_stack([xy, np.asarray(Z, dtype=float)])
+
+
+def planar_start(mbs, wheel_nodes: Sequence[int], plane: TrackPlane) -> np.ndarray:
+    """(N, 3) in-plane start states (X, Z, phi = 0) of 3D wheel nodes in a side's plane:
+    what the side's track pieces take as ``q_ref``."""
+    nodes = [int(w) for w in wheel_nodes] + [plane.hull_node]
+    c0 = np.concatenate([_node_start(mbs, n) for n in nodes])
+    frame = _Frame(len(wheel_nodes), plane.side_offset, c0)
+    qa, _, _, _ = frame.map(c0, np.zeros_like(c0))
+    return qa
+
+
+class TrackHandle3D(TrackSegmentHandle):
+    """What :func:`~exudyn_twt.adapter.exudyn.add_track_segment` returns for a track side on
+    3D bodies (``plane=``): a :class:`~exudyn_twt.adapter.exudyn.TrackSegmentHandle` whose
+    Exudyn item works on the wheels' and the hull's ``NodeRigidBodyEP`` coordinates.
+
+    Attributes (besides the planar handle's)
+    ----------
+    plane : :class:`TrackPlane`
+    item_nodes : the item's nodes: ``wheel_nodes`` then the hull node
+    frame : the side's plane at the last accepted step (``origin``, ``heading``)
+    """
+
+    def __init__(self, mbs, segment, wheel_nodes, *, plane: TrackPlane, **kw):
+        self.plane = plane
+        self.item_nodes = [int(n) for n in wheel_nodes] + [plane.hull_node]
+        super().__init__(mbs, segment, wheel_nodes, **kw)
+        self._wheel_check_pending = False     # the planar model check reads 2D items: not for 3D
+        self._refresh_reference()
+        c0 = np.concatenate([_node_start(mbs, n) for n in self.item_nodes])
+        self.frame = _Frame(self.n_wheels, plane.side_offset, c0)
+        self._memo: tuple | None = None
+
+    # the item's coordinates are 7 per node, the wheels' and the hull's
+    def _refresh_reference(self) -> None:
+        try:
+            ref = np.concatenate([np.asarray(self._mbs.GetNodeParameter(n, "referenceCoordinates"), dtype=float)
+                                  for n in self.item_nodes])
+        except Exception:
+            return
+        self.reference = ref.reshape(-1, _NC)
+        self._ref_flat = ref
+
+    def _mapped(self, q, q_t) -> tuple:
+        memo = self._memo
+        if memo is not None and memo[0] is q and memo[1] is q_t:
+            return memo[2]
+        c = np.add(q, self._ref_flat)
+        ct = np.asarray(q_t, dtype=float)
+        out = self.frame.map(c, ct)
+        self._memo = (q, q_t, out)
+        return out
+
+    def absolute(self, q, q_t) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) in-plane states and rates (X, Z, phi) of the wheels from the item's 3D
+        coordinates (displacements, as Exudyn passes them)."""
+        qa, va, _, _ = self._mapped(q, q_t)
+        return qa, va
+
+    def current_state(self, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
+        mbs = self._mbs
+        q = np.concatenate([np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates,
+                                                         configuration=configuration), dtype=float)
+                            for n in self.item_nodes])
+        v = np.concatenate([np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates_t,
+                                                         configuration=configuration), dtype=float)
+                            for n in self.item_nodes])
+        return self.absolute(q, v)
+
+    def _force_uf(self, mbs, t, itemNumber, q, q_t):
+        f = super()._force_uf(mbs, t, itemNumber, q, q_t)
+        _, _, B, _ = self._mapped(q, q_t)
+        return B.T @ f
+
+    def _jacobian_uf(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        self.stats.jacobian_calls += 1
+        dt = self._step_size(t)
+        sol = self._trial_solve(t, q, q_t, dt)
+        _, _, B, _ = self._mapped(q, q_t)
+        m = B.shape[1]
+        if sol is None:
+            return np.full((m, m), np.nan)
+        out = B.T @ (np.asarray(sol.jacobian, dtype=float) * -fODE2) @ B
+        damp = getattr(sol, "damping", None)
+        if damp is not None and fODE2_t != 0.0:
+            out -= B.T @ (np.asarray(damp, dtype=float) * fODE2_t) @ B
+        return out
+
+    def _post_step(self, mbs, t) -> None:
+        super()._post_step(mbs, t)
+        lst = self._ltg
+        q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)[lst]
+        v = np.asarray(mbs.systemData.GetODE2Coordinates_t(), dtype=float)[lst]
+        self._memo = None
+        _, _, _, data = self._mapped(q, v)
+        self.frame.commit(data)
+        self._memo = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._memo = None
+
+    def graphics_data(self, mbs=None, itemNumber=None, configuration=exu.ConfigurationType.Visualization) -> list[dict]:
+        """The planar element's drawing placed in the side's (committed) plane."""
+        return [_to_world(g, self.frame) for g in super().graphics_data(mbs, itemNumber, configuration)]
+
+
+def _to_world(g: dict, frame: _Frame) -> dict:
+    """One exudyn graphics dict of the planar drawing (x = X, y = Z) put into the side's plane."""
+    g = dict(g)
+    ex = frame.heading
+    if "data" in g and g.get("type") == "Line":
+        pts = np.asarray(g["data"], dtype=float).reshape(-1, 3)
+        g["data"] = frame.world_point(pts[:, 0], pts[:, 1]).ravel().tolist()
+    if "position" in g:
+        p = np.asarray(g["position"], dtype=float)
+        g["position"] = frame.world_point(p[:1], p[1:2])[0].tolist()
+    if "normal" in g:
+        g["normal"] = [float(ex[1]), float(-ex[0]), 0.0]
+    return g
+
+
+def check_plane(mbs, plane: Any, wheel_nodes: Sequence[int], caller: str) -> TrackPlane:
+    """The TrackPlane of ``plane`` after checking its nodes (EP nodes, the hull not a wheel)."""
+    if not isinstance(plane, TrackPlane):
+        raise TypeError(f"{caller}: plane must be a TrackPlane(hull_node, side_offset), got {plane!r}")
+    for i, w in enumerate(wheel_nodes):
+        check_ep_node(mbs, w, caller, f"wheel_nodes[{i}] =")
+    check_ep_node(mbs, plane.hull_node, caller, "the plane's hull_node")
+    if plane.hull_node in [int(w) for w in wheel_nodes]:
+        raise ValueError(f"{caller}: the plane's hull_node {plane.hull_node} is also a wheel node")
+    return plane
+
+
+def check_wheel_nodes_3d(mbs, segment: Any, wheel_nodes: Sequence[int], plane: TrackPlane, caller: str) -> None:
+    """Refuse 3D wheel nodes whose in-plane start (X, Z) is more than half the wheel radius
+    from a track piece's ``q_ref``, or that stand off the side's plane by more than that
+    (the message names the node and both values)."""
+    from exudyn_twt.adapter.model_checks import POSITION_TOLERANCE, track_pieces
+
+    start = planar_start(mbs, wheel_nodes, plane)
+    c0 = np.concatenate([_node_start(mbs, n) for n in [int(w) for w in wheel_nodes] + [plane.hull_node]])
+    frame = _Frame(len(wheel_nodes), plane.side_offset, c0)
+    ex = frame.heading
+    ey = np.array([-ex[1], ex[0]])
+    index = {int(w): i for i, w in enumerate(wheel_nodes)}
+    for piece, nodes, piece_name in track_pieces(segment, [int(w) for w in wheel_nodes]):
+        q_ref = getattr(piece, "q_ref", None)
+        radii = getattr(piece, "radii", None)
+        if q_ref is None or radii is None:
+            continue
+        q_ref = np.asarray(q_ref, dtype=float)
+        where = "the segment's" if piece_name is None else f"piece {piece_name!r}'s"
+        for i, node in enumerate(nodes):
+            k = index[int(node)]
+            tol = POSITION_TOLERANCE * float(radii[i])
+            off = float((c0[_NC * k:_NC * k + 2] - frame.origin) @ ey)
+            if not abs(off) <= tol:
+                raise ValueError(f"{caller}: wheel node {node} stands {off:.4g} m off the side's plane (hull node "
+                                 f"{plane.hull_node}, side_offset {plane.side_offset:g} m), more than half its "
+                                 f"wheel radius ({tol:.3g} m): wrong side_offset or a node of the other side")
+            gap = float(np.hypot(*(start[k, :2] - q_ref[i, :2])))
+            if not gap <= tol:
+                raise ValueError(
+                    f"{caller}: wheel node {node} starts at in-plane (X, Z) = ({start[k, 0]:.6g}, {start[k, 1]:.6g}) "
+                    f"m but {where} q_ref[{i}] is ({q_ref[i, 0]:.6g}, {q_ref[i, 1]:.6g}) m, {gap:.3g} m apart (more "
+                    f"than half the wheel radius, {tol:.3g} m): give the nodes in the track's wheel order, rear to "
+                    "front (X increasing along the hull's heading)")
