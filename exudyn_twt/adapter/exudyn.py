@@ -1062,7 +1062,9 @@ def add_ground_track(mbs, wheel_nodes: Sequence[int], *, wheels: Any, track: Any
     ----------
     mbs : exudyn MainSystem (before ``mbs.Assemble()``)
     wheel_nodes : the wheels' ``NodeRigidBody2D`` node numbers from A (rear) to B (front), X
-        increasing at the start (else ValueError naming the nodes)
+        increasing at the start (else ValueError naming the nodes); with ``plane=`` (one
+        track side of a 3D model, see :func:`add_track_segment`) their ``NodeRigidBodyEP``
+        nodes, X along the hull's heading
     wheels : Wheel or sequence of Wheel
         The wheels' radius [m] and contact stiffness [N/m]: one Wheel for all, or one per node.
     track : Track
@@ -1123,8 +1125,18 @@ def add_ground_track(mbs, wheel_nodes: Sequence[int], *, wheels: Any, track: Any
         raise ValueError(f"add_ground_track: a ground track needs at least 2 wheel nodes, got {len(nodes)}")
     if len(set(nodes)) != len(nodes):
         raise ValueError(f"add_ground_track: wheel_nodes must be distinct, got {nodes}")
-    _check_nodes(mbs, nodes)
-    q_ref = np.array([node_start(mbs, n) for n in nodes])
+    plane = options.get("plane")
+    if plane is None:
+        _check_nodes(mbs, nodes)
+        q_ref = np.array([node_start(mbs, n) for n in nodes])
+    else:
+        from exudyn_twt.adapter import three_d
+        three_d.check_plane(mbs, plane, nodes, "add_ground_track")
+        if couple_end_rotations:
+            raise ValueError("add_ground_track: couple_end_rotations=True couples NodeRigidBody2D rotation "
+                             "coordinates; on 3D bodies (plane=...) hold the end wheels' rotations with joints, "
+                             "drives or a TorsionalSpringDamper")
+        q_ref = three_d.planar_start(mbs, nodes, plane)
     for i in range(len(nodes) - 1):
         if not q_ref[i + 1, 0] > q_ref[i, 0]:
             raise ValueError(f"add_ground_track: wheel_nodes must be ordered A to B, X increasing: wheel_nodes[{i + 1}] "
