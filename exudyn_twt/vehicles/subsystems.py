@@ -475,6 +475,8 @@ class TrackWheelTerrain(SubsystemBuilder):
         # the whole loop (ground segment + 5 spans) is one Exudyn item: one force and one
         # Jacobian callback per Newton iteration instead of six pairs; the Jacobian condensed
         # at each step's first iteration only (the run's modified Newton, simulation_settings)
-        loop_handle, views = add_track_loop(ctx.mbs, pieces, name="trackLoop", record_interval=record_interval,
-                                            graphics=ctx.graphics, lazy_jacobian=True)
+        # a track side of a 3D vehicle (vehicles.model_3d.SideContext) names its loop and its plane
+        loop_handle, views = add_track_loop(ctx.mbs, pieces, name=getattr(ctx, "loop_name", "trackLoop"),
+                                            record_interval=record_interval, graphics=ctx.graphics,
+                                            lazy_jacobian=True, plane=getattr(ctx, "plane", None))
         return loop_handle, views[0], list(zip(labels, views[1:]))

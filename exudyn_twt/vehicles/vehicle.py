@@ -1243,7 +1243,7 @@ def _build(raw: dict, source: str) -> Vehicle:
     meta = raw.get("vehicle", {})
     if not isinstance(meta, dict):
         r.fail("vehicle", meta, "must be a table")
-    r.check_keys(meta, "vehicle", ("name", "description"))
+    r.check_keys(meta, "vehicle", ("name", "description", "model"))
     v = Vehicle(
         name=r.string(meta, "name", "vehicle", default=Path(source.split(" (")[0]).stem),
         description=r.string(meta, "description", "vehicle", default=""),
@@ -1330,4 +1330,10 @@ def load_vehicle(path_or_name: str | Path) -> Vehicle:
         raise ValueError(f"{path}: cannot read vehicle file ({exc})") from None
     except _toml.TOMLDecodeError as exc:
         raise ValueError(f"{path}: invalid TOML ({exc})") from None
+    meta = raw.get("vehicle") if isinstance(raw, dict) else None
+    if isinstance(meta, dict) and meta.get("model", "2d") != "2d":
+        if meta.get("model") != "3d":
+            raise ValueError(f"{path}: vehicle.model = {_fmt(meta.get('model'))}: must be \"2d\" (default) or \"3d\"")
+        from exudyn_twt.vehicles.vehicle_3d import build_vehicle_3d
+        return build_vehicle_3d(raw, str(path), _Reader(str(path)), load_vehicle)
     return _build(raw, str(path))
