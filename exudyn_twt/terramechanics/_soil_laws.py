@@ -92,6 +92,64 @@ def janosi_hanamoto(p, j, z, cohesion, tan_phi, inv_K, d0):
     return -strength * mob, -tan_phi * mob, -strength * (1.0 + em) * inv_K, -cohesion * dh * mob
 
 
+#: Below this |j|/K [-] `resultant_shear` takes the tangential stiffness from a series: the
+#: truncation error x^3/24 of ``(e^x - 1)/x = 1 + x/2 + x^2/6`` is below 4.2e-17 relative there.
+RESULTANT_SERIES_X = 1e-5
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def resultant_shear(p, jx, jy, z, cohesion, tan_phi, inv_K, d0):
+    """Janosi-Hanamoto shear along the resultant slip (Wong, Theory of Ground Vehicles, ch. 7;
+    spec three-d.md Sec. 3): ``tau = -(c h(z) + p tan phi)(1 - exp(-|j|/K)) j/|j|``.
+
+    Parameters
+    ----------
+    p : float
+        Normal pressure [Pa].
+    jx, jy : float
+        Longitudinal and lateral shear displacement [m] (finite; NaN propagates).
+    z : float
+        Sinkage [m] (the cohesion ramp h over the onset sinkage ``d0`` [m], as `janosi_hanamoto`).
+    cohesion, tan_phi, inv_K : float
+        c [Pa], tan(phi) [-], 1/K [1/m].
+
+    Returns
+    -------
+    tuple of 10 floats
+        tau_x, tau_y [Pa]; dtau_x/dp, dtau_y/dp [-]; dtau_x/djx, dtau_x/djy, dtau_y/djx,
+        dtau_y/djy [Pa/m] (the symmetric matrix ``A u u^T + B (I - u u^T)``, u = j/|j|);
+        dtau_x/dz, dtau_y/dz [Pa/m] at fixed p.
+
+    Notes
+    -----
+    One source: the magnitude and its derivatives are `janosi_hanamoto` at |j| (``hypot``,
+    exact for jy = 0), so ``A = dtau/d|j|`` is that law's slope, and ``B = tau(|j|)/|j|`` is
+    ``-(c h + p tan phi) g(|j|)``, g(r) = -expm1(-r/K)/r. Below |j|/K = `RESULTANT_SERIES_X`
+    B is ``A (1 + x/2 + x^2/6)`` (``A = -(c h + p tan phi) e^(-x)/K``, so ``B -> A`` and the
+    Jacobian tends to the isotropic ``-(c h + p tan phi)/K I``: no 0/0 at j = 0). The stress
+    is magnitude times direction; at j = 0 the magnitude is 0 and the direction is taken as
+    (sgn jx, 0). At jy = 0, u = (sgn jx, 0) exactly, so tau_x and its derivatives are
+    `janosi_hanamoto`'s bitwise (a product by +-1 is exact; tests/test_resultant_shear.py).
+    """
+    r = math.hypot(jx, jy)
+    tau, t_p, a, t_z = janosi_hanamoto(p, r, z, cohesion, tan_phi, inv_K, d0)
+    if r > 0.0:
+        ux = jx / r
+        uy = jy / r
+    else:
+        ux = math.copysign(1.0, jx)
+        uy = 0.0
+    x = r * inv_K
+    if x < RESULTANT_SERIES_X:
+        b = a * (1.0 + x * (0.5 + x / 6.0))
+    else:
+        b = tau / r
+    cross = (a - b) * ux * uy
+    return (tau * ux, tau * uy, t_p * ux, t_p * uy,
+            a * ux * ux + b * uy * uy, cross, cross, a * uy * uy + b * ux * ux,
+            t_z * ux, t_z * uy)
+
+
 @njit(cache=True, error_model="numpy", fastmath=False)
 def unloading_stiffness(zm, pm, dpm, k0, Au):
     """Wong's unloading/reloading stiffness ``k_u = max(k_0 + A_u z_max, p_max / z_max)`` [N/m^3]
@@ -350,6 +408,18 @@ def shear_array(p, j, z, cohesion, tan_phi, inv_K, d0):
     for i in range(p.size):
         tau[i], t_p[i], t_j[i], t_d[i] = janosi_hanamoto(p[i], j[i], z[i], cohesion, tan_phi, inv_K, d0)
     return tau, t_p, t_j, t_d
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def resultant_shear_array(p, jx, jy, z, cohesion, tan_phi, inv_K, d0):
+    """`resultant_shear` over 1-D arrays: a (10, n) array, rows in its order (tau_x, tau_y,
+    d/dp x2, dtau_x/djx, dtau_x/djy, dtau_y/djx, dtau_y/djy, d/dz x2)."""
+    out = np.empty((10, p.size))
+    for i in range(p.size):
+        v = resultant_shear(p[i], jx[i], jy[i], z[i], cohesion, tan_phi, inv_K, d0)
+        for k in range(10):
+            out[k, i] = v[k]
+    return out
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)

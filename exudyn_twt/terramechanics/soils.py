@@ -26,7 +26,7 @@ import re
 import tomllib as _toml
 from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from exudyn_twt.terramechanics import _soil_laws as _laws
@@ -37,6 +37,7 @@ __all__ = [
     "SoilLaw",
     "BekkerSoil",
     "ReeceSoil",
+    "ResultantShear",
     "get",
     "names",
     "load",
@@ -108,6 +109,32 @@ class SoilLaw(Protocol):
             d(tau)/d(delta) [Pa/m], partial derivative at fixed pressure.
         """
         ...
+
+
+class ResultantShear(NamedTuple):
+    """Shear along the resultant slip and its partial derivatives
+    (`_PowerLawSoil.resultant_shear_stress`); arrays of the broadcast input shape."""
+
+    tau_x: np.ndarray
+    """Longitudinal shear stress [Pa]."""
+    tau_y: np.ndarray
+    """Lateral shear stress [Pa]."""
+    dtaux_dp: np.ndarray
+    """d(tau_x)/dp [-]."""
+    dtauy_dp: np.ndarray
+    """d(tau_y)/dp [-]."""
+    dtaux_djx: np.ndarray
+    """d(tau_x)/d(j_x) [Pa/m]."""
+    dtaux_djy: np.ndarray
+    """d(tau_x)/d(j_y) [Pa/m] (equal to d(tau_y)/d(j_x))."""
+    dtauy_djx: np.ndarray
+    """d(tau_y)/d(j_x) [Pa/m]."""
+    dtauy_djy: np.ndarray
+    """d(tau_y)/d(j_y) [Pa/m]."""
+    dtaux_dsinkage: np.ndarray
+    """d(tau_x)/d(delta) [Pa/m] at fixed pressure (the cohesion ramp)."""
+    dtauy_dsinkage: np.ndarray
+    """d(tau_y)/d(delta) [Pa/m] at fixed pressure."""
 
 
 _PARAMETERS = (
@@ -386,6 +413,42 @@ class _PowerLawSoil:
                                 np.ascontiguousarray(d).ravel(), self.cohesion, math.tan(self.friction_angle),
                                 1.0 / self.shear_modulus, self.onset_sinkage)
         return tuple(v.reshape(p.shape) for v in out)
+
+    def resultant_shear_stress(
+        self, pressure: np.ndarray, jx: np.ndarray, jy: np.ndarray, sinkage: np.ndarray
+    ) -> ResultantShear:
+        """Janosi-Hanamoto shear along the resultant slip (spec three-d.md Sec. 3; Wong, *Theory
+        of Ground Vehicles*, ch. 7), elementwise (`exudyn_twt.terramechanics._soil_laws.resultant_shear`).
+
+        ``tau = -(c h(delta) + p tan(phi)) (1 - exp(-|j|/K)) j/|j|`` with
+        ``|j| = sqrt(j_x^2 + j_y^2)``: the magnitude is :meth:`shear_stress` of |j|, the
+        direction opposes the resultant shear displacement, so a track slipping sideways
+        loses longitudinal traction. At ``jy = 0`` tau_x and its derivatives are
+        :meth:`shear_stress`'s bitwise.
+
+        Parameters
+        ----------
+        pressure : array_like
+            Normal pressure p [Pa].
+        jx, jy : array_like
+            Longitudinal and lateral shear displacement [m].
+        sinkage : array_like
+            Sinkage delta [m] (cohesion ramp, as :meth:`shear_stress`).
+
+        Returns
+        -------
+        ResultantShear
+            tau_x, tau_y [Pa] and their derivatives by p [-], j_x, j_y [Pa/m] and by the sinkage
+            at fixed pressure [Pa/m], arrays of the broadcast shape. At j = 0 the Jacobian by j
+            is ``-(c h + p tan(phi))/K`` times the identity (the limit, no 0/0).
+        """
+        p, jxa, jya, d = np.broadcast_arrays(np.asarray(pressure, dtype=float), np.asarray(jx, dtype=float),
+                                             np.asarray(jy, dtype=float), np.asarray(sinkage, dtype=float))
+        out = _laws.resultant_shear_array(
+            np.ascontiguousarray(p).ravel(), np.ascontiguousarray(jxa).ravel(), np.ascontiguousarray(jya).ravel(),
+            np.ascontiguousarray(d).ravel(), self.cohesion, math.tan(self.friction_angle),
+            1.0 / self.shear_modulus, self.onset_sinkage)
+        return ResultantShear(*(row.reshape(p.shape) for row in out))
 
     @property
     def has_repeated_loading(self) -> bool:
