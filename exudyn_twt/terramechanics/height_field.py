@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from exudyn_twt.terramechanics import courses
+from exudyn_twt.terramechanics.courses import _real
 from exudyn_twt.terramechanics.terrain import Terrain
 
 __all__ = [
@@ -54,18 +55,6 @@ CSV_COLUMNS = ("x_m", "y_m", "z_m")
 
 MAX_PROFILE_POINTS = 2_000_000
 """Most points `Field.profile_along` makes; a finer spacing is refused (it names the count)."""
-
-
-def _real(name: str, value: Any, cond: str = "any") -> float:
-    """``value`` as a finite float; ValueError naming ``name`` and the value otherwise."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if cond == "positive" and not v > 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return v
 
 
 def _axis(name: str, values: ArrayLike) -> np.ndarray:
