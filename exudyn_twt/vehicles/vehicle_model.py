@@ -233,6 +233,10 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         segment_tolerance: float | None = None) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
+    A 3D vehicle (``[vehicle] model = "3d"``, e.g. ``"m1a1_3d"``) is built by
+    :func:`exudyn_twt.vehicles.model_3d.build_vehicle_model_3d` with the same options and
+    returns a :class:`~exudyn_twt.vehicles.model_3d.VehicleModel3D`.
+
     Parameters
     ----------
     vehicle : Vehicle or name (``"m1a1"``)
@@ -265,6 +269,17 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
 
     if isinstance(vehicle, str):
         vehicle = load_vehicle(vehicle)
+    if getattr(vehicle, "model", "2d") == "3d":
+        # a 3D vehicle file: the 3D model (vehicles.model_3d), the same options
+        from exudyn_twt.vehicles.model_3d import build_vehicle_model_3d
+        if soil_memory:
+            raise ValueError(f"soil_memory: the {vehicle.name} (3D) has no soil memory yet; run without it")
+        return build_vehicle_model_3d(vehicle, course, soil, track_variant=track_variant, settle_time=settle_time,
+                                      x_start=x_start, record_interval=record_interval,
+                                      settle_damping=settle_damping, graphics=graphics, post_step=post_step,
+                                      min_pitch_fraction=min_pitch_fraction, track_inertia=track_inertia,
+                                      track_elements=track_elements, track_adaptive=track_adaptive,
+                                      segment_tolerance=segment_tolerance)
     if course is None:
         course = "profile4_like"
     terrain = get_course(course) if isinstance(course, str) else course
