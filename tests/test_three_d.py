@@ -98,7 +98,8 @@ def test_map_matrix_is_the_derivative_and_gives_the_rates():
     wheel_R = [_rotation_about([0, 1.0, 0], a) @ R_h for a in (0.2, -0.4, 1.0)]
     c = _state(p_h, R_h, wheel_pos, wheel_R)
     frame = _Frame(3, 1.1, c)
-    qa, va, B, _ = frame.map(c, np.zeros_like(c))
+    qa, va, lin, _ = frame.map(c, np.zeros_like(c))
+    B = lin.dense()
     ct = rng.normal(size=c.size)
     _, va, _, _ = frame.map(c, ct)
     assert np.allclose(va.ravel(), B @ ct, rtol=0, atol=1e-13)
@@ -123,6 +124,12 @@ def test_map_matrix_is_the_derivative_and_gives_the_rates():
         err = max(err, float(np.max(np.abs(blk_fd - blk_B))))
         err = max(err, float(np.max(np.abs(fd[:, 7 * i:7 * i + 3] - B[:, 7 * i:7 * i + 3]))))
     assert err < 1e-8                          # central differences at h = 1e-6: ~1e-10 truncation + round-off
+    # the compiled products are B^T f and B^T (a J + b D) B
+    f = rng.normal(size=9)
+    J, D = rng.normal(size=(9, 9)), rng.normal(size=(9, 9))
+    assert np.allclose(lin.forces(f), B.T @ f, rtol=0, atol=1e-13)
+    assert np.allclose(lin.jacobian(J, D, -0.7, 0.3), B.T @ (-0.7 * J + 0.3 * D) @ B, rtol=0, atol=1e-12)
+    assert np.allclose(lin.jacobian(J, None, 2.0, 5.0), B.T @ (2.0 * J) @ B, rtol=0, atol=1e-12)
 
 
 def test_generalized_forces_act_as_exudyns_force_and_torque():
@@ -148,7 +155,7 @@ def test_generalized_forces_act_as_exudyns_force_and_torque():
 
             def force(mbs_, t, item, q, q_t):
                 _, _, B, _ = frame.map(np.add(q, ref), np.asarray(q_t))
-                return B.T @ f_planar
+                return B.forces(f_planar)
 
             mbs.AddObject(ObjectGenericODE2(nodeNumbers=[nw, nh], massMatrix=np.zeros((14, 14)),
                                             forceUserFunction=force))

@@ -48,6 +48,7 @@ import numpy as np
 
 import exudyn as exu
 
+from exudyn_twt.adapter import _plane
 from exudyn_twt.adapter.exudyn import TrackSegmentHandle
 
 __all__ = ["TrackPlane", "TrackHandle3D", "ep_rotation", "ep_G", "planar_start"]
@@ -133,6 +134,44 @@ def check_ep_node(mbs, node: int, caller: str, role: str) -> None:
                         "exu.NodeType.RotationEulerParameters)")
 
 
+@dataclass(frozen=True)
+class PlaneMap:
+    """The linear map B (3N x 7(N+1)) of the item's coordinates to the in-plane ones at one
+    state: rows X_i = e_x . p_i, Z_i = p_i,z, phi_i = n^T G(ep_i) ep_i (a wheel's own columns;
+    the hull's are zero). ``forces`` and ``jacobian`` apply it without forming it."""
+
+    n: int
+    ex0: float
+    ex1: float
+    gn: np.ndarray
+
+    def forces(self, f: np.ndarray) -> np.ndarray:
+        """B^T f: generalized forces on the item's coordinates of planar forces f (3N)."""
+        out = np.empty(_NC * (self.n + 1))
+        _plane.map_forces(np.ascontiguousarray(f, dtype=float), self.n, self.ex0, self.ex1, self.gn, out)
+        return out
+
+    def jacobian(self, J: np.ndarray, D: np.ndarray | None, a: float, b: float) -> np.ndarray:
+        """B^T (a J + b D) B (D None: a J only)."""
+        m = _NC * (self.n + 1)
+        out = np.empty((m, m))
+        D = np.zeros((0, 0)) if D is None else np.ascontiguousarray(D, dtype=float)
+        _plane.map_jacobian(np.ascontiguousarray(J, dtype=float), D, float(a), float(b), self.n, self.ex0,
+                            self.ex1, self.gn, out)
+        return out
+
+    def dense(self) -> np.ndarray:
+        """B as a dense array (for tests and inspection)."""
+        n = self.n
+        B = np.zeros((3 * n, _NC * (n + 1)))
+        for i in range(n):
+            B[3 * i, _NC * i] = self.ex0
+            B[3 * i, _NC * i + 1] = self.ex1
+            B[3 * i + 1, _NC * i + 2] = 1.0
+            B[3 * i + 2, _NC * i + 3:_NC * i + 7] = self.gn[i]
+        return B
+
+
 class _Frame:
     """The side's plane at the last accepted state and the map of a state to the plane.
 
@@ -163,49 +202,28 @@ class _Frame:
         P = hull[:2] + self.y_s * A_h[:2, 1]
         return ex, P
 
-    def map(self, c: np.ndarray, ct: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
-        """(qa (N, 3), va (N, 3), B (3N, 7(N+1)), frame data) of absolute coordinates ``c``
-        and rates ``ct``; the frame data commit the plane at this state (:meth:`commit`)."""
+    def map(self, c: np.ndarray, ct: np.ndarray) -> tuple[np.ndarray, np.ndarray, "PlaneMap", np.ndarray]:
+        """(qa (N, 3), va (N, 3), the linear map B at this state, frame data) of absolute
+        coordinates ``c`` and rates ``ct`` (one compiled call, `_plane.plane_map`); the
+        frame data commit the plane at this state (:meth:`commit`)."""
         n = self.n
-        C = c.reshape(n + 1, _NC)
-        Ct = ct.reshape(n + 1, _NC)
-        ex, P = self._heading_and_point(C[n])
-        X_P = float((P - self.origin) @ self.heading)
-        origin = P - X_P * ex
-        pos = C[:n, :3]
-        ep = C[:n, 3:]
         qa = np.empty((n, 3))
         va = np.empty((n, 3))
-        qa[:, 0] = (pos[:, :2] - origin) @ ex
-        qa[:, 1] = pos[:, 2]
-        A = ep_rotation(ep)
-        b = np.einsum("nij,nj->ni", A, self.body_vector)
-        alpha = np.arctan2(b[:, 2], b[:, 0] * ex[0] + b[:, 1] * ex[1])
-        turn = np.remainder(alpha - self.alpha + math.pi, 2.0 * math.pi) - math.pi
-        phi = self.phi + turn
-        qa[:, 2] = phi
-        G = ep_G(ep)
-        normal = np.array([ex[1], -ex[0], 0.0])             # e_x x e_z = -e_y
-        gn = np.einsum("i,nij->nj", normal, G)             # (N, 4): dphi/d ep
-        va[:, 0] = Ct[:n, :2] @ ex
-        va[:, 1] = Ct[:n, 2]
-        va[:, 2] = np.einsum("nj,nj->n", gn, Ct[:n, 3:])
-        B = np.zeros((3 * n, _NC * (n + 1)))
-        rows = 3 * np.arange(n)
-        cols = _NC * np.arange(n)
-        B[rows, cols] = ex[0]
-        B[rows, cols + 1] = ex[1]
-        B[rows + 1, cols + 2] = 1.0
-        for k in range(4):
-            B[rows + 2, cols + 3 + k] = gn[:, k]
-        return qa, va, B, (origin, ex, alpha, phi)
+        gn = np.empty((n, 4))
+        data = np.empty(4 + 2 * n)
+        ok = _plane.plane_map(np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(ct, dtype=float), n,
+                              self.y_s, self.origin, self.heading, self.body_vector, self.alpha, self.phi,
+                              qa, va, gn, data)
+        if not ok:
+            raise ValueError("track side on 3D bodies: the hull's x axis is vertical (no heading)")
+        return qa, va, PlaneMap(n, float(data[2]), float(data[3]), gn), data
 
-    def commit(self, data: tuple) -> None:
-        origin, ex, alpha, phi = data
-        self.origin = np.array(origin, dtype=float)
-        self.heading = np.array(ex, dtype=float)
-        self.alpha = np.array(alpha, dtype=float)
-        self.phi = np.array(phi, dtype=float)
+    def commit(self, data: np.ndarray) -> None:
+        n = self.n
+        self.origin = np.array(data[:2], dtype=float)
+        self.heading = np.array(data[2:4], dtype=float)
+        self.alpha = np.array(data[4:4 + n], dtype=float)
+        self.phi = np.array(data[4 + n:4 + 2 * n], dtype=float)
 
     def world_point(self, X: np.ndarray, Z: np.ndarray, lateral: float = 0.0) -> np.ndarray:
         """World points (K, 3) of in-plane points (X, Z) of the committed plane, ``lateral``
@@ -287,21 +305,19 @@ class TrackHandle3D(TrackSegmentHandle):
     def _force_uf(self, mbs, t, itemNumber, q, q_t):
         f = super()._force_uf(mbs, t, itemNumber, q, q_t)
         _, _, B, _ = self._mapped(q, q_t)
-        return B.T @ f
+        return B.forces(f)
 
     def _jacobian_uf(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         self.stats.jacobian_calls += 1
         dt = self._step_size(t)
         sol = self._trial_solve(t, q, q_t, dt)
         _, _, B, _ = self._mapped(q, q_t)
-        m = B.shape[1]
+        m = _NC * (self.n_wheels + 1)
         if sol is None:
             return np.full((m, m), np.nan)
-        out = B.T @ (np.asarray(sol.jacobian, dtype=float) * -fODE2) @ B
         damp = getattr(sol, "damping", None)
-        if damp is not None and fODE2_t != 0.0:
-            out -= B.T @ (np.asarray(damp, dtype=float) * fODE2_t) @ B
-        return out
+        return B.jacobian(np.asarray(sol.jacobian, dtype=float), None if damp is None else np.asarray(damp, float),
+                          -fODE2, -fODE2_t)
 
     def _post_step(self, mbs, t) -> None:
         super()._post_step(mbs, t)

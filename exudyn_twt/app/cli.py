@@ -34,6 +34,8 @@ COMMANDS = {
                  "course: mean, spread (a chaotic feature's uncertainty)"),
     "modes": ("exudyn_twt.studies.modes", "linear modes of the vehicle settled at rest: frequency, damping ratio and the bodies "
               "that move (Exudyn linearisation with the track element's Jacobian)"),
+    "turn": ("exudyn_twt.studies.turn", "steady skid-steered turns of the 3D M1A1 on a soil for sprocket speed ratios, "
+             "beside Wong's steady-state theory (turn.csv, figure)"),
     "precompile": ("exudyn_twt.element.precompile", "compile the numba kernels into the cache now (CI, images: the next run "
                    "starts warm)"),
 }

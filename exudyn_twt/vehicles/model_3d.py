@@ -43,7 +43,7 @@ from exudyn_twt.vehicles.subsystems import (
     RigidHull, SprocketTorqueDrive, SubsystemBuilder, TrailingArmTorsionBar, TranslationalTensioner, builder_for,
 )
 from exudyn_twt.vehicles.vehicle import GRAVITY, SpeedController, load_vehicle
-from exudyn_twt.vehicles.vehicle_3d import Vehicle3D, hull_inertia_3d
+from exudyn_twt.vehicles.vehicle_3d import SpeedRatio, Vehicle3D, hull_inertia_3d
 
 __all__ = ["SideContext", "VehicleModel3D", "build_vehicle_model_3d", "station_torque_3d"]
 
@@ -254,6 +254,9 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
     its reaction on the hull."""
 
     def build_sides(self, common: Context3D, sides: list[SideContext], settle_time: float, steering: Any) -> None:
+        if isinstance(steering, SpeedRatio):
+            self._build_servos(common, sides, settle_time, steering)
+            return
         drive = self.record
         torque_state, ctrl = self.torque_state, self.controller
         n_hull = common.hull_node
@@ -299,6 +302,42 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
             mbs.AddLoad(LoadTorqueVector(markerNumber=m_hull, loadVector=[0.0, 0.0, 0.0], bodyFixed=True,
                                          loadVectorUserFunction=hull_load))
 
+
+    def _build_servos(self, common: Context3D, sides: list[SideContext], settle_time: float,
+                      steering: SpeedRatio) -> None:
+        """Speed-ratio steering: a rotary damper (TorsionalSpringDamper, no stiffness) between hull
+        and each sprocket whose velocity offset is the side's target rate, set at every step
+        (:meth:`set_targets`); no torque before the settling ends."""
+        mbs = common.mbs
+        self.servos = {}
+        self.steering = steering
+        self.settle_time = settle_time
+        self.radius = float(self.sprocket_radius)
+        for ctx in sides:
+            m_h = ctx.axle_marker(common.hull_body, ctx.hull_local(ctx.place(self.sprocket_position)))
+            m_s = ctx.axle_marker(ctx.objects["sprocket_body"])
+            data = mbs.AddNode(NodeGenericData(initialCoordinates=[0.0], numberOfDataCoordinates=1))
+            self.servos[ctx.side] = mbs.AddObject(ObjectConnectorTorsionalSpringDamper(
+                markerNumbers=[m_h, m_s], nodeNumber=data, stiffness=0.0, damping=0.0, velocityOffset=0.0))
+        self.side_torques = {ctx.side: 0.0 for ctx in sides}
+
+    def set_targets(self, mbs: Any, t: float) -> None:
+        """Speed-ratio steering: the servos' target rates at Exudyn time ``t`` (a pre-step call)."""
+        tr = t - self.settle_time
+        on = tr > 0.0
+        speeds = self.steering.belt_speeds(max(tr, 0.0))
+        for side, u in zip(("left", "right"), speeds):
+            obj = self.servos[side]
+            mbs.SetObjectParameter(obj, "damping", self.steering.damping if on else 0.0)
+            mbs.SetObjectParameter(obj, "velocityOffset", u / self.radius if on else 0.0)
+
+    def servo_torques(self, mbs: Any) -> dict[str, float]:
+        """The servos' torques on the sprockets [N m] (+ drives forward) at the current state."""
+        out = {}
+        for side, obj in self.servos.items():
+            out[side] = -float(mbs.GetObjectOutput(obj, exu.OutputVariableType.TorqueLocal))
+        self.side_torques = out
+        return out
 
 # ---------------------------------------------------------------------------
 # the model
@@ -347,11 +386,16 @@ class VehicleModel3D:
 
     @property
     def drive_torque(self) -> float:
-        """The lumped drive torque of the latest evaluation [N m] (both sprockets, + forward)."""
+        """The drive torque of the latest evaluation [N m] (both sprockets, + forward)."""
+        if hasattr(self.drive, "servos"):
+            return float(sum(self.side_torques().values()))
         return float(self.drive.torque_state[0])
 
     def side_torques(self) -> dict[str, float]:
-        """Each sprocket's torque of the latest evaluation [N m]."""
+        """Each sprocket's torque [N m] (+ forward): of the latest evaluation (torque split) or
+        the servos' at the current state (speed ratio)."""
+        if hasattr(self.drive, "servos"):
+            return self.drive.servo_torques(self.mbs)
         return dict(self.drive.side_torques)
 
     def update_controller(self, t: float) -> None:
@@ -534,7 +578,17 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     m_hw = mbs.AddMarker(MarkerBodyPosition(bodyNumber=common.hull_body, localPosition=[0.0, 0.0, 0.0]))
     mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, 0.0, (m_track - wrapped_mass) * GRAVITY]))
     settle = _settling_dashpot_3d(common, vehicle, body_mass, settle_damping)
+    drive_builder.sprocket_radius = g.sprocket.radius
+    drive_builder.sprocket_position = g.sprocket.position
     drive_builder.build_sides(common, sides, settle_time, vehicle.steering)
+    if isinstance(vehicle.steering, SpeedRatio):
+        prev = [None]
+
+        def servo_pre_step(mbs_, t, _d=drive_builder):
+            _d.set_targets(mbs_, t)
+            return True if prev[0] is None else prev[0](mbs_, t)
+
+        mbs.SetPreStepUserFunction(servo_pre_step)
     loops, grounds, spans = {}, {}, {}
     for ctx in sides:
         h_loop, h_seg, sp = track_builder.build(

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Vehicle3D", "Hull3D", "TorqueSplit", "STEERING_TEMPLATES"]
+__all__ = ["Vehicle3D", "Hull3D", "TorqueSplit", "SpeedRatio", "STEERING_TEMPLATES", "speed_ratio_steering"]
 
-STEERING_TEMPLATES = ("TorqueSplit",)
+STEERING_TEMPLATES = ("TorqueSplit", "SpeedRatio")
 SIDES = (("left", 1.0), ("right", -1.0))
 """The two sides with their sign s: side offset y_s = s * gauge / 2 (y to the left)."""
 
@@ -58,6 +58,36 @@ class TorqueSplit:
 
 
 @dataclass(frozen=True)
+class SpeedRatio:
+    """Steering by the sprockets' speeds: each sprocket turns relative to the hull at a target
+    belt speed, held by a stiff rotary damper (servo) between hull and sprocket; the running
+    gear's drive torque is not used.
+
+    Belt speeds u_left = 2 v / (1 + K), u_right = 2 K v / (1 + K) [m/s] for the target speed
+    v(t) (the mean belt speed) and the ratio K(t) = u_right / u_left (K > 1 turns left,
+    K = 1 straight; linear interpolation of both tables, constant beyond the ends). The servo
+    torque is ``damping`` (omega_target - omega) per side [N m s/rad]: a proportional speed
+    control inside Exudyn's Jacobian, whose speed error at a torque T is T / damping.
+    """
+
+    template: str
+    time: tuple[float, ...]
+    speed: tuple[float, ...]
+    ratio: tuple[float, ...]
+    damping: float
+
+    def belt_speeds(self, t: float) -> tuple[float, float]:
+        """(left, right) target belt speeds [m/s] at run time ``t`` [s]."""
+        v = float(np.interp(t, self.time, self.speed))
+        K = float(np.interp(t, self.time, self.ratio))
+        return 2.0 * v / (1.0 + K), 2.0 * K * v / (1.0 + K)
+
+    def shares(self, t: float) -> tuple[float, float]:
+        """Not a torque split: the servos set each side's torque."""
+        raise TypeError("SpeedRatio steering sets the sprockets' speeds, not a split of the drive torque")
+
+
+@dataclass(frozen=True)
 class Vehicle3D:
     """A validated 3D vehicle: a lumped planar ``running_gear`` split over two sides.
 
@@ -70,7 +100,7 @@ class Vehicle3D:
     source: str
     running_gear: Any
     hull_3d: Hull3D
-    steering: TorqueSplit
+    steering: TorqueSplit | SpeedRatio
     raw: dict = field(repr=False, compare=False)
     model = "3d"
     side_share = 0.5
@@ -116,6 +146,18 @@ def build_vehicle_3d(raw: dict, source: str, reader: Any, load_planar: Any) -> V
     template = r.string(s, "template", "steering")
     if template not in STEERING_TEMPLATES:
         r.fail("steering.template", template, f"unknown steering; known: {', '.join(STEERING_TEMPLATES)}")
+    if template == "SpeedRatio":
+        r.check_keys(s, "steering", ("template", "time", "speed", "ratio", "damping"))
+        t = r.series(s, "time", "steering", "s", "nonnegative")
+        for key in ("speed", "ratio"):
+            vals = r.series(s, key, "steering", "m/s" if key == "speed" else "-", "nonnegative")
+            if len(vals) != len(t):
+                r.fail(f"steering.{key}", list(vals), f"must have as many entries as steering.time ({len(t)}), "
+                       f"has {len(vals)}")
+        steering = speed_ratio_steering(t, r.series(s, "speed", "steering", "m/s"),
+                                        r.series(s, "ratio", "steering", "-"),
+                                        r.number(s, "damping", "steering", "positive", "N m s/rad"), r.fail)
+        return _vehicle(r, meta, source, gear, hull, steering, raw)
     r.check_keys(s, "steering", ("template", "time", "split"))
     t = r.series(s, "time", "steering", "s", "nonnegative")
     sp = r.series(s, "split", "steering", "-")
@@ -127,9 +169,46 @@ def build_vehicle_3d(raw: dict, source: str, reader: Any, load_planar: Any) -> V
     for i, v in enumerate(sp):
         if not -1.0 <= v <= 1.0:
             r.fail(f"steering.split[{i}]", v, "must lie in [-1, 1] (the share of the torque moved to the left side)")
+    return _vehicle(r, meta, source, gear, hull, TorqueSplit(template, tuple(t), tuple(sp)), raw)
+
+
+def _vehicle(r: Any, meta: dict, source: str, gear: Any, hull: Hull3D, steering: Any, raw: dict) -> Vehicle3D:
     return Vehicle3D(name=r.string(meta, "name", "vehicle", default=Path(source).stem),
                      description=r.string(meta, "description", "vehicle", default=""), source=source,
-                     running_gear=gear, hull_3d=hull, steering=TorqueSplit(template, tuple(t), tuple(sp)), raw=raw)
+                     running_gear=gear, hull_3d=hull, steering=steering, raw=raw)
+
+
+def _refuse(key: str, value: Any, why: str) -> None:
+    raise ValueError(f"{key} = {value!r}: {why}")
+
+
+def speed_ratio_steering(time: Any, speed: Any, ratio: Any, damping: float, fail: Any = _refuse) -> SpeedRatio:
+    """A checked :class:`SpeedRatio` steering (``fail(key, value, why)`` raises; default ValueError).
+
+    Parameters
+    ----------
+    time : run times [s], strictly increasing
+    speed : target speed (mean belt speed) at each time [m/s], >= 0
+    ratio : right / left belt speed at each time [-], > 0 (> 1 turns left)
+    damping : servo rate per side [N m s/rad], > 0
+    """
+    t = tuple(float(x) for x in np.atleast_1d(time))
+    v = tuple(float(x) for x in np.atleast_1d(speed))
+    K = tuple(float(x) for x in np.atleast_1d(ratio))
+    if not t or len(v) != len(t) or len(K) != len(t):
+        fail("steering.speed/ratio", (v, K), f"need one value per time ({len(t)} times)")
+    for i in range(1, len(t)):
+        if not t[i] > t[i - 1]:
+            fail(f"steering.time[{i}]", t[i], f"times must be strictly increasing; previous {t[i - 1]!r}")
+    for i, x in enumerate(v):
+        if not (math.isfinite(x) and x >= 0.0):
+            fail(f"steering.speed[{i}]", x, "must be a finite speed >= 0 m/s")
+    for i, x in enumerate(K):
+        if not (math.isfinite(x) and x > 0.0):
+            fail(f"steering.ratio[{i}]", x, "must be a finite ratio > 0 (right / left belt speed)")
+    if not (math.isfinite(float(damping)) and float(damping) > 0.0):
+        fail("steering.damping", damping, "must be a finite rate > 0 N m s/rad")
+    return SpeedRatio("SpeedRatio", t, v, K, float(damping))
 
 
 def hull_inertia_3d(vehicle: Vehicle3D, track_mass: float, track_pitch_inertia: float) -> np.ndarray:
