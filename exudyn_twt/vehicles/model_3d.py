@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -351,7 +352,8 @@ class VehicleModel3D:
     ``nodes`` (``hull`` and per side ``left``/``right``: dicts like the planar model's
     ``arms``, ``wheels`` (rear to front), ``idler``, ``carriage``, ``sprocket``, ``rollers``),
     ``ground_pieces`` and ``loops`` (per side: the ground segment's view and the loop handle),
-    ``spans`` (per side: list of (label, view)), ``settle_time``, ``terrain``, ``soil``.
+    ``spans`` (per side: list of (label, view)), ``settle_time``, ``terrain`` (the left side's
+    planar terrain), ``terrains`` (each side's, :func:`side_terrains`), ``soil``.
     """
 
     SC: Any
@@ -366,6 +368,7 @@ class VehicleModel3D:
     soil: Any
     track_variant: str
     settle_damper: int
+    terrains: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
     drive: Any = None
     model = "3d"
@@ -479,6 +482,43 @@ def release_settling_3d(model: VehicleModel3D) -> None:
     model.mbs.SetObjectParameter(model.settle_damper, "damping", np.zeros((6, 6)))
 
 
+PROFILE_SPACING = 0.05
+"""Largest sample spacing [m] of a height field's profile under a side (where the field is not
+piecewise linear along the side's line)."""
+
+
+def side_terrains(course: Any, vehicle: Vehicle3D, x_start: float = 0.0) -> dict[str, Any]:
+    """The planar terrain under each side: a 2D course (name, CSV or Terrain) under both; a 3D
+    terrain (a height field, ``"twist"``, a `~exudyn_twt.terramechanics.height_field.Field`)
+    sampled along each side's straight ground line y = y_s at the start (heading +x).
+
+    The element keeps that profile along its X for the whole run: exact on a straight run and
+    for a course the same across; on a turn on a height field that varies in y the plane leaves
+    the sampled line (docs/three-d.md)."""
+    from exudyn_twt.terramechanics import height_field as hf
+    from exudyn_twt.terramechanics.courses import get_course
+
+    field = course
+    if isinstance(course, (str, Path)):
+        name = str(course)
+        key = name.strip().lower().replace("-", "_").replace(" ", "_")
+        if key in hf.height_field_names():
+            field = hf.get_height_field(name, gauge=vehicle.hull_3d.gauge) if key == "twist" else \
+                hf.get_height_field(name)
+        elif Path(name).is_file() and hf._is_height_field_csv(Path(name)):
+            field = hf.get_height_field(name)
+        else:
+            terrain = get_course(name)
+            return {side: terrain for side, _ in vehicle.sides}
+    if not isinstance(field, hf.Field):
+        return {side: field for side, _ in vehicle.sides}
+    if isinstance(field, hf.HeightField):
+        lo, hi = float(field.x[0]), float(field.x[-1])
+    else:
+        lo, hi = x_start - 50.0, x_start + 1000.0
+    return {side: field.profile_along((0.0, y_s), 0.0, lo, hi, PROFILE_SPACING) for side, y_s in vehicle.sides}
+
+
 def side_track(track: Any, share: float) -> Any:
     """One side's share of the lumped :class:`~exudyn_twt.element.track.Track`."""
     return replace(track, EA=share * track.EA, mass_per_length=share * track.mass_per_length,
@@ -514,8 +554,9 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
                         "(its file has no [vehicle] model = \"3d\"); build_vehicle_model builds planar ones")
     if course is None:
         course = "profile4_like"
-    terrain = get_course(course) if isinstance(course, str) else course
     g = vehicle.running_gear
+    terrains = side_terrains(course, vehicle, x_start)
+    terrain = terrains["left"]
     if soil is None:
         soil = g.soil.law
     elif isinstance(soil, str):
@@ -593,7 +634,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     for ctx in sides:
         h_loop, h_seg, sp = track_builder.build(
             ctx, track=s_track, elements=elements, adaptive=adaptive, pretension=share * T0, soil=side_soil,
-            terrain=terrain, wheel=s_wheel, contact_stiffness=share * rw.contact_stiffness,
+            terrain=terrains[ctx.side], wheel=s_wheel, contact_stiffness=share * rw.contact_stiffness,
             idler_radius=g.idler.radius, sprocket_radius=g.sprocket.radius,
             roller_radii=[r.radius for r in g.support_rollers], min_pitch_fraction=min_pitch_fraction,
             soil_memory=None, record_interval=record_interval, segment_tolerance=segment_tolerance)
@@ -604,7 +645,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
         nodes[ctx.side] = {k: ctx.nodes[k] for k in ("arms", "wheels", "idler", "carriage", "sprocket", "rollers")}
     return VehicleModel3D(
         SC=SC, mbs=mbs, vehicle=vehicle, nodes=nodes, ground_pieces=grounds, loops=loops, spans=spans,
-        settle_time=float(settle_time), terrain=terrain, soil=soil, track_variant=track_variant,
+        settle_time=float(settle_time), terrain=terrain, terrains=terrains, soil=soil, track_variant=track_variant,
         settle_damper=settle, drive=drive_builder,
         info={"body_mass": body_mass, "static_tension": T0, "dz": dz, "x_start": x_start,
               "span_length": span_len, "transmitted_weight": 2 * transmitted, "wrapped_track_mass": wrapped_mass,
