@@ -28,10 +28,11 @@ def _rotation(e0, e1, e2, e3, A):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
-def plane_map(c, ct, n, y_s, origin_c, heading_c, body_vector, alpha_c, phi_c, qa, va, gn, frame):
+def plane_map(c, ct, n, y_s, origin_c, heading_c, body_vector, alpha_c, phi_c, qa, va, gn, gx, lat, frame):
     """In-plane states ``qa`` (n, 3) and rates ``va`` of the wheels, the Euler-parameter rows
-    ``gn`` (n, 4) of the map (d phi / d ep = n^T G), and ``frame`` = (origin (2), heading (2),
-    alpha (n), phi (n)) of this state. Returns False if the hull's x axis is vertical."""
+    ``gn`` (n, 4) of the map (d phi / d ep = n^T G) and ``gx`` (n, 4) = e_x^T G, the wheels'
+    lateral velocities ``lat`` (n) along e_y, and ``frame`` = (origin (2), heading (2), alpha (n),
+    phi (n)) of this state. Returns False if the hull's x axis is vertical."""
     A = np.empty((3, 3))
     h = n * NC
     _rotation(c[h + 3], c[h + 4], c[h + 5], c[h + 6], A)
@@ -77,6 +78,12 @@ def plane_map(c, ct, n, y_s, origin_c, heading_c, body_vector, alpha_c, phi_c, q
         gn[i, 1] = 2.0 * (e0 * n0 + e3 * n1)
         gn[i, 2] = 2.0 * (-e3 * n0 + e0 * n1)
         gn[i, 3] = 2.0 * (e2 * n0 - e1 * n1)
+        # e_x^T G: the roll moment's action on the Euler parameters
+        gx[i, 0] = 2.0 * (-e1 * ex0 - e2 * ex1)
+        gx[i, 1] = 2.0 * (e0 * ex0 + e3 * ex1)
+        gx[i, 2] = 2.0 * (-e3 * ex0 + e0 * ex1)
+        gx[i, 3] = 2.0 * (e2 * ex0 - e1 * ex1)
+        lat[i] = -ct[k] * ex1 + ct[k + 1] * ex0            # v . e_y, e_y = (-ex1, ex0, 0)
         va[i, 0] = ct[k] * ex0 + ct[k + 1] * ex1
         va[i, 1] = ct[k + 2]
         va[i, 2] = gn[i, 0] * ct[k + 3] + gn[i, 1] * ct[k + 4] + gn[i, 2] * ct[k + 5] + gn[i, 3] * ct[k + 6]
@@ -127,3 +134,49 @@ def map_jacobian(J, D, a, b, n, ex0, ex1, gn, out):
             cp = C[3 * i + 2, col]
             for j in range(4):
                 out[k + 3 + j, col] = cp * gn[i, j]
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def map_lateral_forces(Fy, Mx, n, ex0, ex1, gx, out):
+    """Add the lateral forces ``Fy`` (n) along e_y on the wheel centres and the roll moments ``Mx``
+    (n) about e_x to the generalized forces ``out`` (7 (n + 1))."""
+    for i in range(n):
+        k = i * NC
+        out[k] += -Fy[i] * ex1
+        out[k + 1] += Fy[i] * ex0
+        for j in range(4):
+            out[k + 3 + j] += Mx[i] * gx[i, j]
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def map_lateral_jacobian(Jl, Jdl, Dl, Cl, a, b, n, ex0, ex1, gn, out):
+    """Add to ``out`` the lateral shear's Jacobian terms, B_y^T (a Jl + b Jdl) B + b B_y^T Dl B_y
+    + b B^T Cl B_y, with B the in-plane map (:func:`plane_map`) and B_y the rows v . e_y of the
+    wheels (Jl, Jdl (n, 3n) d F_y / d q, d qdot; Dl (n, n) d F_y / d v_y; Cl (3n, n) d f / d v_y)."""
+    ey0 = -ex1
+    ey1 = ex0
+    for i in range(n):
+        ki = i * NC
+        for jw in range(n):
+            kj = jw * NC
+            # B_y^T (a Jl + b Jdl) B: row block of wheel i (its x, y columns), columns of wheel jw
+            mx = a * Jl[i, 3 * jw] + b * Jdl[i, 3 * jw]
+            mz = a * Jl[i, 3 * jw + 1] + b * Jdl[i, 3 * jw + 1]
+            mp = a * Jl[i, 3 * jw + 2] + b * Jdl[i, 3 * jw + 2]
+            d = b * Dl[i, jw]
+            for r, e in ((0, ey0), (1, ey1)):
+                out[ki + r, kj] += e * (mx * ex0 + d * ey0)
+                out[ki + r, kj + 1] += e * (mx * ex1 + d * ey1)
+                out[ki + r, kj + 2] += e * mz
+                for j in range(4):
+                    out[ki + r, kj + 3 + j] += e * mp * gn[jw, j]
+            # b B^T Cl B_y: rows of wheel i's in-plane coordinates, columns of wheel jw's x, y
+            cx = b * Cl[3 * i, jw]
+            cz = b * Cl[3 * i + 1, jw]
+            cp = b * Cl[3 * i + 2, jw]
+            for cc, e in ((0, ey0), (1, ey1)):
+                out[ki, kj + cc] += cx * ex0 * e
+                out[ki + 1, kj + cc] += cx * ex1 * e
+                out[ki + 2, kj + cc] += cz * e
+                for j in range(4):
+                    out[ki + 3 + j, kj + cc] += cp * gn[i, j] * e

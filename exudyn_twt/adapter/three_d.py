@@ -144,6 +144,9 @@ class PlaneMap:
     ex0: float
     ex1: float
     gn: np.ndarray
+    gx: np.ndarray
+    lateral_velocity: np.ndarray
+    """(N,) the wheel centres' velocities along e_y [m/s] (the lateral shear's input)."""
 
     def forces(self, f: np.ndarray) -> np.ndarray:
         """B^T f: generalized forces on the item's coordinates of planar forces f (3N)."""
@@ -159,6 +162,31 @@ class PlaneMap:
         _plane.map_jacobian(np.ascontiguousarray(J, dtype=float), D, float(a), float(b), self.n, self.ex0,
                             self.ex1, self.gn, out)
         return out
+
+    def add_lateral_forces(self, out: np.ndarray, Fy: np.ndarray, Mx: np.ndarray) -> np.ndarray:
+        """``out`` += the generalized forces of lateral forces ``Fy`` (N) along e_y on the wheel
+        centres and roll moments ``Mx`` (N) about e_x."""
+        _plane.map_lateral_forces(np.ascontiguousarray(Fy, dtype=float), np.ascontiguousarray(Mx, dtype=float),
+                                  self.n, self.ex0, self.ex1, self.gx, out)
+        return out
+
+    def add_lateral_jacobian(self, out: np.ndarray, lat: Any, a: float, b: float) -> np.ndarray:
+        """``out`` += the lateral shear's terms of the item's Jacobian (see `_plane.map_lateral_jacobian`),
+        ``lat`` a `~exudyn_twt.element.core.records.LateralSolution` with its derivatives."""
+        f = np.ascontiguousarray
+        _plane.map_lateral_jacobian(f(lat.jacobian, dtype=float), f(lat.qdot_jacobian, dtype=float),
+                                    f(lat.damping, dtype=float), f(lat.coupling, dtype=float), float(a), float(b),
+                                    self.n, self.ex0, self.ex1, self.gn, out)
+        return out
+
+    def dense_lateral(self) -> np.ndarray:
+        """B_y (N x 7(N+1)): the rows v . e_y of the wheels (for tests)."""
+        n = self.n
+        B = np.zeros((n, _NC * (n + 1)))
+        for i in range(n):
+            B[i, _NC * i] = -self.ex1
+            B[i, _NC * i + 1] = self.ex0
+        return B
 
     def dense(self) -> np.ndarray:
         """B as a dense array (for tests and inspection)."""
@@ -210,13 +238,15 @@ class _Frame:
         qa = np.empty((n, 3))
         va = np.empty((n, 3))
         gn = np.empty((n, 4))
+        gx = np.empty((n, 4))
+        lat = np.empty(n)
         data = np.empty(4 + 2 * n)
         ok = _plane.plane_map(np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(ct, dtype=float), n,
                               self.y_s, self.origin, self.heading, self.body_vector, self.alpha, self.phi,
-                              qa, va, gn, data)
+                              qa, va, gn, gx, lat, data)
         if not ok:
             raise ValueError("track side on 3D bodies: the hull's x axis is vertical (no heading)")
-        return qa, va, PlaneMap(n, float(data[2]), float(data[3]), gn), data
+        return qa, va, PlaneMap(n, float(data[2]), float(data[3]), gn, gx, lat), data
 
     def commit(self, data: np.ndarray) -> None:
         n = self.n
