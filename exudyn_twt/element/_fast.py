@@ -48,8 +48,8 @@ declare_law_modules(__file__, _LAW_MODULES)
 from exudyn_twt.element._element_laws import (  # noqa: E402
     kink_moment, kink_stiffness, node_inertia, polygon_height, predicted_position, string_pull, wheel_contact_point)
 from exudyn_twt.terramechanics._soil_laws import (  # noqa: E402
-    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, repeated_loading_floor, virgin_pressure,
-    viscous_pressure)
+    end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, repeated_loading_floor,
+    resultant_shear, virgin_pressure, viscous_pressure)
 
 
 # The heavy kernels may contract a * b + c into one fused multiply-add (LLVM's "contract" flag
@@ -102,7 +102,13 @@ _I0, _I1, _I2, _I4, _I16, _I80 = (np.int64(v) for v in (0, 1, 2, 4, 16, 80))
 
 # per-slot ground point record gf[g, :]
 G_XI, G_W, G_SLOPE, G_SINK, G_P, G_TAU, G_J, G_JSLOPE, G_DVT, G_FJ0, G_FJ1 = range(11)
-N_GF = 11
+# with lateral shear (``lat`` not empty; docs/theory.md "Lateral shear"), written only then: j_y [m],
+# tau_y [Pa], the point's X [m], b dtau_x/dj_y (iv, sv) [N/m^2], dtau_y/dsinkage [Pa/m], dtau_y/dj_x,
+# dtau_y/dj_y [Pa/m], dtau_y/dX at fixed sinkage through p [Pa/m], the committed j_y's slope in the
+# label [-], dxi/d(X_a, Z_a, X_b, Z_b) of the point and dW/d(X_a, Z_a, X_b, Z_b) [m/m]
+G_JY, G_TAUY, G_XP, G_FJY0, G_FJY1, G_TYS, G_TYJX, G_TYJY, G_TYX, G_JYS, G_DX0, G_DW0 = 11, 12, 13, 14, 15, 16, \
+    17, 18, 19, 20, 21, 25
+N_GF = 29
 # context vector cx
 X_A0, X_A1, X_B0, X_B1, X_N0, X_N1, X_T0, X_T1, X_VA0, X_VA1, X_VB0, X_VB1, X_L, X_SIGA = range(14)
 N_CX = 14
@@ -717,7 +723,7 @@ def _inertia_forces(Y, istiff, yhat, P, D):
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
-              svals, sfirst, bk, bscr, sm, nodes_c):
+              svals, sfirst, lat, bk, bscr, sm, nodes_c):
     """Nodal forces P with their 2x2 position-derivative blocks, written into the slot ``ev``
     (string and wheel contact, kink springs, inertia, soil quadrature: one compiled function
     each), plus the per-pair and per-point data the condensation needs.
@@ -740,18 +746,46 @@ def _evaluate(Y, ev, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, ist
         return
     # --- soil contact (Sec. 5-7)
     _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, Y.shape[0] - 1, d, s, cx, dt, cst, icst, terr, gauss,
-                  svals, sfirst, bk, sm, nodes_c)
+                  svals, sfirst, bk, sm, nodes_c, q, lat)
 
+
+
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _bracket(X, q, lat):
+    """The wheels around X [m] (wheel centres q[:, 0] ascending) and the lateral velocity there:
+    (a, t_v, t_f, v_y [m/s], dv_y/dX [1/s]). a is the first of the two wheels a, a + 1 (0 before the
+    first wheel, N - 2 past the last); t_f = (X - X_a) / (X_b - X_a) the lever rule's weight of wheel
+    b (extrapolated outside: the force and its moment about any vertical axis stay exact); v_y the
+    linear interpolation of lat[:N] between them with weight t_v of wheel b, clamped to the end
+    wheel's v_y outside (t_v 0 or 1, dv_y/dX = 0)."""
+    N = q.shape[0]
+    if X <= q[0, 0]:
+        return 0, 0.0, (X - q[0, 0]) / (q[1, 0] - q[0, 0]), lat[0], 0.0
+    if X >= q[N - 1, 0]:
+        return N - 2, 1.0, (X - q[N - 2, 0]) / (q[N - 1, 0] - q[N - 2, 0]), lat[N - 1], 0.0
+    a = 0
+    while q[a + 1, 0] < X:
+        a += 1
+    h = q[a + 1, 0] - q[a, 0]
+    t = (X - q[a, 0]) / h
+    dv = lat[a + 1] - lat[a]
+    return a, t, t, lat[a] + t * dv, dv / h
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, icst, terr, gauss, svals, sfirst,
-                  bk, sm, nodes_c):
+                  bk, sm, nodes_c, q, lat):
     """The soil block of `_evaluate` (docs/theory.md Sec. 5-7): the elements split into parts at the
     terrain breakpoints and the sinkage levels, Gauss points, Bekker pressure and Janosi-Hanamoto
     shear, their sums added to E, P, D, U, Lo and gforce, the points' records in gi, gf (isc[2] their
     number; isc[0] = -1 when gi has no room). A function of its own: numba compiles it apart from
-    the string and contact blocks (on the second process of a first compilation)."""
+    the string and contact blocks (on the second process of a first compilation).
+
+    ``lat`` empty: the planar model (Janosi-Hanamoto on j_x). Otherwise lateral shear (docs/theory.md
+    "Lateral shear"): lat = (v_y of the N wheel centres [m/s], the first grid index of the committed
+    lateral field, its values j_y [m]); each point's j_y = j_y,c(label) + v_y(X) dt, v_y linear in X
+    between the wheels around X (`_bracket`), and the shear is `resultant_shear` on (j_x, j_y): tau_x
+    enters the loads with its exact derivatives (j_y moves with the label and, through v_y(X), with X)."""
     nb = icst[I_NB]
     nlev = icst[I_NLEV]
     txp = terr[:nb + 2]
@@ -799,6 +833,10 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
     iKsh = 1.0 / cst[C_SK_SHEAR]
     isp = 1.0 / sp
     iL = 1.0 / L
+    lat_on = lat.size > 0
+    NW = q.shape[0]
+    nvy = lat.size - NW - 1 if lat_on else 0
+    yfirst = lat[NW] if lat_on else 0.0
     npt = 0
     for e in range(n):
         Xa = Y[e, 0]
@@ -918,6 +956,25 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                             js = dv * isp
                     ratio = sg * iL
                     jv = jc + (vAt + ratio * dvt) * dt
+                    jy = 0.0
+                    jys = 0.0
+                    dvy = 0.0
+                    Xp = 0.0
+                    if lat_on:
+                        # the committed lateral field at the label, as j_x's; v_y between the wheels
+                        jyc = 0.0
+                        if nvy >= 2:
+                            ty_ = (sigA + sg) / sp - yfirst
+                            iny = ty_ >= 0.0 and ty_ <= nvy - 1
+                            iy = int(min(max(ty_, 0.0), nvy - 2))
+                            y0 = lat[NW + 1 + iy]
+                            dy_ = lat[NW + 2 + iy] - y0
+                            if iny:
+                                jyc = y0 + (ty_ - iy) * dy_
+                                jys = dy_ * isp
+                        Xp = Xa + x * dX
+                        _ia, _tv, _tf, vy, dvy = _bracket(Xp, q, lat)
+                        jy = jyc + vy * dt
                     # pressure (Sec. 5, 16) and Janosi-Hanamoto shear (Sec. 6): `_soil_laws`
                     px = 0.0
                     zfl = 0.0                          # the rut's floor (soil memory with damping)
@@ -937,7 +994,12 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                         zcp, dzcp = polygon_height(Xa + x * dX, nodes_c)
                         p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, zfl, dzfl,
                                                      rdamp, idt)
-                    tau, tau_p, tau_j, tau_d = janosi_hanamoto(p, jv, sink, coh, tanphi, iKsh, bk_d0)
+                    tauy = tyy_p = txjy = tyjx = tyjy = tyy_d = fjy0 = fjy1 = 0.0
+                    if lat_on:
+                        (tau, tauy, tau_p, tyy_p, tau_j, txjy, tyjx, tyjy, tau_d,
+                         tyy_d) = resultant_shear(p, jv, jy, sink, coh, tanphi, iKsh, bk_d0)
+                    else:
+                        tau, tau_p, tau_j, tau_d = janosi_hanamoto(p, jv, sink, coh, tanphi, iKsh, bk_d0)
                     f0 = b * (-p * sv + tau * iv)
                     f1 = b * (p * iv + tau * sv)
                     td = tau_p * dp + tau_d
@@ -966,6 +1028,26 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                         u10 += wa_ * x * gX1
                         lo00 += wb_ * (1.0 - x) * gX0
                         lo10 += wb_ * (1.0 - x) * gX1
+                    if lat_on:
+                        # j_y(label, X): along the element with the label and with X (v_y(X) dt), and
+                        # at fixed xi with the X of the element's nodes
+                        fjy0 = b * txjy * iv
+                        fjy1 = b * txjy * sv
+                        djy = de * jys + dt * dvy * dX
+                        fxi0 += fjy0 * djy
+                        fxi1 += fjy1 * djy
+                        gl0 = fjy0 * dt * dvy
+                        gl1 = fjy1 * dt * dvy
+                        wa_ = Wg * (1.0 - x)
+                        wb_ = Wg * x
+                        da00 += wa_ * (1.0 - x) * gl0
+                        da10 += wa_ * (1.0 - x) * gl1
+                        db00 += wb_ * x * gl0
+                        db10 += wb_ * x * gl1
+                        u00 += wa_ * x * gl0
+                        u10 += wa_ * x * gl1
+                        lo00 += wb_ * (1.0 - x) * gl0
+                        lo10 += wb_ * (1.0 - x) * gl1
                     # assembly (_kernels.ground_assemble)
                     pa = 1.0 - x
                     pb = x
@@ -1030,6 +1112,20 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     gf[npt, G_DVT] = dvt
                     gf[npt, G_FJ0] = fj0
                     gf[npt, G_FJ1] = fj1
+                    if lat_on:
+                        gf[npt, G_JY] = jy
+                        gf[npt, G_TAUY] = tauy
+                        gf[npt, G_XP] = Xp
+                        gf[npt, G_FJY0] = fjy0
+                        gf[npt, G_FJY1] = fjy1
+                        gf[npt, G_TYS] = tyy_p * dp + tyy_d
+                        gf[npt, G_TYJX] = tyjx
+                        gf[npt, G_TYJY] = tyjy
+                        gf[npt, G_TYX] = tyy_p * px
+                        gf[npt, G_JYS] = jys
+                        for qq in range(4):
+                            gf[npt, G_DX0 + qq] = (1.0 - tk) * cs[c, qq] + tk * cs[c + 1, qq]
+                            gf[npt, G_DW0 + qq] = rr * (cs[c + 1, qq] - cs[c, qq])
                     npt += 1
                 # moving end points of the part
                 ca0 = cs[c, 0]
@@ -1452,7 +1548,7 @@ def _direct_partials(Tp, lam, unit, d, dd, ce, cst, pe, pw, Fa, Fb, Ga, Gb, npai
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
-def _soil_coefficients(gi, gf, npt, s, d, ma, mb, L, dt, ce, C4, Pe, Pd):
+def _soil_coefficients(gi, gf, npt, s, d, ma, mb, L, dt, ce, C4, Pe, Pd, lat_on):
     """The soil's share of dP/dq and dP/dqdot in the end columns (docs/theory.md Sec. 7, 10): per
     node, the coefficients of the six context rows of ce (L, sigma_A and the rim velocities through
     the shear displacement j) summed over the npt ground points (gi, gf), then multiplied out into
@@ -1529,6 +1625,21 @@ def _soil_coefficients(gi, gf, npt, s, d, ma, mb, L, dt, ce, C4, Pe, Pd):
         q13 += wv * c3
         q14 += wv * c4
         q15 += wv * c5
+        if lat_on:
+            # j_y moves with the label: tau_x's share (`_soil_contact`, lateral shear)
+            jys = gf[g, G_JYS]
+            ay = jys * alpha
+            by = jys * (1.0 + betac)
+            wy = Wg * gf[g, G_FJY0]
+            p00 += (1.0 - x) * wy * ay
+            p01 += (1.0 - x) * wy * by
+            q00 += x * wy * ay
+            q01 += x * wy * by
+            wy = Wg * gf[g, G_FJY1]
+            p10 += (1.0 - x) * wy * ay
+            p11 += (1.0 - x) * wy * by
+            q10 += x * wy * ay
+            q11 += x * wy * by
         if g + 1 == npt or gi[g + 1] != e:     # the element's last point: add its sums
             Cn[ecur, 0, 0] += p00
             Cn[ecur, 0, 1] += p01
@@ -1824,7 +1935,7 @@ def _add_fu_x(D, U, Lo, U2, Lo2, grad, kb, pe, pw, Ga, Gb, npair, n0, n1, radii,
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
 def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
-              icst, jac, F, J, Dm, C, Xq, Xd, cw, K):
+              icst, jac, F, J, Dm, C, Xq, Xd, cw, K, lat_on):
     """Wheel forces F and, if ``jac``, dF/dq (J), dF/dqdot (Dm) and Xq = du/dq, Xd = du/dqdot of the
     free nodes (core/laws.py `_sensitivities`, core/condensation.py `_finish`), by the implicit function theorem.
     All q-derivatives of the context live in the six end columns; the wheel contact adds the
@@ -1852,7 +1963,7 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
                                J, Dm)
     anyd = False
     if npt:
-        _soil_coefficients(gi, gf, npt, s, d, ma, mb, cx[X_L], dt, ce, C4, Pe, Pd)
+        _soil_coefficients(gi, gf, npt, s, d, ma, mb, cx[X_L], dt, ce, C4, Pe, Pd, lat_on)
         anyd = dt != 0.0
     _node_partials(Y, D, U, Lo, U2, Lo2, psi, grad, kb, dkb, dPdd, dd, ce, bend, icst[I_PITCH] != 0, inertia, istiff,
                    dstiff, yhat, dyhat, Pe)
@@ -1873,6 +1984,218 @@ def _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dst
     return OK
 
 
+
+
+# ---------------------------------------------------------------- docs/theory.md "Lateral shear" (outputs)
+@njit(cache=True, error_model="numpy")
+def lateral_size(N, cap):
+    """Size of the lateral output array ``lout`` of `solve_kernel` for N wheels and ``cap`` ground
+    points: lateral forces (N) [N], roll moments about the wheel centres (N) [N m], d F_y / d v_y
+    (N, N) [N s/m], d F_y / d q (N, 3N), d F_y / d qdot (N, 3N), d F / d v_y (3N, N) (F the in-plane
+    forces of `solve_kernel`), and per ground point tau_y [Pa] and j_y [m] (cap each)."""
+    return 2 * N + 10 * N * N + 2 * cap
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT, no_cpython_wrapper=True)
+def _lateral(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, radii, cst, icst, q, lat, jac, J, Xq, Xd, K, lout, cap):
+    """The lateral outputs of a converged solve with lateral shear (docs/theory.md "Lateral shear"),
+    written into ``lout`` (`lateral_size`), and the in-plane Jacobian's share through the wheels' X
+    (v_y(X) between them) added to J.
+
+    Each ground point's force b W tau_y goes to its two wheels a, a + 1 (`_bracket`) by the lever
+    rule in X, so the sum and the yaw moment sum(F_i X_i) are the quadrature's. Derivatives (if
+    ``jac``), all exact for the discrete solve: at fixed nodes through j_y (v_y, the wheels' X, the
+    label), j_x (the label, the rim velocities), the pressure and sinkage, the lever weights, the
+    element lengths and the moving parts' end points (the records' dxi/dY, dW/dY); the nodes' response
+    du/dq, du/dqdot of the condensation (Xq, Xd) and du/d(X_w, v_y) of the in-plane loads' new
+    dependence, solved here on the condensation's factored K (it is still in ``K``)."""
+    (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
+     isc) = ev
+    N = q.shape[0]
+    nq = 3 * N
+    m = Y.shape[0]
+    n = m - 1
+    nb = m - 2
+    npt = isc[2]
+    npair = isc[1]
+    b = cst[C_B]
+    L = cx[X_L]
+    for i in range(lout.size):
+        lout[i] = 0.0
+    Fy = lout[0:N]
+    Mx = lout[N:2 * N]
+    o = 2 * N
+    Dyy = lout[o:o + N * N].reshape((N, N))
+    o += N * N
+    Jy = lout[o:o + N * nq].reshape((N, nq))
+    o += N * nq
+    Jyd = lout[o:o + N * nq].reshape((N, nq))
+    o += N * nq
+    Fv = lout[o:o + nq * N].reshape((nq, N))
+    o += nq * N
+    TY = lout[o:o + cap]
+    JY = lout[o + cap:o + 2 * cap]
+    LUy = np.zeros((N, m, 2))          # dF_y/dY at fixed q (nodes 0 and m - 1 move with q through A, B)
+    Cy = np.zeros((N, 6))              # dF_y/d(L, sigma_A, vA, vB) at fixed nodes
+    Ed = np.zeros((N, n))              # F_y per element (W is proportional to the element length)
+    Pl = np.zeros((m, 2, 2 * N))       # dP/d(X_w, v_y) at fixed nodes (tau_x through j_y)
+    for g in range(npt):
+        e = gi[g]
+        x = gf[g, G_XI]
+        Wg = gf[g, G_W]
+        sl = gf[g, G_SLOPE]
+        de = d[e]
+        dX = Y[e + 1, 0] - Y[e, 0]
+        dZ = Y[e + 1, 1] - Y[e, 1]
+        Xp = gf[g, G_XP]
+        Zp = Y[e, 1] + x * dZ
+        ia, tv, tf, vy, dvy = _bracket(Xp, q, lat)
+        ib = ia + 1
+        h = q[ib, 0] - q[ia, 0]
+        ty = gf[g, G_TAUY]
+        TY[g] = ty
+        JY[g] = gf[g, G_JY]
+        fpt = b * Wg * ty
+        wa = 1.0 - tf
+        wb = tf
+        Fy[ia] += wa * fpt
+        Fy[ib] += wb * fpt
+        Mx[ia] -= (Zp - q[ia, 1]) * wa * fpt
+        Mx[ib] -= (Zp - q[ib, 1]) * wb * fpt
+        if not jac:
+            continue
+        tys = gf[g, G_TYS]
+        tyjx = gf[g, G_TYJX]
+        tyjy = gf[g, G_TYJY]
+        tyx = gf[g, G_TYX]
+        jys = gf[g, G_JYS]
+        js = gf[g, G_JSLOPE]
+        dvt = gf[g, G_DVT]
+        # j_y's derivatives by v_y and X of the wheels a, b
+        ga = dt * (1.0 - tv)
+        gb = dt * tv
+        gxa = -dt * dvy * (1.0 - tv)
+        gxb = -dt * dvy * tv
+        # the label's and the rim velocities' coefficients (as `_soil_coefficients`)
+        alpha = (1.0 - x) * ma[e] + x * ma[e + 1]
+        betac = (1.0 - x) * mb[e] + x * mb[e + 1]
+        s_g = s[e] + x * de
+        ratio = s_g / L
+        c0 = js * alpha + dt * dvt * (alpha / L - s_g / L ** 2)
+        c1 = js * (1.0 + betac) + dt * dvt * betac / L
+        wA = dt * (1.0 - ratio)
+        wB = dt * ratio
+        iv = 1.0 / math.sqrt(1.0 + sl * sl)
+        sv = sl * iv
+        djdxi = de * (js + dt * dvt / L)
+        for kk in range(2):
+            k = ia if kk == 0 else ib
+            wk = wa if kk == 0 else wb
+            dwk = -1.0 / h if kk == 0 else 1.0 / h
+            bw = b * Wg * wk
+            Dyy[k, ia] += bw * tyjy * ga
+            Dyy[k, ib] += bw * tyjy * gb
+            Jy[k, 3 * ia] += bw * tyjy * gxa
+            Jy[k, 3 * ib] += bw * tyjy * gxb
+            # the lever weights move with the wheels' X
+            sg_ = 1.0 if kk == 0 else -1.0
+            Jy[k, 3 * ia] += sg_ * fpt * wa / h
+            Jy[k, 3 * ib] += sg_ * fpt * wb / h
+            # the element's nodes: at fixed xi, and through the moving point and weight
+            GX = b * ((tys * sl + tyx + tyjy * dt * dvy) * wk + ty * dwk)
+            GZ = -b * tys * wk
+            Gk = b * ty * wk
+            Gxi = GX * dX + GZ * dZ + b * wk * (tyjx * djdxi + tyjy * de * jys)
+            for c4 in range(4):
+                node = e + c4 // 2
+                comp = c4 % 2
+                sh = (1.0 - x) if c4 < 2 else x
+                fixed = sh * (GX if comp == 0 else GZ)
+                LUy[k, node, comp] += Wg * (fixed + Gxi * gf[g, G_DX0 + c4]) + Gk * gf[g, G_DW0 + c4]
+            Cy[k, 0] += bw * (tyjx * c0 + tyjy * jys * alpha)
+            Cy[k, 1] += bw * (tyjx * c1 + tyjy * jys * (1.0 + betac))
+            Cy[k, 2] += bw * tyjx * wA * iv
+            Cy[k, 3] += bw * tyjx * wA * sv
+            Cy[k, 4] += bw * tyjx * wB * iv
+            Cy[k, 5] += bw * tyjx * wB * sv
+            Ed[k, e] += Wg * Gk
+        # the in-plane loads through j_y
+        for nn in range(2):
+            node = e + nn
+            sh = Wg * ((1.0 - x) if nn == 0 else x)
+            for r in range(2):
+                fj = sh * gf[g, G_FJY0 + r]
+                Pl[node, r, ia] += fj * gxa
+                Pl[node, r, ib] += fj * gxb
+                Pl[node, r, N + ia] += fj * ga
+                Pl[node, r, N + ib] += fj * gb
+    if not jac:
+        return
+    anyd = dt != 0.0
+    for k in range(N):
+        for j in range(6):
+            col = _ecol(j, nq)
+            v = (Cy[k, 0] * ce[E_DL, j] + Cy[k, 1] * ce[E_DSIG, j] + Cy[k, 2] * ce[E_DVA, j]
+                 + Cy[k, 3] * ce[E_DVA + 1, j] + Cy[k, 4] * ce[E_DVB, j] + Cy[k, 5] * ce[E_DVB + 1, j])
+            for e in range(n):
+                if Ed[k, e] != 0.0:
+                    v += Ed[k, e] / d[e] * dd[e, j]
+            v += (LUy[k, 0, 0] * ce[E_DA, j] + LUy[k, 0, 1] * ce[E_DA + 1, j]
+                  + LUy[k, m - 1, 0] * ce[E_DB, j] + LUy[k, m - 1, 1] * ce[E_DB + 1, j])
+            Jy[k, col] += v
+            if anyd:
+                Jyd[k, col] += (Cy[k, 2] * ce[E_DVAD, j] + Cy[k, 3] * ce[E_DVAD + 1, j]
+                                + Cy[k, 4] * ce[E_DVBD, j] + Cy[k, 5] * ce[E_DVBD + 1, j])
+    # the end nodes' loads act on the end wheels directly (`_wheel_forces`)
+    n0 = cx[X_N0]
+    n1 = cx[X_N1]
+    for c in range(2 * N):
+        for end in range(2):
+            w = 0 if end == 0 else N - 1
+            node = 0 if end == 0 else m - 1
+            rr = radii[w]
+            px_ = Pl[node, 0, c]
+            pz_ = Pl[node, 1, c]
+            if c < N:
+                J[3 * w, 3 * c] += px_
+                J[3 * w + 1, 3 * c] += pz_
+                J[3 * w + 2, 3 * c] += rr * (n0 * pz_ - n1 * px_)
+            else:
+                Fv[3 * w, c - N] += px_
+                Fv[3 * w + 1, c - N] += pz_
+                Fv[3 * w + 2, c - N] += rr * (n0 * pz_ - n1 * px_)
+    if nb == 0:
+        return
+    nf = 2 * nb
+    bend = icst[I_BEND] != 0
+    reach = 2 if bend else 1
+    # the nodes' response: du/dq, du/dqdot of the condensation, du/d(X_w, v_y) solved here
+    nc = 2 * N
+    R2 = np.empty((nf, nc))
+    for f in range(nb):
+        for r in range(2):
+            for c in range(nc):
+                R2[2 * f + r, c] = Pl[f + 1, r, c]
+    _block_solve(K, nb, reach, R2, nc)
+    for k in range(N):
+        for f in range(nb):
+            for r in range(2):
+                lv = LUy[k, f + 1, r]
+                if lv == 0.0:
+                    continue
+                row = 2 * f + r
+                for col in range(nq):
+                    Jy[k, col] += lv * Xq[row, col]
+                    Jyd[k, col] += lv * Xd[row, col]
+                for c in range(N):
+                    Jy[k, 3 * c] += lv * R2[row, c]
+                    Dyy[k, c] += lv * R2[row, N + c]
+    cmap2 = np.empty(nc, np.int64)
+    for c in range(N):
+        cmap2[c] = 3 * c
+        cmap2[N + c] = nq + c
+    Gf2 = np.empty(nq * nc)
+    _add_fu_x(D, U, Lo, U2, Lo2, grad, kb, pe, pw, Ga, Gb, npair, n0, n1, radii, bend, R2, cmap2, nc, Gf2, J, Fv)
 
 
 # ---------------------------------------------------------------- docs/theory.md Sec. 9 (predictor)
@@ -2006,7 +2329,7 @@ def _slot(wf, o, wi, oi, m, cp, cap):
 
 @njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst,
-                 icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm, nodes_c):
+                 icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, lat, bk, bscr, sm, nodes_c):
     """One Newton iteration of `solve_kernel` (docs/theory.md Sec. 9) from the slot ``ev`` (state Y)
     into the slot ``evt`` (trial state Yt): the Newton matrix, its block LU with Levenberg-Marquardt
     retries (mu) and the backtracking line search. Returns (status, ground points wanted, accepted,
@@ -2055,7 +2378,7 @@ def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, 
                     Yt[f + 1, 1] += alpha * du2[2 * f + 1, 0]
                 step_small = alpha * dmax < 1e-7 * L
                 _evaluate(Yt, evt, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr,
-                          gauss, svals, sfirst, bk, bscr, sm, nodes_c)
+                          gauss, svals, sfirst, lat, bk, bscr, sm, nodes_c)
                 stt = evt[23][0]
                 if stt == -1:
                     return FAIL_WORK, evt[23][2], False, mu, mu_unit
@@ -2074,7 +2397,7 @@ def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, 
 
 @njit(cache=True, error_model="numpy")
 def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, sfirst, mode, Y0, bq, bqd, bnodes,
-                 bSq, bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap):
+                 bSq, bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap, lat, lout):
     """One warm solve of a track segment (TrackSegment.solve), start to end, allocation-free.
 
     mode 0 starts Newton from ``Y0``; mode 1 from the predictor on the base state
@@ -2084,6 +2407,10 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     sensitivities du/dq, du/dqdot of the free nodes (written if ``jac``)), ``cap`` the room
     for ground points. Returns (status, Newton iterations, residual, number of ground points,
     smallest element tension [N]); FAIL_WORK: more room needed (the 4th value).
+
+    ``lat`` empty: the planar model. Otherwise lateral shear (`_soil_contact`: lat = (v_y of the
+    wheels [m/s], first grid index of the committed lateral field, its values [m])), and ``lout``
+    (`lateral_size`) receives the lateral outputs (`_lateral`).
     """
     N = q.shape[0]
     nq = 3 * N
@@ -2187,7 +2514,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     # --- Newton with a backtracking line search, then Levenberg-Marquardt (Sec. 9)
     cur = 0
     _evaluate(YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals,
-              sfirst, bk, bscr, sm, nodes_c)
+              sfirst, lat, bk, bscr, sm, nodes_c)
     st0 = evA[23][0]
     if st0 == -1:
         return FAIL_WORK, 0, math.inf, evA[23][2], math.nan, -1
@@ -2214,7 +2541,7 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         Yt = YB if cur == 0 else YA
         stn, want, accepted, mu, mu_unit = _newton_step(
             ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
-            kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, bk, bscr, sm, nodes_c)
+            kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, lat, bk, bscr, sm, nodes_c)
         if stn == FAIL_PIVOT:
             return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
         if stn == FAIL_WORK:
@@ -2240,8 +2567,11 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
             _symmetric_part(KF, nb, bw)
             definite = 1 if _block_lu(KF, nb, bw, -1.0, np.bool_(True)) else 0
     # --- condensation (Sec. 10) and ground samples
+    lat_on = lat.size > 0
     st = _condense(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii, cst,
-                   icst, jac, F, J, Dm, Co, Xq, Xd, cw, K)
+                   icst, jac, F, J, Dm, Co, Xq, Xd, cw, K, lat_on)
+    if lat_on and st == OK:
+        _lateral(Y, ev, cx, ce, dt, s, d, dd, ma, mb, kb, radii, cst, icst, q, lat, jac, J, Xq, Xd, K, lout, cap)
     for i in range(m):
         Yo[i, 0] = Y[i, 0]
         Yo[i, 1] = Y[i, 1]
@@ -2347,6 +2677,33 @@ def commit_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, tx, tsl
     for ii in range(nk):
         if not contact[ii]:
             out[ii] = 0.0
+    return k0, out
+
+
+@njit(cache=True, error_model="numpy")
+def commit_lateral_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, yfirst, yvals, q, vlat, tx, tslope,
+                         tx0, tz0):
+    """New lateral shear field j_y at commit (docs/theory.md "Lateral shear"), on the labels of
+    `commit_shear`'s: grid points in ground contact (as j_x's, `advance_labels`) advance by
+    v_y(X) dt (`_bracket`: v_y of the wheels ``vlat`` [m/s] linear in X between them), points off
+    the ground reset to zero. ``yfirst``, ``yvals``: the committed lateral field. Returns (first,
+    values)."""
+    k0 = math.floor(sigA / sp) - 1
+    k1 = math.ceil((sigA + L) / sp) + 1
+    nk = k1 - k0 + 1
+    X = np.empty(nk)
+    contact = np.empty(nk, dtype=np.bool_)
+    jx = np.empty(nk)
+    advance_labels(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, k0, tx, tslope, tx0, tz0, X, contact, jx)
+    out = np.zeros(nk)
+    ny = yvals.size
+    for ii in range(nk):
+        if not contact[ii]:
+            continue
+        idx = k0 + ii - yfirst
+        j = yvals[idx] if (idx >= 0 and idx < ny) else 0.0
+        _a, _tv, _tf, vy, _dv = _bracket(X[ii], q, vlat)
+        out[ii] = j + vy * dt
     return k0, out
 
 

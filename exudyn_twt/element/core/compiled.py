@@ -14,8 +14,8 @@ import numpy as np
 from exudyn_twt.element import _fast
 from exudyn_twt.terramechanics import _soil_laws
 from exudyn_twt.element.core.laws import _GAUSS_WHEEL
-from exudyn_twt.element.core.records import (_EMPTY_1D, _EMPTY_2D, _EMPTY_NODES, _EMPTY_Q, SegmentSolution, TrackSolveError, _Base,
-                      _FastSolution, _FastState)
+from exudyn_twt.element.core.records import (_EMPTY_1D, _EMPTY_2D, _EMPTY_NODES, _EMPTY_Q, LateralSolution, SegmentSolution,
+                      TrackSolveError, _Base, _FastSolution, _FastState)
 from exudyn_twt.element.core.soil import _GAUSS_GROUND
 
 
@@ -122,6 +122,22 @@ def _free_buffer(pool: list, size: int) -> np.ndarray:
     return buf
 
 
+def _lateral_solution(lout: np.ndarray, N: int, cap: int, npt: int, jacobian: bool,
+                      velocity: np.ndarray) -> LateralSolution:
+    """The `LateralSolution` on the kernel's lateral output array (`_fast.lateral_size` layout)."""
+    nq = 3 * N
+    o = 2 * N
+    sizes = ((N, N), (N, nq), (N, nq), (nq, N))
+    mats = []
+    for shp in sizes:
+        k = shp[0] * shp[1]
+        mats.append(lout[o:o + k].reshape(shp) if jacobian else None)
+        o += k
+    return LateralSolution(velocity=velocity, forces=lout[0:N], moments=lout[N:2 * N], damping=mats[0],
+                           jacobian=mats[1], qdot_jacobian=mats[2], coupling=mats[3], shear=lout[o:o + npt],
+                           shear_displacement=lout[o + cap:o + cap + npt])
+
+
 class CompiledSolve:
     """One-call compiled solve of `TrackSegment` (`_fast.solve_kernel`)."""
 
@@ -210,8 +226,10 @@ class CompiledSolve:
         return terr
 
     def _solve_fast(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
-                    base: _Base | None) -> SegmentSolution | None:
-        """The whole solve in one compiled call (`_fast.solve_kernel`); None where it falls back."""
+                    base: _Base | None, lateral: np.ndarray | None = None) -> SegmentSolution | None:
+        """The whole solve in one compiled call (`_fast.solve_kernel`); None where it falls back.
+        ``lateral``: the wheels' lateral velocities [m/s] (checked) for a solve with lateral shear,
+        None for the planar model."""
         cm = self._committed
         mesh = cm.mesh
         s0, ma, mb = mesh.affine()
@@ -252,12 +270,20 @@ class CompiledSolve:
         work = self._fast_work.get(m)
         if work is None:
             work = self._fast_work[m] = self._fast_work_arrays(m, max(64, 12 * (m - 1)))
+        if lateral is None:
+            lat = lout = _EMPTY_1D
+        else:
+            ys = self._lateral_shear
+            lat = np.concatenate((lateral, (float(ys.first),), ys.values))
         for _ in range(8):
             wf, wi, cap, size, views, pool, places = work
             out = _free_buffer(pool, size)     # owned by the solution (no copies of the outputs)
+            if lateral is not None:
+                lout = np.empty(_fast.lateral_size(self.n_wheels, cap))
             status, it, res, npt, tmin, definite = _fast.solve_kernel(
                 q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, shear.values, shear.first, mode, Y0, bq,
-                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap)
+                bqd, bnodes, bSq, bSqd, same, labels, inertia, lab_c, nodes_c, vel_c, jacobian, wf, wi, out, cap,
+                lat, lout)
             if status != _fast.FAIL_WORK:
                 break
             work = self._fast_work[m] = self._fast_work_arrays(m, max(2 * cap, npt))
@@ -292,6 +318,8 @@ class CompiledSolve:
             du_dqdot = base.du_dqdot if base is not None else None
         state = _FastState(cm.serial, du_dq, du_dqdot, q, qdot, dt, out[ctx_a:ctx_a + 10], self._weight_per_length)
         sol = _FastSolution.of_output(out, views, npt, jacobian, it, res, state, tmin, definite)
+        if lateral is not None:
+            sol.lateral = _lateral_solution(lout, self.n_wheels, cap, npt, jacobian, lateral)
         if du_dq is not None:
             nodes = sol.__dict__["nodes"] = out[nodes_a:nodes_b].reshape(nodes_shape)   # what `sol.nodes` gives
             self._remember_trial(q, qdot, nodes, du_dq, du_dqdot)

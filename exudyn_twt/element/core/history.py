@@ -151,6 +151,14 @@ class MeshHistory:
             Y[:, 1] -= 4.0 * sag * frac * (1.0 - frac)
         return Y
 
+    def _commit_terrain_of(self) -> tuple:
+        """The terrain as the compiled commit takes it (breakpoints, slopes, piece origins)."""
+        ct = getattr(self, "_commit_terrain", None)
+        if ct is None:
+            ct = (np.asarray(self.terrain.x, float), self._tslope, np.asarray(self.terrain._x0, float),
+                  np.asarray(self.terrain._z0, float))
+        return ct
+
     def commit(self, sol: SegmentSolution) -> None:
         """Accept ``sol`` as the end of a time step.
 
@@ -187,6 +195,17 @@ class MeshHistory:
             _, _, contact, jc = self._advanced_shear(st.ctx, sol, shear, k)
             jnew = np.where(contact, jc, 0.0)
             shear = ShearField(shear.spacing, int(k[0]), jnew)
+        lateral = getattr(sol, "lateral", None)
+        if lateral is not None and self.has_ground:
+            # lateral shear (docs/theory.md "Lateral shear"): j_y advances like j_x, by v_y(X) dt
+            ys = self._lateral_shear
+            first, jy = _fast.commit_lateral_shear(sigma_A, L, dt, vA, vB, sol.s, sol.nodes, cm.shear.spacing,
+                                                   cm.shear.first, cm.shear.values, ys.first, ys.values,
+                                                   np.ascontiguousarray(q, dtype=float), lateral.velocity,
+                                                   *self._commit_terrain_of())
+            self._lateral_shear = ShearField._of(ys.spacing, first, jy)
+        elif self._lateral_shear.values.size:
+            self._lateral_shear = ShearField(self._lateral_shear.spacing)
         labels = sigma_A + sol.s
         velocities = None
         if self.inertia:

@@ -83,11 +83,60 @@ class SegmentSolution:
     residual: float
     wheel_contact_forces: np.ndarray = field(repr=False, default=None)  # (N, 2) radial contact on wheels
     _state: Any = field(repr=False, default=None)
+    lateral: "LateralSolution | None" = field(repr=False, default=None)
+
+    @property
+    def lateral_forces(self) -> np.ndarray | None:
+        """(N,) lateral ground force on each wheel along e_y [N] (`LateralSolution.forces`); None
+        for a planar solve (no ``lateral_velocity``, no committed lateral shear)."""
+        return None if self.lateral is None else self.lateral.forces
+
+    @property
+    def lateral_moments(self) -> np.ndarray | None:
+        """(N,) roll moment of the lateral force about each wheel centre, around e_x [N m]."""
+        return None if self.lateral is None else self.lateral.moments
+
+    @property
+    def lateral_damping(self) -> np.ndarray | None:
+        """(N, N) d lateral_forces / d lateral_velocity [N s/m] (None without the Jacobian)."""
+        return None if self.lateral is None else self.lateral.damping
 
     @property
     def weight_force(self) -> np.ndarray:
         """Gravity force on the segment (0, -m g L) [N]."""
         return self._state.weight_force
+
+
+@dataclass
+class LateralSolution:
+    """Lateral shear outputs of a segment solve (docs/theory.md "Lateral shear").
+
+    Attributes
+    ----------
+    velocity : (N,) the lateral velocities v_y of the wheel centres the solve took [m/s].
+    forces : (N,) lateral force of the ground on each wheel along e_y [N]: each ground point's
+        b W tau_y split between the two wheels around its X by the lever rule (outside the end
+        wheels the end pair's, extrapolated), so ``forces.sum()`` and ``forces @ X_wheels`` are the
+        quadrature's force and yaw moment.
+    moments : (N,) moment about each wheel centre around e_x of its share of that force, which acts
+        at the ground points (below the centre): -sum (Z_point - Z_wheel) dF [N m].
+    damping : (N, N) d forces / d velocity [N s/m] (slip damping; None without the Jacobian).
+    jacobian : (N, 3N) d forces / d q.ravel() (in-plane wheel states).
+    qdot_jacobian : (N, 3N) d forces / d qdot.ravel().
+    coupling : (3N, N) d (in-plane forces).ravel() / d velocity (tau_x falls with j_y).
+    shear : (n_ground,) tau_y at the ground samples [Pa] (the points of ``SegmentSolution.ground``).
+    shear_displacement : (n_ground,) j_y there [m].
+    """
+
+    velocity: np.ndarray
+    forces: np.ndarray
+    moments: np.ndarray
+    damping: np.ndarray | None
+    jacobian: np.ndarray | None
+    qdot_jacobian: np.ndarray | None
+    coupling: np.ndarray | None
+    shear: np.ndarray
+    shear_displacement: np.ndarray
 
 
 class _OutputView:

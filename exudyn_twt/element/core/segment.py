@@ -208,6 +208,9 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         self._trial_serial = -1
         self.stats = FastPathStats()
         self._memory = self._setup_memory(soil_memory)
+        # the committed lateral shear displacement j_y [m] on the labels of the shear field
+        # (docs/theory.md "Lateral shear"): empty (zero) until a solve with lateral velocity commits
+        self._lateral_shear = ShearField(grid)
         self._setup_fast()
 
     def _check_q(self, q: Any, name: str) -> np.ndarray:
@@ -277,7 +280,43 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
                         dvB_dqdot=dvB_dqdot, centres=q[:, :2].copy(), dbeta_dq=dbeta_dq, t=Rn,
                         kb=kb, dkb_dq=dkb, inertia=inertia)
 
-    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True) -> SegmentSolution:
+    @property
+    def lateral_shear_field(self) -> ShearField:
+        """The committed lateral shear displacement field j_y [m] (same grid as `shear_field`)."""
+        return self._lateral_shear
+
+    def _lateral_input(self, lateral_velocity: Any, q: np.ndarray) -> np.ndarray | None:
+        """The checked lateral velocities (N,) [m/s] of a solve with lateral shear, or None for the
+        planar model (no velocity, or all zero, with a zero committed lateral field; or no ground).
+        Raises ValueError for a wrong shape, a value that is not finite, soil memory, or wheels not
+        strictly ascending in X."""
+        N = self.n_wheels
+        v = None
+        if lateral_velocity is not None:
+            try:
+                v = np.array(lateral_velocity, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"{self.name}: lateral_velocity must be {N} numbers [m/s], got "
+                                 f"{lateral_velocity!r}") from None
+            if np.ndim(lateral_velocity) != 1 or v.size != N:
+                raise ValueError(f"{self.name}: lateral_velocity must have shape ({N},) (one per wheel), got "
+                                 f"shape {np.shape(lateral_velocity)}")
+            if not np.all(np.isfinite(v)):
+                raise ValueError(f"{self.name}: lateral_velocity must be finite, got {v!r}")
+        if not np.any(self._lateral_shear.values) and (v is None or not np.any(v)):
+            return None
+        if not self.has_ground:
+            return None
+        if self._memory is not None:
+            raise ValueError(f"{self.name}: lateral shear (lateral_velocity) is not implemented with soil memory "
+                             f"(soil_memory=): the memory records j_x only")
+        if np.any(np.diff(q[:, 0]) <= 0.0):
+            raise ValueError(f"{self.name}: lateral shear needs the wheel centres strictly ascending in X (the "
+                             f"lever rule between neighbours), got X = {q[:, 0]!r}")
+        return np.zeros(N) if v is None else v
+
+    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True,
+              lateral_velocity: Any = None) -> SegmentSolution:
         """Solve the segment for the given wheel states.
 
         Parameters
@@ -293,6 +332,14 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         jacobian : bool
             False: forces only; ``jacobian`` and ``damping`` of the solution are None
             (the condensation, 6N right-hand sides, is skipped).
+        lateral_velocity : array_like, shape (N,), optional
+            Velocity of each wheel centre along the side plane's normal e_y = e_z x e_x (to the
+            left) [m/s] (docs/theory.md "Lateral shear"). The ground points slide sideways with
+            v_y(X), linear in X between the wheels around X (the end wheel's outside), and the
+            shear acts along the resultant of (j_x, j_y) (`_soil_laws.resultant_shear`). The
+            solution's ``lateral`` (`LateralSolution`) holds the lateral forces, their moments and
+            derivatives. None (or all zero with a zero committed lateral field): the planar model,
+            bitwise, and ``lateral`` is None. Not with soil memory (ValueError).
 
         Returns
         -------
@@ -321,9 +368,12 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             dt = require_number("TrackSegment.solve", "dt", dt)
         if not (0.0 <= dt < math.inf):
             raise ValueError(f"dt must be a finite non-negative step size in s, got {dt!r}")
-        return self._solve_checked(q, qdot, dt, bool(jacobian), dists)
+        lateral = self._lateral_input(lateral_velocity, q) if (lateral_velocity is not None
+                                                                or self._lateral_shear.values.size) else None
+        return self._solve_checked(q, qdot, dt, bool(jacobian), dists, lateral)
 
-    def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool) -> SegmentSolution:
+    def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
+                        lateral_velocity: np.ndarray | None = None) -> SegmentSolution:
         """`solve` for a caller that prepared its inputs (the Exudyn adapter, `TrackLoop`).
 
         Parameters
@@ -335,11 +385,13 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             A Python float >= 0, finite [s].
         jacobian : bool
             A Python bool.
+        lateral_velocity : np.ndarray, shape (N,), optional
+            As `solve`'s (checked here: shape and finiteness).
 
         Returns
         -------
         SegmentSolution
-            Bitwise the solution of ``solve(q, qdot, dt, jacobian)``. Only the types and
+            Bitwise the solution of ``solve(q, qdot, dt, jacobian, lateral_velocity)``. Only the types and
             shapes are taken on trust: one compiled pass still checks finiteness (and
             measures the predictor's distances, as in `solve`); a state that is not finite
             goes to `solve`, which raises its error.
@@ -347,18 +399,20 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         tr = self._trial
         fin, dtr, dcm = _fast.input_check(q, qdot, q if tr is None else tr.q, self._committed.q)
         if not fin:
-            return self.solve(q, qdot, dt, jacobian)
-        return self._solve_checked(q, qdot, dt, jacobian, (dtr, dcm))
+            return self.solve(q, qdot, dt, jacobian, lateral_velocity)
+        lateral = self._lateral_input(lateral_velocity, q) if (lateral_velocity is not None
+                                                                or self._lateral_shear.values.size) else None
+        return self._solve_checked(q, qdot, dt, jacobian, (dtr, dcm), lateral)
 
     def _solve_checked(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
-                       dists: tuple[float, float] | None) -> SegmentSolution:
+                       dists: tuple[float, float] | None, lateral: np.ndarray | None = None) -> SegmentSolution:
         """`solve` after its input checks (q, qdot finite (N, 3) float arrays, dt a float >= 0;
-        ``dists``: `_base`'s distances if measured)."""
+        ``dists``: `_base`'s distances if measured; ``lateral``: `_lateral_input`'s)."""
         base = self._base(q, dists)
         newton_failed = False
         if self._fast_ok:
             self._newton_failed = False
-            sol = self._solve_fast(q, qdot, dt, jacobian, base)
+            sol = self._solve_fast(q, qdot, dt, jacobian, base, lateral)
             newton_failed = self._newton_failed
             if sol is not None:
                 self.stats.fast += 1
