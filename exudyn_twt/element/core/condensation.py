@@ -123,6 +123,22 @@ class Condensation:
             du_dq = du_dqdot = None
         state = _TrialState(ctx=ctx, serial=self._committed.serial, weight_force=weight,
                             du_dq=du_dq, du_dqdot=du_dqdot)
+        lateral = None
+        vlat = getattr(ctx, "lateral", None)
+        if vlat is not None:
+            # lateral shear on the reference path: forces and roll moments (the lateral derivatives
+            # are the compiled path's, `_fast._lateral`; here None)
+            from exudyn_twt.element.core.records import LateralSolution
+            from exudyn_twt.element.core.soil import lateral_outputs
+            pts = g.points if g is not None else None
+            if pts is not None:
+                ty, jy = pts.tau_y, pts.jy
+                Fy, My = lateral_outputs(samples.x, samples.z, samples.weight, ty, self.track.width, ctx.q)
+            else:
+                ty = jy = np.zeros(0)
+                Fy, My = np.zeros(N), np.zeros(N)
+            lateral = LateralSolution(velocity=vlat, forces=Fy, moments=My, damping=None, jacobian=None,
+                                      qdot_jacobian=None, coupling=None, shear=ty, shear_displacement=jy)
         return SegmentSolution(forces=F, jacobian=J, damping=Dm, nodes=Y, s=ctx.coords.s.copy(), length=ctx.L,
                                tension=ev.T, ground_force=gforce, ground=samples, converged=converged,
-                               iterations=it, residual=res, wheel_contact_forces=C, _state=state)
+                               iterations=it, residual=res, wheel_contact_forces=C, _state=state, lateral=lateral)

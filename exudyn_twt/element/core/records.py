@@ -436,6 +436,13 @@ class _GroundPoints:
     gX: np.ndarray | None = None   # (n, 2) df/dX at fixed sinkage (soil memory)
     W: np.ndarray | None = None    # quadrature weights [m]
     E: np.ndarray | None = None    # assembly data of `_kernels.ground_assemble`
+    # lateral shear only (docs/theory.md "Lateral shear"); None for the planar model
+    fjy: np.ndarray | None = None   # (n, 2) df/dj_y [N/m^2] (through tau_x)
+    jys: np.ndarray | None = None   # dj_y/ds of the committed lateral field
+    dvy: np.ndarray | None = None   # dv_y/dX [1/s]
+    jy: np.ndarray | None = None    # lateral shear displacement [m]
+    tau_y: np.ndarray | None = None  # lateral shear stress [Pa]
+    X: np.ndarray | None = None     # point positions [m]
 
 
 @dataclass

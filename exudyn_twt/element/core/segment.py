@@ -423,6 +423,8 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         cm = self._committed
         mesh = cm.mesh
         ctx = self._context(q, qdot, dt, mesh)
+        if lateral is not None:
+            ctx.lateral = lateral
         Y = self._initial_nodes(ctx, base)
         m = Y.shape[0]
         shear = cm.shear

@@ -23,6 +23,36 @@ from exudyn_twt.element.core.records import GroundSamples, SegmentSolution, _Con
 _GAUSS_GROUND = np.polynomial.legendre.leggauss(3)
 
 
+def lateral_velocity_at(X: np.ndarray, Xw: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral velocity v_y(X) [m/s] at points X [m] and dv_y/dX [1/s]: linear between the two wheels
+    around X (wheel centres Xw ascending, their v_y ``v``), the end wheel's outside (`_fast._bracket`)."""
+    a = np.clip(np.searchsorted(Xw, X, side="left") - 1, 0, Xw.size - 2)
+    h = Xw[a + 1] - Xw[a]
+    slope = (v[a + 1] - v[a]) / h
+    t = (X - Xw[a]) / h
+    vy = v[a] + t * (v[a + 1] - v[a])
+    out = (X <= Xw[0]) | (X >= Xw[-1])
+    vy = np.where(X <= Xw[0], v[0], np.where(X >= Xw[-1], v[-1], vy))
+    return vy, np.where(out, 0.0, slope)
+
+
+def lateral_outputs(samples_x: np.ndarray, samples_z: np.ndarray, W: np.ndarray, tau_y: np.ndarray, width: float,
+                    q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral forces (N,) [N] and roll moments about the wheel centres (N,) [N m] of ground points at
+    (x, z) [m] with weights W [m] and lateral shear tau_y [Pa] (`_fast._lateral`'s lever rule)."""
+    Xw = q[:, 0]
+    N = Xw.size
+    a = np.clip(np.searchsorted(Xw, samples_x, side="left") - 1, 0, N - 2)
+    tf = (samples_x - Xw[a]) / (Xw[a + 1] - Xw[a])
+    f = width * W * tau_y
+    F = np.zeros(N)
+    M = np.zeros(N)
+    for k, w in ((a, 1.0 - tf), (a + 1, tf)):
+        np.add.at(F, k, w * f)
+        np.add.at(M, k, -(samples_z - q[k, 1]) * w * f)
+    return F, M
+
+
 class SoilContact:
     """Track-terrain contact of `TrackSegment` (needs ``soil`` and ``terrain``)."""
 
@@ -72,7 +102,8 @@ class SoilContact:
             return _GroundLoads(force=np.zeros(2), samples=None, points=None)
         Delta = Y[ep + 1] - Y[ep]
         damped = self._damped(ctx.dt)
-        X = Y[ep, 0] + xi * Delta[:, 0] if (self._memory is not None or damped) else None
+        lat = getattr(ctx, "lateral", None)
+        X = Y[ep, 0] + xi * Delta[:, 0] if (self._memory is not None or damped or lat is not None) else None
         f, fd, fj, pts = self._ground_points(ctx, shear, ep, xi, slope, sink, X,
                                              Y[ep, 1] + xi * Delta[:, 1] if damped else None)
         djdxi = ctx.d[ep] * (pts.jslope + ctx.dt * pts.dvt / ctx.L)
@@ -80,6 +111,12 @@ class SoilContact:
         gX = pts.gX
         if gX is not None:
             fxi += gX * Delta[:, 0:1]            # z_max(X) moves with the point along the element
+        if lat is not None:
+            # lateral shear: j_y moves with the label and with X (v_y(X) dt) along the element, and
+            # with the X of the element's nodes at fixed xi (`_fast._soil_contact`)
+            fxi += pts.fjy * (ctx.d[ep] * pts.jys + ctx.dt * pts.dvy * Delta[:, 0])[:, None]
+            gl = pts.fjy * (ctx.dt * pts.dvy)[:, None]
+            gX = gl if gX is None else gX + gl
         force, E = _kernels.ground_assemble(P, D, U, Lo, ep, xi, W, slope, f, fd, fxi, tpos, pid, part_e,
                                             part_span, part_slo, part_shi)
         if gX is not None:
@@ -90,6 +127,8 @@ class SoilContact:
             np.add.at(U, (ep, slice(None), 0), (wa * xi)[:, None] * gX)
             np.add.at(Lo, (ep, slice(None), 0), (wb * (1.0 - xi))[:, None] * gX)
         pts.W, pts.E = W, E
+        if lat is not None:
+            pts.X = X
         samples = GroundSamples(x=Y[ep, 0] + xi * Delta[:, 0], z=Y[ep, 1] + xi * Delta[:, 1], sinkage=sink,
                                 pressure=pts.p, shear=pts.tau, shear_displacement=pts.j,
                                 weight=W, element=ep)
@@ -113,6 +152,7 @@ class SoilContact:
         cL = pt.jslope * alpha + dt * dvt * (alpha / L - pt.s / L ** 2)
         cS = pt.jslope * (1.0 + betac) + dt * dvt * betac / L
         tt = pt.tt
+        fjy = getattr(pt, "fjy", None)
         wA = dt * (1.0 - ratio)
         wB = dt * ratio
         # dj/dq = coefficients (ng, 6) @ basis rows (6, nq): sum the coefficients per
@@ -131,7 +171,16 @@ class SoilContact:
         nodal = np.empty((x.size, 4))
         nodal[:, 0:2] = (1.0 - x)[:, None] * Wfj
         nodal[:, 2:4] = x[:, None] * Wfj
-        C4 = _element_sums(ep, (nodal[:, :, None] * coef[:, None, :]).reshape(x.size, 24), n_el)
+        prod = nodal[:, :, None] * coef[:, None, :]
+        if fjy is not None:
+            # lateral shear: tau_x through j_y's label (L, sigma_A)
+            Wfy = pt.W[:, None] * fjy
+            ny = np.empty((x.size, 4))
+            ny[:, 0:2] = (1.0 - x)[:, None] * Wfy
+            ny[:, 2:4] = x[:, None] * Wfy
+            prod[:, :, 0] += ny * (pt.jys * alpha)[:, None]
+            prod[:, :, 1] += ny * (pt.jys * (1.0 + betac))[:, None]
+        C4 = _element_sums(ep, prod.reshape(x.size, 24), n_el)
         Ej = C4.reshape(n_el, 4, 6) @ basis
         dPdq_j[:-1] += Ej[:, 0:2]
         dPdq_j[1:] += Ej[:, 2:4]
@@ -228,7 +277,17 @@ class SoilContact:
                 dzf = dzf * dzmax_dX
             p, dp, px = _soil_laws.viscous_array(p, dp, np.zeros_like(p) if px is None else px, sink, sink + Z - zc,
                                                  slope - dzc, zf, dzf, self._vertical_damping, 1.0 / ctx.dt)
-        tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
+        lat = getattr(ctx, "lateral", None)
+        if lat is None:
+            tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
+        else:
+            # lateral shear (docs/theory.md "Lateral shear"): j_y = j_y,c(label) + v_y(X) dt, the shear
+            # along the resultant of (j_x, j_y)
+            jyc, jys = self._lateral_shear.sample(ctx.sigma_A + s_g)
+            vy, dvy = lateral_velocity_at(X, ctx.q[:, 0], lat)
+            jy = jyc + vy * ctx.dt
+            rs = self.soil.resultant_shear_stress(p, j, jy, sink)
+            tau, tau_p, tau_j, tau_d = rs.tau_x, rs.dtaux_dp, rs.dtaux_djx, rs.dtaux_dsinkage
         n = ep.size
         f = np.empty((n, 2))
         f[:, 0] = b * (-p * sinv + tau * inv)
@@ -243,6 +302,9 @@ class SoilContact:
         fj = (b * tau_j)[:, None] * tt
         pts = _GroundPoints(ep=ep, xi=xi, s=s_g, jslope=jslope, dvt=dvt, ratio=ratio, tt=tt, fj=fj, p=p, tau=tau,
                             j=j)
+        if lat is not None:
+            pts.fjy = (b * rs.dtaux_djy)[:, None] * tt
+            pts.jys, pts.dvy, pts.jy, pts.tau_y = jys, dvy, jy, rs.tau_y
         if px is not None:
             gX = np.empty((n, 2))
             gX[:, 0] = b * (-sinv + tau_p * inv) * px
