@@ -587,13 +587,17 @@ class TrackSegmentHandle:
                 cache.touch(kept)
                 return sol
         qa, va = self.absolute(q, q_t)
+        extra = self._solve_extra(q, q_t)
         seg = self.segment
         # the adapter's own arrays and step: the segment checks only finiteness (in its one
         # compiled pass); a state it refuses goes through its checked solve, which raises
         entry = self._prepared_entry(seg) if type(dt) is float else None
         t0 = _time.perf_counter()
         try:
-            if entry is not None:
+            if extra:
+                sol = (entry(qa, va, dt, bool(jacobian), **extra) if entry is not None
+                       else seg.solve(qa, va, dt, jacobian=bool(jacobian), **extra))
+            elif entry is not None:
                 sol = entry(qa, va, dt, bool(jacobian))
             else:
                 sol = seg.solve(qa, va, dt) if jacobian else seg.solve(qa, va, dt, jacobian=False)
@@ -614,6 +618,11 @@ class TrackSegmentHandle:
         else:
             cache.put(key, sol, self._cache_size)
         return sol
+
+    def _solve_extra(self, q, q_t) -> dict:
+        """Further keyword inputs of the segment's solve at this state ({} for the planar element;
+        a track side on 3D bodies passes its wheels' lateral velocities)."""
+        return {}
 
     def _error(self, t: float, dt: float, exc: BaseException | None, sol=None) -> TrackElementError:
         res = None

@@ -286,7 +286,7 @@ class TrackHandle3D(TrackSegmentHandle):
     frame : the side's plane at the last accepted step (``origin``, ``heading``)
     """
 
-    def __init__(self, mbs, segment, wheel_nodes, *, plane: TrackPlane, **kw):
+    def __init__(self, mbs, segment, wheel_nodes, *, plane: TrackPlane, lateral_shear: bool = True, **kw):
         self.plane = plane
         self.item_nodes = [int(n) for n in wheel_nodes] + [plane.hull_node]
         super().__init__(mbs, segment, wheel_nodes, **kw)
@@ -295,6 +295,10 @@ class TrackHandle3D(TrackSegmentHandle):
         c0 = np.concatenate([_node_start(mbs, n) for n in self.item_nodes])
         self.frame = _Frame(self.n_wheels, plane.side_offset, c0)
         self._memo: tuple | None = None
+        self._cache_last = None
+        self.lateral_shear = bool(lateral_shear) and _takes_lateral(segment)
+        """True: the wheels' lateral velocities go to the segment (lateral shear of its ground
+        pieces, spec three-d.md Sec. 3); False: in-plane forces only."""
 
     # the item's coordinates are 7 per node, the wheels' and the hull's
     def _refresh_reference(self) -> None:
@@ -332,10 +336,25 @@ class TrackHandle3D(TrackSegmentHandle):
                             for n in self.item_nodes])
         return self.absolute(q, v)
 
+    def _solve_extra(self, q, q_t) -> dict:
+        if not self.lateral_shear:
+            return {}
+        return {"lateral_velocity": self._mapped(q, q_t)[2].lateral_velocity}
+
+    def _trial_solve(self, t: float, q, q_t, dt: float, jacobian: bool = True):
+        sol = super()._trial_solve(t, q, q_t, dt, jacobian)
+        self._cache_last = sol
+        return sol
+
     def _force_uf(self, mbs, t, itemNumber, q, q_t):
         f = super()._force_uf(mbs, t, itemNumber, q, q_t)
         _, _, B, _ = self._mapped(q, q_t)
-        return B.forces(f)
+        out = B.forces(f)
+        sol = self._cache_last
+        lat = getattr(sol, "lateral", None) if sol is not None else None
+        if lat is not None:
+            B.add_lateral_forces(out, lat.forces, lat.moments)
+        return out
 
     def _jacobian_uf(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
         self.stats.jacobian_calls += 1
@@ -346,8 +365,12 @@ class TrackHandle3D(TrackSegmentHandle):
         if sol is None:
             return np.full((m, m), np.nan)
         damp = getattr(sol, "damping", None)
-        return B.jacobian(np.asarray(sol.jacobian, dtype=float), None if damp is None else np.asarray(damp, float),
-                          -fODE2, -fODE2_t)
+        out = B.jacobian(np.asarray(sol.jacobian, dtype=float), None if damp is None else np.asarray(damp, float),
+                         -fODE2, -fODE2_t)
+        lat = getattr(sol, "lateral", None)
+        if lat is not None and lat.damping is not None:
+            B.add_lateral_jacobian(out, lat, -fODE2, -fODE2_t)
+        return out
 
     def _post_step(self, mbs, t) -> None:
         super()._post_step(mbs, t)
@@ -366,6 +389,15 @@ class TrackHandle3D(TrackSegmentHandle):
     def graphics_data(self, mbs=None, itemNumber=None, configuration=exu.ConfigurationType.Visualization) -> list[dict]:
         """The planar element's drawing placed in the side's (committed) plane."""
         return [_to_world(g, self.frame) for g in super().graphics_data(mbs, itemNumber, configuration)]
+
+
+def _takes_lateral(segment: Any) -> bool:
+    """Whether ``segment.solve`` takes ``lateral_velocity`` (TrackSegment, TrackLoop)."""
+    import inspect
+    try:
+        return "lateral_velocity" in inspect.signature(segment.solve).parameters
+    except (TypeError, ValueError):
+        return False
 
 
 def _to_world(g: dict, frame: _Frame) -> dict:

@@ -2703,7 +2703,9 @@ def commit_lateral_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals,
         idx = k0 + ii - yfirst
         j = yvals[idx] if (idx >= 0 and idx < ny) else 0.0
         _a, _tv, _tf, vy, _dv = _bracket(X[ii], q, vlat)
-        out[ii] = j + vy * dt
+        # where the lateral slip reverses, the soil is sheared anew the other way: j_y restarts
+        # (docs/theory.md "Lateral shear"; without it a pivot turn has no moment of resistance)
+        out[ii] = vy * dt if j * vy < 0.0 else j + vy * dt
     return k0, out
 
 

@@ -248,7 +248,7 @@ class LoopSolution:
     """
 
     __slots__ = ("forces", "flat_forces", "converged", "iterations", "residual", "pieces", "_loop", "_raws",
-                 "_group_raw", "_group_rows", "_jacobian", "_damping", "_has_jacobian")
+                 "_group_raw", "_group_rows", "_jacobian", "_damping", "_has_jacobian", "lateral")
 
     def __init__(self, loop: "TrackLoop", flat_forces: np.ndarray, pieces: _Pieces, group_raw: np.ndarray | None,
                  group_rows: dict, converged: bool, iterations: int, residual: float, has_jacobian: bool):
@@ -264,6 +264,7 @@ class LoopSolution:
         self.residual = residual
         self._has_jacobian = has_jacobian
         self._jacobian = self._damping = None
+        self.lateral = None     # a UnionLateral with lateral_velocity (a track side of a 3D vehicle)
 
     @property
     def _raw(self) -> list:
@@ -386,7 +387,8 @@ class TrackLoop:
             grp.pending_solves, grp.pending_time = 0, 0.0
         return self._stats
 
-    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True) -> LoopSolution:
+    def solve(self, q: Any, qdot: Any = None, dt: float = 0.0, jacobian: bool = True,
+              lateral_velocity: Any = None) -> LoopSolution:
         """Solve every piece at its wheels' states and sum the results.
 
         Parameters
@@ -397,6 +399,10 @@ class TrackLoop:
             Step size passed to each piece [s].
         jacobian : bool
             Also the summed Jacobian and damping matrix (assembled when first read).
+        lateral_velocity : array_like, shape (n_wheels,), optional
+            The wheels' velocities across the track's plane [m/s] (a track side of a 3D
+            vehicle): passed to the pieces with lateral shear (`TrackSegment`), whose lateral
+            outputs the solution sums over the union (`LoopSolution.lateral_forces` ...).
         """
         nw = self.n_wheels
         # own copies: a piece may keep its trial state (warm start) beyond this call
@@ -407,15 +413,27 @@ class TrackLoop:
         else:
             qdot = np.array(qdot, dtype=float)
             qdot.shape = (nw, 3)
-        return self._solve(q, qdot, dt, jacobian, _prepared_inputs(dt, jacobian))
+        if lateral_velocity is not None:
+            try:
+                lat = np.array(lateral_velocity, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"{self.name}: lateral_velocity must be {nw} numbers [m/s], got "
+                                 f"{lateral_velocity!r}") from None
+            if np.ndim(lateral_velocity) != 1 or lat.size != nw:
+                raise ValueError(f"{self.name}: lateral_velocity must have shape ({nw},) (one per wheel), got "
+                                 f"shape {np.shape(lateral_velocity)}")
+            lateral_velocity = lat
+        return self._solve(q, qdot, dt, jacobian, _prepared_inputs(dt, jacobian), lateral_velocity)
 
-    def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool) -> LoopSolution:
+    def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
+                        lateral_velocity: np.ndarray | None = None) -> LoopSolution:
         """`solve` for a caller that prepared its inputs (the Exudyn adapter): q, qdot float64
         C-contiguous (n_wheels, 3) arrays [m, m, rad], [m/s, m/s, rad/s] that the loop and its
-        pieces may keep, dt a finite float >= 0 [s], jacobian a bool. No copies; the pieces'
-        pre-validated entries are called where they have one (`prepared_solve`). Bitwise the
-        solution of ``solve(q, qdot, dt, jacobian)``."""
-        return self._solve(q, qdot, dt, jacobian, True)
+        pieces may keep, dt a finite float >= 0 [s], jacobian a bool, lateral_velocity None or a
+        float64 (n_wheels,) array [m/s]. No copies; the pieces' pre-validated entries are called
+        where they have one (`prepared_solve`). Bitwise the solution of ``solve(q, qdot, dt,
+        jacobian, lateral_velocity)``."""
+        return self._solve(q, qdot, dt, jacobian, True, lateral_velocity)
 
     def _call_plan(self) -> "_CallPlan":
         """The per-call plan of `_solve` (rebuilt when an entry of ``pieces`` or the span group was
@@ -427,7 +445,8 @@ class TrackLoop:
             plan = self._plan = _CallPlan(self)
         return plan
 
-    def _solve(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool, prepared: bool) -> LoopSolution:
+    def _solve(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool, prepared: bool,
+               lateral: np.ndarray | None = None) -> LoopSolution:
         """Both entries' solve on the loop's own (n_wheels, 3) float arrays q, qdot; ``prepared``:
         dt and jacobian are of the pre-validated entries' types (`_prepared_inputs`)."""
         plan = self._call_plan()
@@ -452,11 +471,12 @@ class TrackLoop:
             if k in done:
                 continue
             t0 = _perf()
+            extra = {} if lateral is None or k not in plan.lateral else {"lateral_velocity": lateral[wheels]}
             try:
                 if prepared and entry is not None and "solve" not in pdict:
-                    s = entry(q[wheels], qdot[wheels], dt, jacobian)
+                    s = entry(q[wheels], qdot[wheels], dt, jacobian, **extra)
                 else:
-                    s = piece.solve(q[wheels], qdot[wheels], dt, jacobian=jacobian)
+                    s = piece.solve(q[wheels], qdot[wheels], dt, jacobian=jacobian, **extra)
             except TrackSolveError as exc:
                 raise TrackSolveError(f"{name}: {exc}", residual=exc.residual, iterations=exc.iterations,
                                       worst_node=exc.worst_node) from exc
@@ -471,8 +491,11 @@ class TrackLoop:
                 iterations = int(s.iterations)
             if s.residual > residual:
                 residual = float(s.residual)
-        return LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), group_raw, done, converged, iterations,
-                            residual, bool(jacobian))
+        sol = LoopSolution(self, forces, _Pieces(items, self, q, qdot, dt), group_raw, done, converged, iterations,
+                           residual, bool(jacobian))
+        if lateral is not None:
+            sol.lateral = _union_lateral(self, plan, items, lateral)
+        return sol
 
     def _assemble(self, sol: LoopSolution) -> tuple[np.ndarray, np.ndarray]:
         """The union Jacobian and damping matrix of ``sol`` (sum of the pieces' blocks)."""
@@ -522,13 +545,56 @@ class TrackLoop:
                 piece.commit(sol.pieces[k])
 
 
+@dataclass
+class UnionLateral:
+    """The lateral shear outputs of a loop's pieces over the union's wheels (`TrackLoop.solve`
+    with ``lateral_velocity``): as `~exudyn_twt.element.core.records.LateralSolution`, summed,
+    in the union's wheel order; the Jacobian blocks None where a piece gave none."""
+
+    velocity: np.ndarray
+    forces: np.ndarray
+    moments: np.ndarray
+    damping: np.ndarray | None
+    jacobian: np.ndarray | None
+    qdot_jacobian: np.ndarray | None
+    coupling: np.ndarray | None
+
+
+def _union_lateral(loop: TrackLoop, plan: "_CallPlan", items: list, velocity: np.ndarray) -> UnionLateral:
+    nw = loop.n_wheels
+    F = np.zeros(nw)
+    M = np.zeros(nw)
+    D = np.zeros((nw, nw))
+    J = np.zeros((nw, 3 * nw))
+    Jd = np.zeros((nw, 3 * nw))
+    C = np.zeros((3 * nw, nw))
+    full = True
+    for k, w in plan.lateral.items():
+        lat = getattr(items[k], "lateral", None)
+        if lat is None:
+            continue
+        F[w] += lat.forces
+        M[w] += lat.moments
+        if lat.damping is None or lat.jacobian is None or lat.qdot_jacobian is None or lat.coupling is None:
+            full = False
+            continue
+        cols = (3 * w[:, None] + np.arange(3)).ravel()
+        D[np.ix_(w, w)] += lat.damping
+        J[np.ix_(w, cols)] += lat.jacobian
+        Jd[np.ix_(w, cols)] += lat.qdot_jacobian
+        C[np.ix_(cols, w)] += lat.coupling
+    if not full:
+        D = J = Jd = C = None
+    return UnionLateral(velocity, F, M, D, J, Jd, C)
+
+
 class _CallPlan:
     """What `TrackLoop._solve` reads per call, made once for the loop's current pieces: the
     compiled span group if it is intact, and per other piece (index, piece, its ``__dict__``,
     its pre-validated entry (`prepared_solve`) or None, its rows and wheels in the union, its
     `PieceStats` and name)."""
 
-    __slots__ = ("entries", "group_of", "n", "group", "calls", "no_rows")
+    __slots__ = ("entries", "group_of", "n", "group", "calls", "no_rows", "lateral")
 
     def __init__(self, loop: TrackLoop) -> None:
         self.entries = list(loop.pieces)
@@ -539,3 +605,6 @@ class _CallPlan:
         self.calls = tuple((k, piece, getattr(piece, "__dict__", {}), prepared_solve(piece), loop._rows[k][0],
                             loop._rows[k][1], loop._stats[k], loop.piece_names[k])
                            for k, (piece, _) in enumerate(self.entries))
+        # the pieces with lateral shear (a ground segment; the free spans have none): index -> wheels
+        self.lateral = {k: np.asarray(idx, dtype=np.int64) for k, (piece, idx) in enumerate(self.entries)
+                        if hasattr(piece, "lateral_shear_field")}
