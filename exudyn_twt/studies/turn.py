@@ -117,7 +117,8 @@ def turn_point(ratio: float, *, soil: str = "LETE sand", speed: float = 2.0, dur
     rates = np.array([s[8] for s in samples])
     half = len(a) // 2
     yaw = float(np.mean(a[:, 1]))
-    drift = float(abs(np.mean(a[half:, 1]) - np.mean(a[:half, 1])) / max(abs(yaw), 1e-12)) if half else math.nan
+    drift = (float(abs(np.mean(a[half:, 1]) - np.mean(a[:half, 1])) / abs(yaw)) if half and abs(yaw) > 1e-6
+             else math.nan)
     V = float(np.mean(a[:, 2]))
     left, right = _side_of(model, "left"), _side_of(model, "right")
     x_hull = _hull_x_in_plane(model)
@@ -224,10 +225,28 @@ def turn_study(out: str | Path = "twt-turn", *, soil: str = "LETE sand", speed: 
     out = check_out_folder(out, overwrite, earlier=lambda p: files_in(p, TURN_FILES), what="an earlier turning table")
     for p in files_in(out, TURN_FILES) if overwrite else []:
         p.unlink()
+    out.mkdir(parents=True, exist_ok=True)
     kw = dict(soil=soil, speed=float(speed), duration=float(duration), ramp=float(ramp), window=float(window))
     t0 = time.perf_counter()
     points: dict[float, dict] = {}
     errors: dict[float, str] = {}
+    try:
+        _run_points(vals, kw, processes, points, errors, progress, t0)
+    except KeyboardInterrupt:
+        # Ctrl-C: the table of the points done so far is written below; the rest say so
+        for r in vals:
+            if r not in points and r not in errors:
+                errors[r] = "interrupted (Ctrl-C)"
+        if progress:
+            print("twt turn: Ctrl-C: writing the points done so far", flush=True)
+    if not points:
+        raise RunFailure(f"twt turn: every point failed, e.g. ratio {vals[0]:g}: {errors[vals[0]]}")
+    return _write(out, vals, points, errors, law, v, soil, speed, duration, ramp, window, processes, t0)
+
+
+def _run_points(vals: list[float], kw: dict, processes: int, points: dict, errors: dict, progress: bool,
+                t0: float) -> None:
+    """Run the points (in ``processes`` processes), filling ``points`` and ``errors`` by ratio."""
     if processes > 1 and len(vals) > 1:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
@@ -250,8 +269,11 @@ def turn_study(out: str | Path = "twt-turn", *, soil: str = "LETE sand", speed: 
             if progress:
                 print(f"twt turn: ratio {r:g} {'done' if r in points else 'FAILED'} "
                       f"({time.perf_counter() - t0:.0f} s)", flush=True)
-    if not points:
-        raise RunFailure(f"twt turn: every point failed, e.g. ratio {vals[0]:g}: {errors[vals[0]]}")
+
+
+def _write(out: Path, vals: list[float], points: dict, errors: dict, law: Any, v: Any, soil: str, speed: float,
+           duration: float, ramp: float, window: float, processes: int, t0: float) -> dict[str, Any]:
+    """The table with the theory beside each point: turn.csv, turn.json, turn.png."""
     g = v.running_gear
     L = float(v.ground_segment_length)
     width = 0.5 * g.track.width
