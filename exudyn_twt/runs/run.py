@@ -78,7 +78,8 @@ from exudyn_twt.support.spectra import spectrum
 
 __all__ = ["run", "VehicleRun", "RunResult", "add_arguments", "main", "CSV_COLUMNS", "check_inputs",
            "check_step_count", "earlier_results", "RESULT_FILES", "MAX_STEPS",
-           "SAMPLE_COLUMNS", "read_timeseries", "segment_tolerance_input", "time_inputs"]
+           "SAMPLE_COLUMNS", "SAMPLE_COLUMNS_3D", "CSV_COLUMNS_3D", "read_timeseries", "segment_tolerance_input",
+           "time_inputs"]
 
 DEFAULT_DURATION = 30.0
 DEFAULT_STEP = 2e-3
@@ -93,22 +94,48 @@ MAX_STEPS = 2**31 - 1
 
 _UNITS = {"t": "s", "hull_x": "m", "hull_z": "m", "pitch": "rad", "speed": "m_s", "wheel4_z": "m",
           "Fz_station": "N", "tension_min": "N", "tension_max": "N", "sprocket_torque": "N_m", "max_sinkage": "m",
-          "ground_Fx": "N", "ground_Fz": "N", "idler_x": "m", "max_pressure": "Pa"}
-"""Unit suffix of each timeseries column in ``timeseries.csv`` (``Fz_station``: every station)."""
+          "ground_Fx": "N", "ground_Fz": "N", "idler_x": "m", "max_pressure": "Pa",
+          # the 3D run's own columns (docs/vehicle-run.md, "The 3D run")
+          "roll": "rad", "yaw": "rad", "yaw_rate": "rad_s", "lateral_position": "m", "turning_radius": "m"}
+"""Unit suffix of each timeseries column in ``timeseries.csv`` (``Fz_station``: every station;
+a 3D run's per-side columns, ``..._left`` / ``..._right``, carry their column's unit)."""
+
+SIDE_SUFFIXES = ("_left", "_right")
+"""The suffixes of a 3D run's per-side columns (``Fz_station4_left``, ``tension_max_right``, ...)."""
+SIDE_COLUMNS = ("tension_max", "sprocket_torque", "max_pressure")
+"""The 3D run's per-side columns besides the station forces (each with both :data:`SIDE_SUFFIXES`)."""
+MOTION_3D_COLUMNS = ("roll", "yaw", "yaw_rate", "lateral_position", "turning_radius")
+"""The 3D run's hull-motion columns (after the per-side ones)."""
 
 
-def _columns(n_wheels: int) -> list[str]:
+def _columns(n_wheels: int, model: str = "2d") -> list[str]:
     """The names of a run's timeseries columns in memory (:meth:`VehicleRun.samples`,
-    :func:`read_timeseries`); ``timeseries.csv`` adds the unit (:func:`_csv_header`)."""
+    :func:`read_timeseries`); ``timeseries.csv`` adds the unit (:func:`_csv_header`).
+
+    ``model`` ``"3d"``: the 2D columns (both sides summed, averaged or the extreme of the two,
+    as docs/vehicle-run.md says), then the per-side station forces, :data:`SIDE_COLUMNS`
+    per side and :data:`MOTION_3D_COLUMNS`.
+    """
     cols = ["t", "hull_x", "hull_z", "pitch", "speed", "wheel4_z"]
     cols += [f"Fz_station{k}" for k in range(1, n_wheels + 1)]
     cols += ["tension_min", "tension_max", "sprocket_torque", "max_sinkage", "ground_Fx", "ground_Fz",
              "idler_x", "max_pressure"]
+    if model == "3d":
+        cols += [f"Fz_station{k}{side}" for side in SIDE_SUFFIXES for k in range(1, n_wheels + 1)]
+        cols += [f"{c}{side}" for c in SIDE_COLUMNS for side in SIDE_SUFFIXES]
+        cols += list(MOTION_3D_COLUMNS)
+    elif model != "2d":
+        raise ValueError(f"model must be '2d' or '3d', got {model!r}")
     return cols
 
 
 def _unit(column: str) -> str | None:
-    """The unit suffix of a timeseries column (None for an unknown name)."""
+    """The unit suffix of a timeseries column (None for an unknown name); a per-side column
+    (:data:`SIDE_SUFFIXES`) has its column's unit."""
+    for side in SIDE_SUFFIXES:
+        if column.endswith(side):
+            column = column.removesuffix(side)
+            break
     return _UNITS.get(column.rstrip("0123456789") if column.startswith("Fz_station") else column)
 
 
@@ -122,6 +149,10 @@ SAMPLE_COLUMNS = _columns(7)
 """The timeseries columns of the M1A1's run in memory (:meth:`VehicleRun.samples`, :func:`read_timeseries`)."""
 CSV_COLUMNS = _csv_header(SAMPLE_COLUMNS)
 """The header of the M1A1's ``timeseries.csv``: :data:`SAMPLE_COLUMNS` with their units."""
+SAMPLE_COLUMNS_3D = _columns(7, "3d")
+"""The timeseries columns of the 3D M1A1's run (``--vehicle m1a1_3d``) in memory."""
+CSV_COLUMNS_3D = _csv_header(SAMPLE_COLUMNS_3D)
+"""The header of the 3D M1A1's ``timeseries.csv``."""
 
 
 class RunResult(dict):
@@ -501,6 +532,28 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
                            torque_scale=torque_scale, segment_tolerance=segment_tolerance)
 
 
+def _check_model_options(veh: Any, soil_law: Any, *, soil_memory: bool, lumped_soil_width: bool) -> None:
+    """The options that depend on the vehicle's model (2D or 3D), checked before any work.
+
+    Raises
+    ------
+    InputError
+        ``--soil-memory`` with a 3D vehicle (its sides have no soil memory yet);
+        ``--lumped-soil-width`` with a 2D vehicle (it is lumped already) or a soil that is not
+        a Bekker soil (the lumped width's law is Bekker's k_c / b).
+    """
+    from exudyn_twt.terramechanics import soils as _soils
+    is_3d = getattr(veh, "model", "2d") == "3d"
+    if soil_memory and is_3d:
+        raise InputError(f"--soil-memory: the {veh.name} (3D) has no soil memory yet; run without it")
+    if lumped_soil_width and not is_3d:
+        raise InputError(f"--lumped-soil-width applies to a 3D vehicle; the {veh.name} is a 2D (lumped) model "
+                         "already")
+    if lumped_soil_width and soil_law is not None and not isinstance(soil_law, _soils.BekkerSoil):
+        raise InputError(f"--lumped-soil-width: the lumped width's law is Bekker's k_c / b; "
+                         f"{getattr(soil_law, 'name', soil_law)!r} is not a Bekker soil")
+
+
 def _snapshot_plan(course, veh, duration: float, times, paper: bool, features=None) -> tuple[list, float, list]:
     """(course features, ground segment length [m], snapshots) of a run.
 
@@ -574,6 +627,128 @@ class _StateReader:
         return float(self.r_idler[0] + self.q[self.i_idler[0]])
 
 
+@dataclass
+class SideValues:
+    """What a row takes of one ground segment (one track side, or the lumped 2D one).
+
+    ``fz`` [N]: the vertical force on each roadwheel, station 1 (front) first; ``tension_min``,
+    ``tension_max`` [N]: its loop's tension range; ``max_sinkage`` [m], ``max_pressure`` [Pa]:
+    the largest under the segment; ``ground_fx``, ``ground_fz`` [N]: the soil's force on the track.
+    """
+
+    fz: np.ndarray
+    tension_min: float
+    tension_max: float
+    max_sinkage: float
+    max_pressure: float
+    ground_fx: float
+    ground_fz: float
+
+    @classmethod
+    def of(cls, sol, tension_range: tuple[float, float]) -> "SideValues":
+        """The values of a ground segment's solution ``sol`` with its loop's (min, max) tension [N]."""
+        g = sol.ground
+        return cls(fz=sol.forces[::-1, 1],                 # rear-to-front -> station 1 (front) first
+                   tension_min=tension_range[0], tension_max=tension_range[1],
+                   max_sinkage=float(np.max(g.sinkage)) if g.sinkage.size else 0.0,
+                   max_pressure=float(np.max(g.pressure)) if g.pressure.size else 0.0,
+                   ground_fx=sol.ground_force[0], ground_fz=sol.ground_force[1])
+
+
+def _base_row(t: float, hull: tuple[float, float, float, float], wheel4_z: float, v: SideValues,
+              torque: float, idler_x: float) -> list[float]:
+    """A row's 2D columns (:func:`_columns`): run time ``t`` [s], ``hull`` (X [m], Z [m], pitch
+    [rad], speed [m/s]), the 4th roadwheel's Z [m], the ground segment's values ``v``, the
+    sprocket torque [N m] and the idler's X relative to the hull CoM [m]."""
+    return [_row_time(t), *hull, wheel4_z, *v.fz, v.tension_min, v.tension_max, torque, v.max_sinkage,
+            v.ground_fx, v.ground_fz, idler_x, v.max_pressure]
+
+
+@dataclass
+class Sample:
+    """One sample of a run: its timeseries ``row`` (the run's columns), the hull ``speed``
+    [m/s], ``xc`` the drawn side's ground-segment centre X [m] (the snapshots' trigger), and
+    ``sides``: per ground segment (suffix ``""`` in 2D, ``"_left"`` / ``"_right"`` in 3D), its
+    roadwheel states and rates (7, 3) (X, Z, phi in its plane, rear to front) and its solution."""
+
+    row: list
+    speed: float
+    xc: float
+    sides: list
+
+
+class PlanarProbe:
+    """What a run reads of a planar model (:class:`~exudyn_twt.vehicles.vehicle_model.VehicleModel`)
+    at a sample (:meth:`sample`), and the model's other run-facing parts: its settling release,
+    its track stiffness, its solves for the summary, the drawn state (:meth:`frame`)."""
+
+    kind = "2d"
+
+    def __init__(self, model) -> None:
+        self.model = model
+        self._reader: _StateReader | None = None
+        self._drawn = None
+
+    @property
+    def reader(self) -> _StateReader:
+        """The model's :class:`_StateReader` (made at the first use)."""
+        if self._reader is None:
+            self._reader = _StateReader(self.model)
+        return self._reader
+
+    @property
+    def track_EA(self) -> float:
+        """The axial stiffness of the track [N] (Exudyn's Newton tolerance scales with it)."""
+        return float(self.model.ground_segment.track.EA)
+
+    @property
+    def drawn_segment(self):
+        """The ground segment drawn in the GIF."""
+        return self.model.ground_segment
+
+    def release(self) -> None:
+        """Switch the settling dashpot off (t = 0)."""
+        from exudyn_twt.vehicles.vehicle_model import release_settling
+        release_settling(self.model)
+
+    def hull_speed(self) -> float:
+        """The hull's forward speed now [m/s] (the progress line during the settling)."""
+        return float(self.reader.hull_velocity()[0])
+
+    def solves(self) -> tuple[list, list, Any]:
+        """(loop handles, ground segments, the track record) for the summary."""
+        seg = self.model.ground_segment
+        return [self.model.info["loop_handle"]], [seg], seg.track
+
+    def sample(self, tr: float) -> Sample:
+        """The state at run time ``tr`` [s]."""
+        model, rd = self.model, self.reader
+        rd.read()
+        qh, vh = rd.hull()
+        wq, wv = rd.wheels()
+        loop_sol = rd.loop.last_solution
+        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.ground_piece.last_solution
+        tension = loop_sol.tension_range() if hasattr(loop_sol, "tension_range") else model.loop_tensions()
+        row = _base_row(tr, (qh[0], qh[1], qh[2], vh[0]), wq[3, 1], SideValues.of(sol, tension), model.drive_torque,
+                        rd.idler_x() - qh[0])
+        self._drawn = (wq, sol)
+        return Sample(row=row, speed=float(vh[0]), xc=_segment_centre(wq), sides=[("", wq, wv, sol)])
+
+    def frame(self, tr: float) -> dict:
+        """The last sample's state for drawing (:func:`_frame`)."""
+        wq, sol = self._drawn
+        return _frame(self.model, tr, wq, sol)
+
+
+def _probe(model):
+    """The probe of a built model: :class:`PlanarProbe`, or for a 3D model
+    :class:`exudyn_twt.runs.run_3d.SidesProbe`."""
+    if getattr(model, "model", "2d") == "3d":
+        from exudyn_twt.runs.run_3d import SidesProbe
+        return SidesProbe(model)
+    return PlanarProbe(model)
+
+
 class VehicleRun:
     """One main-job run: build -> solve -> outputs (in the spirit of PyBaMM's ``Simulation``).
 
@@ -611,7 +786,7 @@ class VehicleRun:
                  model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
                  course_features: list | None = None, track_elements: int | None = None,
                  track_adaptive: bool | None = None, soil_memory: bool = False,
-                 segment_tolerance: float | None = None) -> None:
+                 segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> None:
         inp = check_inputs(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
                            step=step, settle_time=settle_time, snapshot_times=snapshot_times,
                            gif_interval=gif_interval, pressure_interval=pressure_interval,
@@ -625,13 +800,16 @@ class VehicleRun:
         self.gif, self.figures, self.spectrum_window = gif, figures, spectrum_window
         self.adaptive_step, self.model_hook, self.overwrite = adaptive_step, model_hook, overwrite
         self.track_elements, self.track_adaptive, self.soil_memory = track_elements, track_adaptive, soil_memory
+        self.kind = getattr(inp.vehicle, "model", "2d")       # "2d" (pitch plane, lumped) or "3d" (two sides)
+        self.lumped_soil_width = bool(lumped_soil_width)
         self.features, self.segment_length, snaps = _snapshot_plan(course, inp.vehicle, inp.duration, inp.snapshots,
                                                                    paper_snapshots, course_features)
         self.schedule = SnapshotSchedule(snaps)
-        self.columns = _columns(len(inp.vehicle.stations))
+        self.columns = _columns(len(inp.vehicle.stations), self.kind)
         self.progress = _Progress(inp.duration, inp.settle_time, inp.step, progress)
         soil_law = inp.soil if inp.soil is not None else getattr(getattr(inp.vehicle, "soil", None), "law", None)
         self.soil_name = getattr(soil_law, "name", None) or "the vehicle file's soil"
+        _check_model_options(inp.vehicle, soil_law, soil_memory=soil_memory, lumped_soil_width=self.lumped_soil_width)
         if soil_memory:
             from exudyn_twt.terramechanics.soil_memory import SoilMemory
             try:
@@ -643,8 +821,12 @@ class VehicleRun:
         self.error: str | None = None
         self.summary: RunResult | None = None
         self.rows: list[list[float]] = []          # the timeseries rows as written (SAMPLE_COLUMNS)
-        self.wheels = {"t": [], "q": [], "qdot": [], "length": [], "tension": []}
-        self.pressure = {"t": [], "x": [], "pressure": [], "sinkage": [], "nodes": []}
+        # wheels.npz / pressure.npz by their keys: t, then per ground segment (suffix "" in 2D,
+        # "_left" / "_right" in 3D) q, qdot, segment_length, segment_tension / x, pressure, sinkage, nodes
+        self.wheels: dict[str, list] = {"t": []}
+        self.pressure: dict[str, list] = {"t": []}
+        self._centre_x: list[float] = []          # the drawn ground segment's centre X at each row [m]
+        self._probe = None
         self.gif_frames: list[dict] = []
         self.snapshot_frames: list = []
         self._csv_buffer: list[list[str]] = []
@@ -657,7 +839,6 @@ class VehicleRun:
                       "csv": self.csv_flush_interval, "settle_note": -math.inf}
         self._t_run = -inp.settle_time
         self._stop_said = False
-        self._ref = None
         self._t_wall0: float | None = None
         self._build_time: float = float("nan")
         self._compile = None                        # precompile.CompileReport of the build
@@ -684,12 +865,14 @@ class VehicleRun:
                                         record_interval=max(self.sample_interval, 0.05), post_step=self._post_step,
                                         x_start=inp.x_start, track_elements=self.track_elements,
                                         track_adaptive=self.track_adaptive, segment_tolerance=inp.segment_tolerance,
-                                        **({"soil_memory": True} if self.soil_memory else {}))
+                                        **({"soil_memory": True} if self.soil_memory else {}),
+                                        **({"lumped_soil_width": True} if self.lumped_soil_width else {}))
         except Exception as exc:  # noqa: BLE001 - one line for the user; the cause is chained
             self.progress.close()
             raise RunFailure(f"building the {veh.name} model ({track} track on {self.soil_name}) failed: "
                              f"{type(exc).__name__}: {exc}") from exc
         self.model = model
+        self._probe = _probe(model)
         # the model build, with the settling probe and (on a first run) the kernels' compilation
         self._build_time = _time.perf_counter() - self._t_wall0
         if self.model_hook is not None:
@@ -720,8 +903,7 @@ class VehicleRun:
         self._t_run = tr
         nxt = self._next
         if not self._released and tr >= -1e-9:
-            from exudyn_twt.vehicles.vehicle_model import release_settling
-            release_settling(model)
+            self._probe.release()
             self._released = True
         model.update_controller(t)
         # the sampling work only at sample times (every second step at the defaults)
@@ -740,7 +922,7 @@ class VehicleRun:
         elif not self.rows and tr >= nxt["settle_note"]:
             # settling: the hull speed for the progress line, every 0.1 s
             nxt["settle_note"] = tr + 0.1
-            self.progress.note(speed=float(self._state_reader().hull_velocity()[0]))
+            self.progress.note(speed=self._probe.hull_speed())
         if self._interrupt.requested:
             if not self._stop_said:
                 self._stop_said = True
@@ -749,59 +931,39 @@ class VehicleRun:
             return False
         return True
 
-    def _state_reader(self) -> "_StateReader":
-        if self._reader is None:
-            self._reader = _StateReader(self.model)
-        return self._reader
-
     def _sample(self, model, tr: float) -> None:
         """Copy the state at run time ``tr`` [s] into the buffers (no file is written here)."""
-        inp = self.inputs
-        rd = self._state_reader()
-        rd.read()
-        qh, vh = rd.hull()
-        wq, wv = rd.wheels()
-        loop_sol = rd.loop.last_solution
-        sol = loop_sol.pieces[0] if hasattr(loop_sol, "pieces") else model.ground_piece.last_solution
-        if self._ref is None:
-            self._ref = {"hull_z": qh[1], "wheel4_z": wq[3, 1]}
-        F = sol.forces
-        fz_station = F[::-1, 1]                      # rear-to-front -> station 1 (front) first
-        tmin, tmax = (loop_sol.tension_range() if hasattr(loop_sol, "tension_range")
-                      else model.loop_tensions())
-        g = sol.ground
-        smax = float(np.max(g.sinkage)) if g.sinkage.size else 0.0
-        pmax = float(np.max(g.pressure)) if g.pressure.size else 0.0
-        idler_x = rd.idler_x() - qh[0]
-        row = [_row_time(tr), qh[0], qh[1], qh[2], vh[0], wq[3, 1], *fz_station, tmin, tmax, model.drive_torque, smax,
-               sol.ground_force[0], sol.ground_force[1], idler_x, pmax]
-        text = [f"{x:.9g}" for x in row]
+        inp, probe = self.inputs, self._probe
+        smp = probe.sample(tr)
+        text = [f"{x:.9g}" for x in smp.row]
         self._csv_buffer.append(text)
         self.rows.append([float(x) for x in text])          # the values as the CSV holds them
         ws = self.wheels
         ws["t"].append(tr)
-        ws["q"].append(wq)
-        ws["qdot"].append(wv)
-        ws["length"].append(float(sol.length))
-        ws["tension"].append(float(np.mean(sol.tension)))
+        for side, wq, wv, sol in smp.sides:
+            for key, value in (("q", wq), ("qdot", wv), ("segment_length", float(sol.length)),
+                               ("segment_tension", float(np.mean(sol.tension)))):
+                ws.setdefault(key + side, []).append(value)
+        self._centre_x.append(smp.xc)
         nxt = self._next
         if tr >= nxt["press"] - 1e-9:
             nxt["press"] += inp.pressure_interval
             p = self.pressure
             p["t"].append(tr)
-            p["x"].append(g.x.copy())
-            p["pressure"].append(g.pressure.copy())
-            p["sinkage"].append(g.sinkage.copy())
-            p["nodes"].append(np.asarray(sol.nodes, float).copy())
+            for side, _, _, sol in smp.sides:
+                g = sol.ground
+                for key, value in (("x", g.x), ("pressure", g.pressure), ("sinkage", g.sinkage),
+                                   ("nodes", np.asarray(sol.nodes, float))):
+                    p.setdefault(key + side, []).append(value.copy())
         if self.gif and tr >= nxt["gif"] - 1e-9:
             nxt["gif"] += inp.gif_interval
-            self.gif_frames.append(_frame(model, tr, wq, sol))
-        due = self.schedule.due(tr, _segment_centre(wq)) if self.schedule.pending else ()
+            self.gif_frames.append(probe.frame(tr))
+        due = self.schedule.due(tr, smp.xc) if self.schedule.pending else ()
         if due and self.figures:
             # the state is kept (plain arrays); the drawing is done with the other figures
-            frame = _frame(model, tr, wq, sol)
+            frame = probe.frame(tr)
             self.snapshot_frames.extend((frame, snap) for snap in due)
-        self.progress.note(speed=float(vh[0]))
+        self.progress.note(speed=smp.speed)
 
     # ------------------------------------------------------------------ files
     def _open_results(self) -> None:
@@ -846,19 +1008,17 @@ class VehicleRun:
             # segment_length [m] (unstretched A-B length L of the ground segment) and
             # segment_tension [N] (its mean element tension) let a one-way replay start a
             # fresh segment with this run's amount of track and tension
-            # (exudyn_twt.vehicles.vehicle_model.one_way_start_length)
+            # (exudyn_twt.vehicles.vehicle_model.one_way_start_length); a 3D run has them per
+            # side (q_left, ...) and segment_EA is one side's
             with _whole_or_absent(out / "wheels.npz") as path:
-                savez(path, t=np.asarray(w["t"]), q=np.asarray(w["q"]),
-                      qdot=np.asarray(w["qdot"]), segment_length=np.asarray(w["length"]),
-                      segment_tension=np.asarray(w["tension"]),
-                      segment_EA=float(self.model.ground_segment.track.EA))
+                savez(path, **{k: np.asarray(v) for k, v in w.items()},
+                      segment_EA=float(self._probe.drawn_segment.track.EA))
         p = self.pressure
         if not p["t"]:
             return
         with _whole_or_absent(out / "pressure.npz") as path:
-            savez(path, t=np.asarray(p["t"]), x=_nan_padded(p["x"]),
-                  pressure=_nan_padded(p["pressure"]), sinkage=_nan_padded(p["sinkage"]),
-                  nodes=_nan_padded(p["nodes"], (2,)))
+            savez(path, **{k: np.asarray(v) if k == "t" else _nan_padded(v, (2,)) if k.startswith("nodes")
+                           else _nan_padded(v) for k, v in p.items()})
 
     def samples(self) -> dict[str, np.ndarray]:
         """The timeseries columns in memory (:data:`SAMPLE_COLUMNS`), equal to timeseries.csv
@@ -882,7 +1042,7 @@ class VehicleRun:
         model, out, prog = self.model, self.out, self.progress
         settle_time, step = self.settle_time, self.step
         ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step,
-                                 absolute_tolerance=newton_absolute_tolerance(model.ground_segment.track.EA))
+                                 absolute_tolerance=newton_absolute_tolerance(self._probe.track_EA))
         self._open_results()
         status, error = "ok", None
         # Exudyn warns about "large amount (N) of memory allocations" after a solve in which
@@ -926,7 +1086,9 @@ class VehicleRun:
     def _summarise(self) -> RunResult:
         model, inp = self.model, self.inputs
         summary = _summarise(self.samples(), model, self.vehicle, self.status, self.error, self.duration,
-                             self.track, self.course, self.step, self.settle_time)
+                             self.track, self.course, self.step, self.settle_time, solves=self._probe.solves())
+        if self.kind == "3d":
+            summary.update(self._probe.summary(self.samples(), lumped_soil_width=self.lumped_soil_width))
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
         summary.update(self._times())
         # the kernels' compilation (part of the build; 0 when they came from the disk cache)
@@ -1000,9 +1162,7 @@ class VehicleRun:
                         skipped += FIGURE_FILES
                     else:
                         prog.message("twt run: writing the figures ...")
-                        w = self.wheels
-                        centre_x = (0.5 * (np.asarray(w["q"])[:, 0, 0] + np.asarray(w["q"])[:, -1, 0])
-                                    if w["t"] else None)
+                        centre_x = np.asarray(self._centre_x) if self._centre_x else None
                         _figures(out, self.vehicle, summary, self.spectrum_window, self.features,
                                  self.segment_length, schedule.taken, data=self.samples(), centre_x=centre_x)
                     if self.gif and self.gif_frames:
@@ -1067,7 +1227,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
         course_features: list | None = None, track_elements: int | None = None,
         track_adaptive: bool | None = None, soil_memory: bool = False,
-        segment_tolerance: float | None = None) -> RunResult:
+        segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     Every input is checked (:func:`check_inputs`) before the results folder is created
@@ -1097,6 +1257,12 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     residual, 0 < value < 1 (None: the segment's default 1e-10); the summary records the one
     used as ``internal_tolerance``.
 
+    A 3D vehicle (``vehicle="m1a1_3d"``, a file with ``[vehicle] model = "3d"``) runs its two
+    track sides (:mod:`exudyn_twt.vehicles.model_3d`); its outputs are the 2D run's, summed
+    over the sides, plus per-side and hull-motion columns (docs/vehicle-run.md, "The 3D run").
+    lumped_soil_width (3D only): each side takes the planar model's soil law at the lumped
+    width (k_c / (2 b)), so a straight run equals the 2D run.
+
     Returns the summary (also in ``summary.json``); ``summary["status"]`` is ``"ok"``,
     ``"interrupted"`` or ``"failed"`` (with ``summary["error"]``).
 
@@ -1115,7 +1281,7 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                       x_start=x_start, adaptive_step=adaptive_step, model_hook=model_hook, overwrite=overwrite,
                       paper_snapshots=paper_snapshots, course_features=course_features,
                       track_elements=track_elements, track_adaptive=track_adaptive, soil_memory=soil_memory,
-                      segment_tolerance=segment_tolerance).run()
+                      segment_tolerance=segment_tolerance, lumped_soil_width=lumped_soil_width).run()
 
 
 class _Skipped(Exception):
@@ -1264,17 +1430,28 @@ def _column_key(header: str) -> str:
     return header
 
 
-def _summarise(d, model, veh, status, error, duration, track, course, step, settle_time) -> RunResult:
+def _summarise(d, model, veh, status, error, duration, track, course, step, settle_time,
+               solves: tuple[list, list, Any] | None = None) -> RunResult:
     """The summary of a run from its timeseries columns ``d`` (:meth:`VehicleRun.samples`);
-    the wall times and the real-time factor are added by :meth:`VehicleRun._times`."""
+    the wall times and the real-time factor are added by :meth:`VehicleRun._times`.
+
+    ``solves``: (loop handles, ground segments, track record) whose counters the summary
+    reports (:meth:`PlanarProbe.solves`; default: the planar model's one loop). Over the two
+    sides of a 3D model: the worst residual, the most iterations and the rejected steps (each
+    loop sees every rejected Exudyn step) are the larger side's, the solve counts the sums.
+    """
     t = d.get("t", np.zeros(0))
     st = model.element_stats()
-    loop = model.info["loop_handle"]
-    seg = model.ground_segment
+    loops, segs, track_record = PlanarProbe(model).solves() if solves is None else solves
+    seg = segs[0]
+    fallbacks: dict[str, int] = {}
+    for sg in segs:
+        for k, v in sg.stats.fallbacks.items():
+            fallbacks[str(k)] = fallbacks.get(str(k), 0) + int(v)
     simulated = float(t[-1]) if t.size else 0.0
     fz4 = d.get("Fz_station4", np.zeros(0))
     s = RunResult(
-        status=status, error=error, vehicle=veh.name, course=str(course if isinstance(course, str) else "custom"),
+        status=status, error=error, vehicle=veh.name, model=getattr(model, "model", "2d"), course=str(course if isinstance(course, str) else "custom"),
         soil=getattr(model.soil, "name", str(model.soil)), track=track, duration_requested=duration,
         simulated_time=simulated, samples=int(t.size), step=step, settle_time=settle_time,
         max_speed=float(np.max(d["speed"])) if t.size else float("nan"),
@@ -1290,20 +1467,20 @@ def _summarise(d, model, veh, status, error, duration, track, course, step, sett
         span_calls=int(st["span_solves"]), span_time=float(st["span_time"]),
         static_tension=float(model.info["static_tension"]),
         # what lets the ground segment carry compression (tension_min < 0): its bending
-        pin_stiffness=None if seg.track.pitch is None else float(seg.track.pin_stiffness),
-        bending_stiffness=None if seg.track.pitch is not None else float(seg.track.bending_stiffness),
+        pin_stiffness=None if track_record.pitch is None else float(track_record.pin_stiffness),
+        bending_stiffness=None if track_record.pitch is not None else float(track_record.bending_stiffness),
         # every internal solve converges to its tolerance or the run stops: no accepted
         # inexact solves, stand-ins or retries exist; these say how the solves got there
-        worst_committed_residual=float(loop.stats.worst_residual),
+        worst_committed_residual=float(max(lp.stats.worst_residual for lp in loops)),
         internal_tolerance=float(seg.tolerance),
-        rejected_steps=int(loop.stats.rejected_steps),
-        max_internal_iterations=int(loop.stats.max_iterations),
-        segment_fast_solves=int(seg.stats.fast),
-        segment_reference_solves=int(seg.stats.reference),
+        rejected_steps=int(max(lp.stats.rejected_steps for lp in loops)),
+        max_internal_iterations=int(max(lp.stats.max_iterations for lp in loops)),
+        segment_fast_solves=int(sum(sg.stats.fast for sg in segs)),
+        segment_reference_solves=int(sum(sg.stats.reference for sg in segs)),
         # why compiled solves handed over to the reference path (core.compiled.FALLBACK_REASONS)
-        segment_fallbacks={str(k): int(v) for k, v in sorted(seg.stats.fallbacks.items())},
-        segment_stability_checks=int(seg.stats.stability_checks),
-        segment_saddles_left=int(seg.stats.saddles_left),
+        segment_fallbacks=dict(sorted(fallbacks.items())),
+        segment_stability_checks=int(sum(sg.stats.stability_checks for sg in segs)),
+        segment_saddles_left=int(sum(sg.stats.saddles_left for sg in segs)),
     )
     return s
 
@@ -1352,6 +1529,10 @@ def _write_summary(out: Path, s: dict) -> None:
         f"within its bound (the tolerance {s['internal_tolerance']:.0e} or, above it, the solve's round-off "
         f"floor); {s['rejected_steps']} rejected steps",
     ]
+    if s.get("model") == "3d":
+        nice.append(f"hull motion (3D)         max |roll| {math.degrees(s['roll_max']):.3g} deg, max |yaw rate| "
+                    f"{math.degrees(s['yaw_rate_max']):.3g} deg/s, lateral drift {1e3 * s['lateral_drift']:.3g} mm; "
+                    f"snapshots and GIF: {s['drawn_side']}")
     if s.get("outputs_skipped"):
         nice.append(f"not written (Ctrl-C)     {', '.join(s['outputs_skipped'])}")
     if "snapshots" in s:
@@ -1549,6 +1730,11 @@ def _frame(model, tr, wq, sol) -> dict:
             "pins": seg.track.pitch is not None, "xc": _segment_centre(wq)}
 
 
+def _side_note(frame: dict) -> str:
+    """`` (left track)`` for a drawn state of one side of a 3D run (its ``side``); empty in 2D."""
+    return f" ({frame['side']} track)" if frame.get("side") else ""
+
+
 def snapshot_pressure_top(frames) -> float:
     """The top of the pressure scale [kPa] shared by every snapshot of a run.
 
@@ -1609,7 +1795,7 @@ def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot, pressure_top
     v = float(frame["speed"])
     trig = f" (trigger {snap.x:.2f} m)" if snap.x is not None else ""
     contact = f"peak ground pressure {peak:.0f} kPa" if peak > 0 else "no ground contact (airborne)"
-    ax.set_title(f"{snap.title}\nt = {frame['t']:.2f} s, v = {v:.2f} m/s ({v / 0.44704:.1f} mph), {contact}\n"
+    ax.set_title(f"{snap.title}{_side_note(frame)}\nt = {frame['t']:.2f} s, v = {v:.2f} m/s ({v / 0.44704:.1f} mph), {contact}\n"
                  f"ground segment centre X = {frame['xc']:.2f} m{trig}, "
                  f"hull CoM X = {frame['hull'][0]:.2f} m", fontsize=9.5)
     handles, labels = ax.get_legend_handles_labels()
@@ -1899,7 +2085,7 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
     from matplotlib.patches import Circle
 
     from exudyn_twt.runs.plotting import plot_segment
-    seg = model.ground_segment
+    seg = _probe(model).drawn_segment
     pmax = max((float(np.max(fr["gp"], initial=0.0)) for fr in frames), default=0.0)
     scale = 0.3 / pmax if pmax > 0 else None
     fig, ax = plt.subplots(figsize=(9, 3.6))
@@ -1916,7 +2102,7 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
         xc = fr["hull"][0]
         ax.set_xlim(xc - 4.5, xc + 4.5)
         ax.set_ylim(fr["hull"][1] - 1.9, fr["hull"][1] + 0.4)
-        ax.set_title(f"t = {fr['t']:.2f} s   ground pressure (yellow)")
+        ax.set_title(f"t = {fr['t']:.2f} s   ground pressure (yellow)" + _side_note(fr))
         return []
 
     anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
@@ -1941,7 +2127,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      "Ctrl-C while the figures or the GIF are written skips the rest, the summary names it).")
     parser.add_argument("--vehicle", default="m1a1",
                         help=f"vehicle: a shipped name ({', '.join(vehicle_names()) or 'none found'}) or a TOML "
-                             "file path (default: m1a1)")
+                             "file path (default: m1a1, the 2D model; m1a1_3d: two track sides on a 3D hull, "
+                             "with per-side, roll and yaw columns)")
     parser.add_argument("--course", default="profile4_like",
                         help=f"course: one of {', '.join(course_names())}, or a CSV file with columns x, z [m] "
                              "(default: profile4_like)")
@@ -1992,6 +2179,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--soil-memory", action="store_true",
                         help="soil memory under the ground segment (Wong's repeated loading: the rear wheels meet "
                              "soil compacted by the front ones; reference path, slower)")
+    parser.add_argument("--lumped-soil-width", action="store_true",
+                        help="3D vehicle only: each side takes the 2D model's soil law at the lumped width (Bekker's "
+                             "k_c / (2 b)) instead of its own track width, so a straight run equals the 2D run")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -2011,7 +2201,8 @@ def main(args: argparse.Namespace) -> int:
             progress=not args.quiet, drive=args.drive,
             torque_scale=args.torque_scale, x_start=args.x_start, adaptive_step=not args.fixed_step,
             overwrite=args.overwrite, soil_memory=getattr(args, "soil_memory", False),
-            segment_tolerance=getattr(args, "segment_tolerance", None))
+            segment_tolerance=getattr(args, "segment_tolerance", None),
+            lumped_soil_width=getattr(args, "lumped_soil_width", False))
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     if s.get("warning"):

@@ -11,7 +11,7 @@ plane does not have: the hull's roll and yaw inertias, the gauge, the steering.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -80,6 +80,12 @@ class Vehicle3D:
         if name.startswith("__"):
             raise AttributeError(name)
         return getattr(self.running_gear, name)
+
+    def with_drive(self, drive: Any) -> "Vehicle3D":
+        """New 3D vehicle whose running gear has another drive (a record or a ``[drive]``
+        table as a dict; :meth:`~exudyn_twt.vehicles.vehicle.Vehicle.with_drive`): the lumped
+        torque of both sprockets, split by the steering."""
+        return replace(self, running_gear=self.running_gear.with_drive(drive))
 
     @property
     def sides(self) -> tuple[tuple[str, float], ...]:

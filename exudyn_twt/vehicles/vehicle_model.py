@@ -230,7 +230,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                         min_pitch_fraction: float = 0.25,
                         track_inertia: bool = True, track_elements: int | None = None,
                         track_adaptive: bool | None = None, soil_memory: Any = None,
-                        segment_tolerance: float | None = None) -> VehicleModel:
+                        segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> VehicleModel:
     """Build and assemble the Exudyn model of ``vehicle`` on ``course`` and ``soil``.
 
     A 3D vehicle (``[vehicle] model = "3d"``, e.g. ``"m1a1_3d"``) is built by
@@ -264,6 +264,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     segment_tolerance : the ground segment's internal Newton tolerance on the relative
         residual (`TrackSegment`'s ``tolerance``, > 0; None: its default 1e-10). The
         settling probe that places the vehicle keeps the default.
+    lumped_soil_width : a 3D vehicle only (passed to the 3D builder): each side takes the
+        planar model's soil law at the lumped width; ValueError for a planar vehicle.
     """
     from exudyn_twt.terramechanics.courses import get_course
 
@@ -279,7 +281,10 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                                       settle_damping=settle_damping, graphics=graphics, post_step=post_step,
                                       min_pitch_fraction=min_pitch_fraction, track_inertia=track_inertia,
                                       track_elements=track_elements, track_adaptive=track_adaptive,
-                                      segment_tolerance=segment_tolerance)
+                                      segment_tolerance=segment_tolerance, lumped_soil_width=lumped_soil_width)
+    if lumped_soil_width:
+        raise ValueError(f"lumped_soil_width: the {vehicle.name} is a planar (lumped) model already; the option is "
+                         "for a 3D vehicle")
     if course is None:
         course = "profile4_like"
     terrain = get_course(course) if isinstance(course, str) else course
