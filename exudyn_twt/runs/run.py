@@ -545,7 +545,7 @@ def _check_model_options(veh: Any, soil_law: Any, *, soil_memory: bool, lumped_s
     from exudyn_twt.terramechanics import soils as _soils
     is_3d = getattr(veh, "model", "2d") == "3d"
     if soil_memory and is_3d:
-        raise InputError(f"--soil-memory: the {veh.name} (3D) has no soil memory yet; run without it")
+        raise InputError(f"--soil-memory: the 3D model ({veh.name}) has no soil memory yet; run without it")
     if lumped_soil_width and not is_3d:
         raise InputError(f"--lumped-soil-width applies to a 3D vehicle; the {veh.name} is a 2D (lumped) model "
                          "already")

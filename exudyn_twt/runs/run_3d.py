@@ -10,8 +10,12 @@ mean in 2D (docs/vehicle-run.md, "The 3D run"):
   of the hull's x axis) [m/s];
 - wheel4_z, idler_x: the mean of the two sides [m] (idler_x along the heading, relative to
   the hull CoM); Fz_station1..7, ground_Fx, ground_Fz, sprocket_torque: the sums [N, N m];
-  tension_min / tension_max: over both loops [N]; max_sinkage, max_pressure: the larger
-  side's [m, Pa];
+  tension_min / tension_max: the sums of the two loops' minima / maxima [N], the tension of
+  the pair of tracks as the 2D model's lumped track carries it (each side has half its
+  EA and pretension; exact for a symmetric run, the widest the pair's range can be
+  otherwise; each side's own largest tension is ``tension_max_left`` / ``_right``);
+  max_sinkage, max_pressure: the larger side's [m, Pa] (a pressure does not add up: the
+  lumped track is twice as wide);
 
 then per side (``_left``, ``_right``) the station forces, the largest tension, the sprocket
 torque and the largest pressure, and the hull's roll, yaw (unwrapped), yaw rate, lateral
@@ -125,8 +129,8 @@ class SidesProbe:
                 self._drawn = {"loop": loop, "qa": qa, "wq": wq, "sol": sol, "hull": p, "speed": speed,
                                "pitch": math.atan2(R[2, 0], R[0, 0])}
         both = list(values.values())
-        total = SideValues(fz=sum(v.fz for v in both), tension_min=min(v.tension_min for v in both),
-                           tension_max=max(v.tension_max for v in both),
+        total = SideValues(fz=sum(v.fz for v in both), tension_min=sum(v.tension_min for v in both),
+                           tension_max=sum(v.tension_max for v in both),
                            max_sinkage=max(v.max_sinkage for v in both), max_pressure=max(v.max_pressure for v in both),
                            ground_fx=sum(v.ground_fx for v in both), ground_fz=sum(v.ground_fz for v in both))
         pitch = math.atan2(R[2, 0], R[0, 0])
