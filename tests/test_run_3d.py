@@ -85,6 +85,21 @@ def test_straight_on_flat_the_summed_columns_are_the_2d_run(runs):
     assert s3["static_tension"] == s2["static_tension"]
 
 
+def test_at_the_physical_track_width_the_3d_run_differs_by_bekkers_kc_over_b(runs, tmp_path):
+    # each side's own width b: k_c / b instead of the lumped k_c / (2 b), a stiffer soil
+    # (LETE sand: k_c = 102 kN/m^(n+1) against k_phi = 5301 kN/m^(n+2)), so less sinkage;
+    # measured 0.80 % less peak sinkage, 0.85 % more peak pressure, 0.08 % on the 4th-wheel load
+    from exudyn_twt.runs.run import VehicleRun
+    r = VehicleRun("m1a1_3d", "flat", duration=0.5, settle_time=0.3, out=tmp_path / "physical", progress=False,
+                   gif=False, figures=False, paper_snapshots=False)
+    assert r.run()["status"] == "ok" and r.summary["lumped_soil_width"] is False
+    d = r.samples()
+    _, d2, _ = runs["2d"]
+    sink = float(np.max(d["max_sinkage"]) / np.max(d2["max_sinkage"]) - 1.0)
+    assert -0.03 < sink < -1e-3, sink
+    assert np.max(np.abs(d["Fz_station4"] - d2["Fz_station4"])) < 0.03 * np.max(d2["Fz_station4"])
+
+
 def test_straight_the_sides_are_equal_and_add_up(runs):
     _, d, _ = runs["3d"]
     for k in range(1, 8):

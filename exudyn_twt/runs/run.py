@@ -36,8 +36,15 @@ the GIF and the summary are written under a temporary name and renamed when comp
 ``t_s``, ``speed_m_s``, ``Fz_station4_N``, ...); :func:`read_timeseries` reads it back by
 the names without the unit (:data:`SAMPLE_COLUMNS`), as :meth:`VehicleRun.samples` gives them.
 
+A 3D vehicle (``--vehicle m1a1_3d``, :mod:`exudyn_twt.vehicles.model_3d`) runs the same way and
+writes the same files: the 2D columns over both sides (:data:`SAMPLE_COLUMNS_3D`), then per-side,
+roll, yaw, yaw-rate, lateral-position and turning-radius columns (:mod:`exudyn_twt.runs.run_3d`,
+docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track.
+
 Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
-``VehicleRun(...).run()``. The step callback only copies the sampled state into memory;
+``VehicleRun(...).run()``.
+What the run reads of the model is its probe (:class:`PlanarProbe`, or
+:class:`exudyn_twt.runs.run_3d.SidesProbe` for a 3D model). The step callback only copies the sampled state into memory;
 the summary and the figures are computed from those samples, not by re-reading the files.
 
 Safety: every input is checked before the results folder is created or touched, and a
