@@ -44,7 +44,8 @@ docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track
 Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
 ``VehicleRun(...).run()``.
 What the run reads of the model is its probe (:class:`PlanarProbe`, or
-:class:`exudyn_twt.runs.run_3d.SidesProbe` for a 3D model). The step callback only copies the sampled state into memory;
+:class:`exudyn_twt.runs.run_3d.SidesProbe` for a 3D model). The step callback only copies the
+sampled state into memory;
 the summary and the figures are computed from those samples, not by re-reading the files.
 
 Safety: every input is checked before the results folder is created or touched, and a
@@ -1458,7 +1459,8 @@ def _summarise(d, model, veh, status, error, duration, track, course, step, sett
     simulated = float(t[-1]) if t.size else 0.0
     fz4 = d.get("Fz_station4", np.zeros(0))
     s = RunResult(
-        status=status, error=error, vehicle=veh.name, model=getattr(model, "model", "2d"), course=str(course if isinstance(course, str) else "custom"),
+        status=status, error=error, vehicle=veh.name, model=getattr(model, "model", "2d"),
+        course=str(course if isinstance(course, str) else "custom"),
         soil=getattr(model.soil, "name", str(model.soil)), track=track, duration_requested=duration,
         simulated_time=simulated, samples=int(t.size), step=step, settle_time=settle_time,
         max_speed=float(np.max(d["speed"])) if t.size else float("nan"),
@@ -1802,7 +1804,8 @@ def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot, pressure_top
     v = float(frame["speed"])
     trig = f" (trigger {snap.x:.2f} m)" if snap.x is not None else ""
     contact = f"peak ground pressure {peak:.0f} kPa" if peak > 0 else "no ground contact (airborne)"
-    ax.set_title(f"{snap.title}{_side_note(frame)}\nt = {frame['t']:.2f} s, v = {v:.2f} m/s ({v / 0.44704:.1f} mph), {contact}\n"
+    ax.set_title(f"{snap.title}{_side_note(frame)}\n"
+                 f"t = {frame['t']:.2f} s, v = {v:.2f} m/s ({v / 0.44704:.1f} mph), {contact}\n"
                  f"ground segment centre X = {frame['xc']:.2f} m{trig}, "
                  f"hull CoM X = {frame['hull'][0]:.2f} m", fontsize=9.5)
     handles, labels = ax.get_legend_handles_labels()
