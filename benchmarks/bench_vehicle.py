@@ -139,7 +139,7 @@ def one_run(args, duration: float, parts: bool) -> dict:
     out = args.out or tempfile.mkdtemp(prefix="bench_vehicle_")
     timer = PartTimer() if parts else None
     c0, w0 = time.process_time(), time.perf_counter()
-    s = run("m1a1", "profile4_like", None, args.track, duration=duration, out=out, step=args.step,
+    s = run(args.vehicle, args.course, None, args.track, duration=duration, out=out, step=args.step,
             gif=False, figures=False, progress=not args.quiet, drive=args.drive, torque_scale=args.torque_scale,
             adaptive_step=not args.fixed_step, overwrite=args.out is not None,
             model_hook=timer.hook if timer else None)
@@ -157,6 +157,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help=f"the full default run ({DEFAULT_DURATION:g} s)")
     ap.add_argument("--duration", type=float, default=5.0)
+    ap.add_argument("--vehicle", default="m1a1", help="vehicle file or name (default m1a1; m1a1_3d: the 3D run)")
+    ap.add_argument("--course", default="profile4_like", help="course (default profile4_like)")
     ap.add_argument("--step", type=float, default=DEFAULT_STEP)
     ap.add_argument("--track", choices=TRACK_VARIANTS, default="adaptive")
     ap.add_argument("--drive", choices=["file", "speed"], default="file")
@@ -169,6 +171,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.repeat < 1:
         ap.error(f"--repeat must be >= 1, got {args.repeat}")
+    if args.parts and "3d" in str(args.vehicle):
+        ap.error("--parts times the 2D model's one loop; not the 3D vehicle's two")
     duration = DEFAULT_DURATION if args.full else args.duration
     runs = [one_run(args, duration, args.parts) for _ in range(args.repeat)]
     best = min(runs, key=lambda r: r["cpu"])

@@ -109,3 +109,38 @@ def test_straight_run_equals_the_planar_run(course):
 def test_planar_builder_refuses_a_3d_vehicle_and_back():
     with pytest.raises(TypeError, match="not a 3D vehicle"):
         build_vehicle_model_3d("m1a1")
+
+
+def _steered(split: float):
+    import dataclasses
+    from exudyn_twt.vehicles.vehicle_3d import TorqueSplit
+    v = load_vehicle("m1a1_3d")
+    return dataclasses.replace(v, steering=TorqueSplit("TorqueSplit", (0.0, 0.5, 60.0), (0.0, split, split)))
+
+
+def test_mirrored_terrain_and_steering_mirror_the_results():
+    """Spec three-d.md Sec. 4 check 2: the twist course with its first bump on the left and a
+    torque split of +0.3, against the same course mirrored and -0.3: roll, yaw and lateral
+    position change sign, everything else is equal (to 1e-6 of its scale: the two models are
+    built in the same item order, so the mirror is not bitwise), each side's loads swap."""
+    from exudyn_twt.terramechanics.height_field import twist_course
+    runs = []
+    for first, split in (("left", 0.3), ("right", -0.3)):
+        course = twist_course(height=0.05, start=1.8, run_in=3.0, first=first, gauge=2.9)
+        m = build_vehicle_model_3d(_steered(split), course=course, settle_time=SETTLE)
+        _run(m, release_settling_3d, 1.2)
+        st = m.hull_state()
+        R = st["rotation"]
+        runs.append({"x": st["position"][0], "y": st["position"][1], "z": st["position"][2],
+                     "roll": math.atan2(R[2, 1], R[2, 2]), "yaw": math.atan2(R[1, 0], R[0, 0]),
+                     "pitch": math.atan2(R[2, 0], R[0, 0]), "loads": m.wheel_loads()})
+    a, b = runs
+    print({k: (a[k], b[k]) for k in ("x", "y", "z", "pitch", "roll", "yaw")})
+    assert abs(a["yaw"]) > 2e-4 and abs(a["roll"]) > 1e-4 and abs(a["y"]) > 1e-5    # it turned and rolled
+    for key in ("x", "z", "pitch"):
+        assert abs(a[key] - b[key]) < 1e-6 * max(abs(a[key]), 1e-3)
+    for key in ("y", "roll", "yaw"):
+        assert abs(a[key] + b[key]) < 1e-6 * abs(a[key])
+    scale = np.max(np.abs(a["loads"]["left"]))
+    assert np.max(np.abs(a["loads"]["left"] - b["loads"]["right"])) < 1e-6 * scale
+    assert np.max(np.abs(a["loads"]["right"] - b["loads"]["left"])) < 1e-6 * scale

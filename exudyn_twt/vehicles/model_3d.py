@@ -595,9 +595,16 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     s_wheel = Wheel(rw.radius, share * rw.contact_stiffness)
     # one side carries its share of everything (the running gear with its share of the track's mass)
     g_side = replace(g, track=replace(g.track, mass_per_length=share * g.track.mass_per_length))
-    dz, span_len, wrapped_mass, transmitted = vm._vertical_placement(
-        g_side, s_track, elements, adaptive, share * T0, s_wheel, pieces, share * body_mass, terrain, side_soil,
-        x_start)
+    # the hull starts at the higher of the two sides' static placements (each on its own terrain):
+    # symmetric in the sides, so mirrored terrain starts mirrored; the settling finds the roll
+    placements = {}
+    for side, _ in vehicle.sides:
+        t_side = terrains[side]
+        placements[side] = next((placements[s] for s in placements if terrains[s] is t_side), None) or \
+            vm._vertical_placement(g_side, s_track, elements, adaptive, share * T0, s_wheel, pieces,
+                                   share * body_mass, t_side, side_soil, x_start)
+    dz = max(p[0] for p in placements.values())
+    _, span_len, wrapped_mass, transmitted = placements["left"]
     wrapped_mass /= share
     m_track, I_loop = vm._track_inertia(g, pieces, track_inertia)
 
