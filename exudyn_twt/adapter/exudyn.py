@@ -790,19 +790,31 @@ class TrackSegmentHandle:
             tvis = float(mbs.systemData.GetTime(configuration))
         except Exception:
             tvis = None
+        drawn = self._drawn(tvis, configuration)
+        if drawn is None:
+            return []
+        snaps, frame = drawn
+        try:
+            out: list[dict] = []
+            for snap, opt in snaps:
+                out += _graphics_from_snapshot(snap["nodes"], snap["ground_x"], snap["ground_sinkage"],
+                                               snap["ground_pressure"], opt, snap.get("ground_z"), frame)
+            return out
+        except Exception:       # never break the renderer
+            return []
+
+    def _drawn(self, tvis: float | None, configuration) -> tuple[list, Any] | None:
+        """What :meth:`graphics_data` draws: ([(snapshot, options), ...], frame map or None
+        for the planar drawing), or None (nothing). A 3D side overrides it (the frame)."""
         snap = self._snapshot_for(tvis)
         if snap is None:
             try:
                 qa, va = self.current_state(configuration)
                 sol = self.segment.solve(qa, va, 0.0)
             except Exception:
-                return []
+                return None
             snap = self._snapshot_of(sol)
-        try:
-            return _graphics_from_snapshot(snap["nodes"], snap["ground_x"], snap["ground_sinkage"],
-                                           snap["ground_pressure"], self.graphics, snap.get("ground_z"))
-        except Exception:       # never break the renderer
-            return []
+        return [(snap, self.graphics)], None
 
     @staticmethod
     def _snapshot_of(sol) -> dict[str, Any]:
