@@ -40,6 +40,7 @@ modelled.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -50,6 +51,7 @@ import exudyn as exu
 
 from exudyn_twt.adapter import _plane
 from exudyn_twt.adapter.exudyn import TrackSegmentHandle
+from exudyn_twt.adapter.graphics import PlaneFrame
 
 __all__ = ["TrackPlane", "TrackHandle3D", "ep_rotation", "ep_G", "planar_start"]
 
@@ -255,14 +257,6 @@ class _Frame:
         self.alpha = np.array(data[4:4 + n], dtype=float)
         self.phi = np.array(data[4 + n:4 + 2 * n], dtype=float)
 
-    def world_point(self, X: np.ndarray, Z: np.ndarray, lateral: float = 0.0) -> np.ndarray:
-        """World points (K, 3) of in-plane points (X, Z) of the committed plane, ``lateral``
-        [m] along e_y off it."""
-        ex = self.heading
-        ey = np.array([-ex[1], ex[0]])
-        xy = self.origin + np.multiply.outer(np.asarray(X, dtype=float), ex) + lateral * ey
-        return np.column_stack([xy, np.asarray(Z, dtype=float)])
-
 
 def planar_start(mbs, wheel_nodes: Sequence[int], plane: TrackPlane) -> np.ndarray:
     """(N, 3) in-plane start states (X, Z, phi = 0) of 3D wheel nodes in a side's plane:
@@ -296,6 +290,7 @@ class TrackHandle3D(TrackSegmentHandle):
         self.frame = _Frame(self.n_wheels, plane.side_offset, c0)
         self._memo: tuple | None = None
         self._cache_last = None
+        self._record_frames: list[tuple[float, float, float, float]] = []
         self.lateral_shear = bool(lateral_shear) and _takes_lateral(segment)
         """True: the wheels' lateral velocities go to the segment (lateral shear of its ground
         pieces, spec three-d.md Sec. 3); False: in-plane forces only."""
@@ -381,14 +376,74 @@ class TrackHandle3D(TrackSegmentHandle):
         _, _, _, data = self._mapped(q, v)
         self.frame.commit(data)
         self._memo = None
+        rec = self.recorder
+        if len(rec.times) > len(self._record_frames):      # the planar step recorded: its plane
+            self._record_frames.append((*self.frame.origin, *self.frame.heading))
 
     def reset(self) -> None:
         super().reset()
         self._memo = None
+        self._record_frames = []
 
-    def graphics_data(self, mbs=None, itemNumber=None, configuration=exu.ConfigurationType.Visualization) -> list[dict]:
-        """The planar element's drawing placed in the side's (committed) plane."""
-        return [_to_world(g, self.frame) for g in super().graphics_data(mbs, itemNumber, configuration)]
+    # -- graphics: the planar drawing in the side's plane ----------------------
+    @property
+    def outward(self) -> float:
+        """+1 for a side left of the hull's centre line (side_offset >= 0), -1 right of it:
+        the direction (along e_y) a drawing's out-of-plane offset goes."""
+        return 1.0 if self.plane.side_offset >= 0.0 else -1.0
+
+    def plane_frame(self, origin: Any = None, heading: Any = None) -> PlaneFrame:
+        """The :class:`~exudyn_twt.adapter.graphics.PlaneFrame` (drawing -> world) of the plane
+        with ``origin`` and ``heading`` (2 each); default the committed plane (``frame``)."""
+        o = self.frame.origin if origin is None else origin
+        h = self.frame.heading if heading is None else heading
+        return PlaneFrame((float(o[0]), float(o[1])), (float(h[0]), float(h[1])), self.outward)
+
+    def recorded_frames(self) -> np.ndarray:
+        """(n, 4) the plane (origin x, y, heading x, y) at each record of ``history()``."""
+        return np.asarray(self._record_frames, dtype=float).reshape(-1, 4)
+
+    def _drawn(self, tvis: float | None, configuration) -> tuple[list, Any] | None:
+        """The planar handle's choice of the drawn state (see ``graphics_data``), each with
+        the plane it is expressed in: the committed plane for the committed solution, the
+        plane recorded with a record, the plane of the visualization state for a solve at it.
+        A loop's live solution draws all its pieces (a free span without pins, as the
+        replay); a record holds the ground segment's shape only (as in 2D)."""
+        last, t_last = self.last_solution, self.last_solution_time
+        if tvis is not None:
+            tol = 1e-6 * max(1.0, abs(tvis))
+            if last is not None and t_last is not None and abs(t_last - tvis) <= tol:
+                return self._piece_snapshots(last), self.plane_frame()
+            rec = self.recorder
+            if rec.times and len(self._record_frames) == len(rec.times):
+                i = int(np.argmin(np.abs(np.asarray(rec.times) - tvis)))
+                f = self._record_frames[i]
+                return [(rec.rows[i], self.graphics)], self.plane_frame(f[:2], f[2:])
+        if last is not None:
+            return self._piece_snapshots(last), self.plane_frame()
+        try:           # before any run: a solve at the visualization state, in its plane
+            mbs = self._mbs
+            ov = exu.OutputVariableType
+            c = np.concatenate([np.asarray(mbs.GetNodeOutput(n, ov.Coordinates, configuration=configuration), float)
+                                for n in self.item_nodes]) + self._ref_flat
+            ct = np.concatenate([np.asarray(mbs.GetNodeOutput(n, ov.Coordinates_t, configuration=configuration),
+                                            float) for n in self.item_nodes])
+            qa, va, _, data = self.frame.map(c, ct)
+            sol = self.segment.solve(qa, va, 0.0)
+        except Exception:
+            return None
+        return self._piece_snapshots(sol), self.plane_frame(data[:2], data[2:4])
+
+    def _piece_snapshots(self, sol: Any) -> list:
+        pieces = getattr(sol, "pieces", None)
+        if pieces is None:
+            return [(self._snapshot_of(sol), self.graphics)]
+        no_pins = dataclasses.replace(self.graphics, show_pins=False)
+        out = []
+        for p in pieces:
+            snap = self._snapshot_of(p)
+            out.append((snap, self.graphics if snap["nodes"].shape[0] > 2 else no_pins))
+        return out
 
 
 def _takes_lateral(segment: Any) -> bool:
@@ -398,21 +453,6 @@ def _takes_lateral(segment: Any) -> bool:
         return "lateral_velocity" in inspect.signature(segment.solve).parameters
     except (TypeError, ValueError):
         return False
-
-
-def _to_world(g: dict, frame: _Frame) -> dict:
-    """One exudyn graphics dict of the planar drawing (x = X, y = Z) put into the side's plane."""
-    g = dict(g)
-    ex = frame.heading
-    if "data" in g and g.get("type") == "Line":
-        pts = np.asarray(g["data"], dtype=float).reshape(-1, 3)
-        g["data"] = frame.world_point(pts[:, 0], pts[:, 1]).ravel().tolist()
-    if "position" in g:
-        p = np.asarray(g["position"], dtype=float)
-        g["position"] = frame.world_point(p[:1], p[1:2])[0].tolist()
-    if "normal" in g:
-        g["normal"] = [float(ex[1]), float(-ex[0]), 0.0]
-    return g
 
 
 def check_plane(mbs, plane: Any, wheel_nodes: Sequence[int], caller: str) -> TrackPlane:
