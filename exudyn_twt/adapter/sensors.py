@@ -12,7 +12,10 @@ ground pressure stored by its ``"track_shape"`` sensor (from ``storeInternal`` d
 from the sensor file) at the visualization time, so that ``mbs.SolutionViewer()`` (or
 ``exudyn.interactive.SolutionViewer``) replays a stored solution with the element's
 drawing. The wheels are Exudyn coordinates (in the solution file); the track shape is
-the element's internal state, which is why it travels in a sensor.
+the element's internal state, which is why it travels in a sensor. A track side of a 3D
+vehicle (``plane=``) also has a ``plane_frame`` output: its plane (origin, heading) at each
+stored time, which its replay draws the record in (the plane follows the hull's history,
+not only its state at that time, so it cannot be rebuilt from the solution file alone).
 
 How Exudyn 1.13.6 evaluates a ``SensorUserFunction`` during ``SolveDynamic`` (checked
 by ``tests/test_sensors.py``): once at the initial time before the first step (to size
@@ -45,9 +48,9 @@ import exudyn as exu
 from exudyn.basicUtilities import OutputFilePath
 from exudyn.itemInterface import SensorUserFunction
 
-from exudyn_twt.adapter.graphics import GraphicsOptions, _graphics_from_snapshot
+from exudyn_twt.adapter.graphics import GraphicsOptions, PlaneFrame, _graphics_from_snapshot
 
-__all__ = ["OUTPUTS", "DEFAULT_OUTPUTS", "AddTrackSensors", "AddTrackReplay", "TrackReplay", "TrackShape",
+__all__ = ["OUTPUTS", "OUTPUTS_3D", "DEFAULT_OUTPUTS", "AddTrackSensors", "AddTrackReplay", "TrackReplay", "TrackShape",
            "track_outputs", "decode_track_shape", "load_sensor_file"]
 
 #: Output name -> (unit, description). ``wheel_loads`` and ``wheel_forces`` have one
@@ -63,10 +66,15 @@ OUTPUTS: dict[str, tuple[str, str]] = {
     "wheel_forces": ("N, N, N m", "F_X, F_Z, torque of the track on each wheel (3 values a wheel)"),
     "track_shape": ("m, Pa", "replay record: node positions and ground samples (NaN-padded)"),
 }
+#: The outputs of a track side on 3D bodies only (``add_track_segment(..., plane=)``).
+OUTPUTS_3D: dict[str, tuple[str, str]] = {
+    "plane_frame": ("m, 1", "the side's plane: origin x, y and heading x, y (world), for the replay"),
+}
 DEFAULT_OUTPUTS = ("tension_min", "tension_max", "ground_force", "max_sinkage", "max_pressure", "wheel_loads",
                    "track_shape")
 
 _HEADER = 3          # track_shape: pieces, node capacity, sample capacity
+_FRAME_SIZE = 4      # plane_frame: origin x, y, heading x, y
 _SAMPLE_FIELDS = ("x", "z", "sinkage", "pressure")
 _REGISTRY_KEY = "exudyn_twt.trackSensors"
 
@@ -74,6 +82,11 @@ _REGISTRY_KEY = "exudyn_twt.trackSensors"
 # ---------------------------------------------------------------------------
 # reading the element
 # ---------------------------------------------------------------------------
+
+def _is_3d(item: Any) -> bool:
+    """Whether the element's item is a track side on 3D bodies (`exudyn_twt.adapter.three_d`)."""
+    return getattr(item, "plane", None) is not None and hasattr(item, "plane_frame")
+
 
 def _element_handle(handle: Any) -> Any | None:
     """The handle of the Exudyn item behind ``handle`` (a loop piece's loop: the handles'
@@ -172,6 +185,8 @@ def _output_size(output: str, n_wheels: int, node_capacity: int, sample_capacity
         return 3 * n_wheels
     if output == "track_shape":
         return _HEADER + 2 * n_pieces + 2 * node_capacity + len(_SAMPLE_FIELDS) * sample_capacity
+    if output == "plane_frame":
+        return _FRAME_SIZE
     return 1
 
 
@@ -291,6 +306,9 @@ class _SensorFunction:
         pieces = self.source.pieces_of(sol)
         if self.output == "track_shape":
             val = _encode_shape(pieces, self.node_capacity, self.sample_capacity, self.source.name)
+        elif self.output == "plane_frame":
+            f = self.source.timed.frame          # committed with the solution at t (post-step)
+            val = np.concatenate([f.origin, f.heading])
         else:
             val = track_outputs(sol, pieces, self.output)
         self.evaluations += 1
@@ -330,7 +348,8 @@ def AddTrackSensors(mbs, handle: Any, outputs: Sequence[str] | None = None, *, s
         :func:`exudyn_twt.adapter.exudyn.add_track_loop` (extrema and ground force over all its
         pieces, wheel forces on all its nodes), or one of its piece views (that piece alone,
         e.g. ``VehicleModel.segment``: the ground segment and its roadwheels)
-    outputs : names from :data:`OUTPUTS`; default :data:`DEFAULT_OUTPUTS`
+    outputs : names from :data:`OUTPUTS` (a track side on 3D bodies: also :data:`OUTPUTS_3D`);
+        default :data:`DEFAULT_OUTPUTS` (a 3D side: and ``plane_frame``, which its replay needs)
     storeInternal : keep the values in memory (``mbs.GetSensorStoredData``)
     fileName : None (no files); a path ``"dir/run.txt"`` (one file per output,
         ``dir/run_<output>.txt``); a pattern with ``{output}``; or a dict output -> path.
@@ -353,16 +372,23 @@ def AddTrackSensors(mbs, handle: Any, outputs: Sequence[str] | None = None, *, s
         or file name, existing files without ``overwrite``, sensor names that exist in
         ``mbs`` already; before anything is added.
     """
+    default = outputs is None
     outputs = list(DEFAULT_OUTPUTS if outputs is None else ([outputs] if isinstance(outputs, str) else outputs))
     if not outputs:
         raise ValueError("AddTrackSensors: outputs is empty")
-    bad = [o for o in outputs if not isinstance(o, str) or o not in OUTPUTS]
+    source = _Source(handle)
+    is_3d = _is_3d(source.timed)
+    known = {**OUTPUTS, **OUTPUTS_3D} if is_3d else OUTPUTS
+    bad = [o for o in outputs if not isinstance(o, str) or o not in known]
     if bad:
-        raise ValueError(f"AddTrackSensors: unknown output name(s) {bad}; known: {list(OUTPUTS)}")
+        more = (f" ({[o for o in bad if o in OUTPUTS_3D]} only for a track side on 3D bodies)"
+                if any(o in OUTPUTS_3D for o in bad) else "")
+        raise ValueError(f"AddTrackSensors: unknown output name(s) {bad}; known: {list(known)}{more}")
     dup = sorted({o for o in outputs if outputs.count(o) > 1})
     if dup:
         raise ValueError(f"AddTrackSensors: output name(s) given twice: {dup}")
-    source = _Source(handle)
+    if default and is_3d:
+        outputs.append("plane_frame")
     if source.timed._mbs is not mbs:
         raise ValueError(f"AddTrackSensors: the element {source.name!r} belongs to another MainSystem than mbs")
     files = _file_names(fileName, outputs)
@@ -408,6 +434,41 @@ def AddTrackSensors(mbs, handle: Any, outputs: Sequence[str] | None = None, *, s
 # replay
 # ---------------------------------------------------------------------------
 
+class _StoredRows:
+    """Rows (time, values...) of a sensor: an array, a sensor file or ``(mbs, sensor number)``
+    (its stored data, read when first needed and again when a time passes the last row read,
+    so that a replay can be installed before the run)."""
+
+    def __init__(self, source: Any, min_columns: int):
+        self._mbs = None
+        self._sensor = None
+        self._data: np.ndarray | None = None
+        self._min_columns = int(min_columns)
+        if isinstance(source, tuple) and len(source) == 2:
+            self._mbs, self._sensor = source
+        elif isinstance(source, (str, Path)):
+            self._data = load_sensor_file(source)
+        else:
+            self._data = np.atleast_2d(np.asarray(source, dtype=float))
+
+    def data(self, t: float | None = None) -> np.ndarray:
+        if self._sensor is not None and (self._data is None or (t is not None and t > self._data[-1, 0])):
+            d = np.atleast_2d(np.asarray(self._mbs.GetSensorStoredData(self._sensor), dtype=float))
+            if d.size == 0 or d.shape[1] < self._min_columns:
+                return np.zeros((0, self._min_columns))
+            self._data = d
+        return self._data if self._data is not None else np.zeros((0, self._min_columns))
+
+    def index_at(self, t: float, what: str) -> int:
+        """The last row at or before ``t`` (before the first: the first)."""
+        d = self.data(t)
+        if d.shape[0] == 0:
+            raise ValueError(f"track replay: no stored {what} rows yet")
+        tol = 1e-9 * max(1.0, abs(t))
+        i = int(np.searchsorted(d[:, 0], t + tol, side="right")) - 1
+        return max(i, 0)
+
+
 class TrackReplay:
     """Track shape and ground pressure of stored ``track_shape`` records, by time.
 
@@ -420,27 +481,30 @@ class TrackReplay:
           again when the visualization time passes the last row read (so the replay can be
           installed before the run).
     graphics : drawing options (default :class:`exudyn_twt.adapter.graphics.GraphicsOptions`)
+    frames : a 3D track side's stored ``plane_frame`` rows (the same kinds of source); the
+        record at ``t`` is drawn in the plane stored at ``t`` (None: the planar drawing)
+    outward : the side's outward direction along e_y (+1 left, -1 right; see
+        :class:`~exudyn_twt.adapter.graphics.PlaneFrame`)
 
     Notes
     -----
     ``shape_at(t)`` is the record stored at ``t``, exact when the solution file and the
     sensor are written at the same times (``solution.file.writePeriod`` =
     ``solution.sensors.writePeriod``); otherwise the last record at or before ``t``
-    (before the first record: the first).
+    (before the first record: the first). ``frame_at(t)``: the same for the plane.
     """
 
-    def __init__(self, source: Any, graphics: GraphicsOptions | None = None):
-        self._mbs = None
-        self._sensor = None
-        self._data: np.ndarray | None = None
-        if isinstance(source, tuple) and len(source) == 2:
-            self._mbs, self._sensor = source
-        elif isinstance(source, (str, Path)):
-            self._data = load_sensor_file(source)
-        else:
-            self._data = np.atleast_2d(np.asarray(source, dtype=float))
-        if self._data is not None:
-            self._check(self._data)
+    def __init__(self, source: Any, graphics: GraphicsOptions | None = None, *, frames: Any = None,
+                 outward: float = 1.0):
+        self._rows = _StoredRows(source, 1 + _HEADER)
+        if self._rows._data is not None:
+            self._check(self._rows._data)
+        self._frames = None if frames is None else _StoredRows(frames, 1 + _FRAME_SIZE)
+        if self._frames is not None and self._frames._data is not None \
+                and self._frames._data.shape[1] != 1 + _FRAME_SIZE:
+            raise ValueError(f"track replay: plane_frame rows need {1 + _FRAME_SIZE} columns (time, origin x, y, "
+                             f"heading x, y), got shape {self._frames._data.shape}")
+        self.outward = 1.0 if outward >= 0 else -1.0
         self.graphics = graphics if graphics is not None else GraphicsOptions()
         self._last_index: int | None = None
 
@@ -452,12 +516,7 @@ class TrackReplay:
 
     def data(self, t: float | None = None) -> np.ndarray:
         """The rows (time, values...) the replay draws from."""
-        if self._sensor is not None and (self._data is None or (t is not None and t > self._data[-1, 0])):
-            d = np.atleast_2d(np.asarray(self._mbs.GetSensorStoredData(self._sensor), dtype=float))
-            if d.size == 0 or d.shape[1] < 1 + _HEADER:
-                return np.zeros((0, 1 + _HEADER))
-            self._data = d
-        return self._data if self._data is not None else np.zeros((0, 1 + _HEADER))
+        return self._rows.data(t)
 
     @property
     def times(self) -> np.ndarray:
@@ -465,13 +524,7 @@ class TrackReplay:
         return self.data()[:, 0].copy()
 
     def index_at(self, t: float) -> int:
-        d = self.data(t)
-        if d.shape[0] == 0:
-            raise ValueError("track replay: no stored track_shape rows yet")
-        times = d[:, 0]
-        tol = 1e-9 * max(1.0, abs(t))
-        i = int(np.searchsorted(times, t + tol, side="right")) - 1
-        return max(i, 0)
+        return self._rows.index_at(t, "track_shape")
 
     def shape_at(self, t: float) -> TrackShape:
         """The stored record at time ``t`` [s] (see the class notes)."""
@@ -479,17 +532,28 @@ class TrackReplay:
         i = self.index_at(t)
         return decode_track_shape(d[i, 1:], d[i, 0])
 
+    def frame_at(self, t: float) -> PlaneFrame | None:
+        """The plane stored at time ``t`` [s] (a 3D side; None: planar replay)."""
+        if self._frames is None:
+            return None
+        d = self._frames.data(t)
+        row = d[self._frames.index_at(t, "plane_frame")]
+        if not np.all(np.isfinite(row[1:])):
+            raise ValueError(f"track replay: no plane stored at t = {row[0]!r}")
+        return PlaneFrame((float(row[1]), float(row[2])), (float(row[3]), float(row[4])), self.outward)
+
     def graphics_at(self, t: float) -> list[dict]:
         """Exudyn graphics data of the stored state at ``t``: per piece its node polyline
         and pins (not for a one-element span); the ground line and pressure profile where
-        a piece has ground samples."""
+        a piece has ground samples (a 3D side: in the plane stored at ``t``)."""
         shape = self.shape_at(t)
+        frame = self.frame_at(t)
         out: list[dict] = []
         # a one-element piece (a free span) has no pins: its end nodes are tangent points
         no_pins = dataclasses.replace(self.graphics, show_pins=False)
         for nodes, g in zip(shape.nodes, shape.ground):
             opt = self.graphics if nodes.shape[0] > 2 else no_pins
-            out += _graphics_from_snapshot(nodes, g["x"], g["sinkage"], g["pressure"], opt, g["z"])
+            out += _graphics_from_snapshot(nodes, g["x"], g["sinkage"], g["pressure"], opt, g["z"], frame)
         return out
 
     def graphics_data(self, mbs, itemNumber) -> list[dict]:
@@ -502,7 +566,20 @@ class TrackReplay:
             return []
 
 
-def AddTrackReplay(mbs, handle: Any, source: Any = None, *, graphics: GraphicsOptions | None = None) -> TrackReplay:
+def _stored_source(mbs, registry: dict, source: Any, output: str) -> Any:
+    """A sensor number of AddTrackSensors' ``output`` -> its stored data or its file; else as given."""
+    if isinstance(source, (int, exu.SensorIndex)) and not isinstance(source, bool):
+        entry = registry.get(int(source))
+        if entry is None or entry["output"] != output:
+            raise ValueError(f"AddTrackReplay: sensor {int(source)} is not a {output} sensor of AddTrackSensors")
+        if entry["storeInternal"]:
+            return (mbs, source)
+        return OutputFilePath(entry["fileName"], "AddTrackReplay")
+    return source
+
+
+def AddTrackReplay(mbs, handle: Any, source: Any = None, *, graphics: GraphicsOptions | None = None,
+                   frames: Any = None) -> TrackReplay:
     """Draw ``handle``'s Exudyn item from stored ``track_shape`` records (replay).
 
     Replaces the ``graphicsDataUserFunction`` of the element's ``ObjectGenericODE2`` (and
@@ -518,6 +595,10 @@ def AddTrackReplay(mbs, handle: Any, source: Any = None, *, graphics: GraphicsOp
         file if it has no stored data), a sensor file path, or an array of rows (time,
         values...); default: the ``track_shape`` sensor added for ``handle``
     graphics : drawing options (default: the handle's)
+    frames : a track side on 3D bodies only: its ``plane_frame`` rows (sensor number, file or
+        rows, as ``source``); default the ``plane_frame`` sensor added for the element. Each
+        record is drawn in the plane stored with it (the hull's state at that time), not in
+        the element's current plane.
 
     Returns
     -------
@@ -534,15 +615,22 @@ def AddTrackReplay(mbs, handle: Any, source: Any = None, *, graphics: GraphicsOp
             raise ValueError(f"AddTrackReplay: no track_shape sensor was added for {handle.name!r}; "
                              "pass source (sensor number, file or data)")
         source = found[-1]
-    if isinstance(source, (int, exu.SensorIndex)) and not isinstance(source, bool):
-        entry = registry.get(int(source))
-        if entry is None or entry["output"] != "track_shape":
-            raise ValueError(f"AddTrackReplay: sensor {int(source)} is not a track_shape sensor of AddTrackSensors")
-        if entry["storeInternal"]:
-            source = (mbs, source)
-        else:
-            source = OutputFilePath(entry["fileName"], "AddTrackReplay")
-    replay = TrackReplay(source, graphics if graphics is not None else item.graphics)
+    source = _stored_source(mbs, registry, source, "track_shape")
+    outward = 1.0
+    if _is_3d(item):
+        if frames is None:
+            found = [s for s, e in registry.items() if e["output"] == "plane_frame"
+                     and _element_handle(e["handle"]) is item]
+            if not found:
+                raise ValueError(f"AddTrackReplay: {handle.name!r} is a track side on 3D bodies: its replay needs the "
+                                 "plane stored with each record; add the 'plane_frame' sensor (AddTrackSensors) or "
+                                 "pass frames (its sensor number, file or rows)")
+            frames = found[-1]
+        frames = _stored_source(mbs, registry, frames, "plane_frame")
+        outward = item.outward
+    elif frames is not None:
+        raise ValueError(f"AddTrackReplay: frames is for a track side on 3D bodies; {handle.name!r} is planar")
+    replay = TrackReplay(source, graphics if graphics is not None else item.graphics, frames=frames, outward=outward)
     mbs.SetObjectParameter(item.object_number, "VgraphicsDataUserFunction", replay.graphics_data)
     mbs.SetObjectParameter(item.object_number, "Vshow", True)
     item.replay = replay
