@@ -37,6 +37,7 @@ from exudyn.itemInterface import (
 from exudyn.rigidBodyUtilities import RigidBodyInertia, RotationMatrixX
 from exudyn.utilities import CreateSymbolicUserFunction
 
+from exudyn_twt.adapter.graphics import GraphicsOptions
 from exudyn_twt.adapter.three_d import TrackPlane, planar_start
 from exudyn_twt.element.track import Wheel
 from exudyn_twt.terramechanics import soils as _soils
@@ -51,6 +52,11 @@ __all__ = ["SideContext", "VehicleModel3D", "build_vehicle_model_3d", "station_t
 esym = exu.symbolic
 AXLE = RotationMatrixX(-0.5 * math.pi)
 """A marker rotation whose z axis is the body's y axis (the axles' direction)."""
+WHEEL_DRAW_WIDTH = 0.3
+"""Width [m] of the wheels' drawn cylinders (graphics only)."""
+TRACK_DRAW_OFFSET = 0.5 * WHEEL_DRAW_WIDTH + 0.01
+"""The tracks' drawing lies this far [m] outward of their planes: outside the drawn wheels
+(``GraphicsOptions.z`` of a side, see :class:`~exudyn_twt.adapter.graphics.PlaneFrame`)."""
 
 
 @dataclass
@@ -67,6 +73,7 @@ class Context3D:
     hull_position: np.ndarray | None = None     # (x, z) of the hull CoM in the course frame
     body_positions: dict = field(default_factory=dict)
     symbolic: list = field(default_factory=list)   # the symbolic user functions (kept alive)
+    hull_width: float = 3.4                         # drawn width of the hull's box [m] (graphics only)
 
 
 class SideContext:
@@ -78,7 +85,8 @@ class SideContext:
         self.mbs = common.mbs
         self.ground = common.ground
         self.shift = common.shift
-        self.graphics = common.graphics
+        # the track loop's drawing options (a truthy GraphicsOptions), or False: no graphics
+        self.graphics = GraphicsOptions(z=TRACK_DRAW_OFFSET) if common.graphics else False
         self.gravity = common.gravity
         self.side = side
         self.y_s = float(y_s)
@@ -119,7 +127,7 @@ class SideContext:
     def circle_graphics(self, radius: float, color: list) -> list | None:
         if not self.graphics:
             return None
-        w = 0.3
+        w = WHEEL_DRAW_WIDTH
         return [exu_graphics.Cylinder(pAxis=[0, -0.5 * w, 0], vAxis=[0, w, 0], radius=radius, color=color,
                                       nTiles=24)]
 
@@ -160,7 +168,8 @@ class RigidHull3D(RigidHull):
         h = self.record
         pos = np.asarray(h.com, float) + common.shift
         common.hull_position = pos
-        gfx = [exu_graphics.Brick([0, 0, 0.0], [7.6, 3.4, 1.15], color=[0.5, 0.55, 0.4, 1.0])] if common.graphics else []
+        gfx = ([exu_graphics.Brick([0, 0, 0.0], [7.6, common.hull_width, 1.15], color=[0.5, 0.55, 0.4, 1.0])]
+               if common.graphics else [])
         body = common.mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=float(mass), inertiaTensor=inertia),
                                           referencePosition=[float(pos[0]), 0.0, float(pos[1])],
                                           gravity=[0.0, 0.0, -common.gravity], graphicsDataList=gfx)
@@ -606,7 +615,9 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     if post_step is not None:
         mbs.SetPostStepUserFunction(post_step)
     ground = mbs.AddObject(ObjectGround())
-    common = Context3D(mbs=mbs, ground=ground, shift=np.array([x_start, dz]), graphics=graphics, gravity=GRAVITY)
+    common = Context3D(mbs=mbs, ground=ground, shift=np.array([x_start, dz]), graphics=graphics, gravity=GRAVITY,
+                       # the box between the tracks, so that the tracks show (graphics only)
+                       hull_width=2.0 * min(abs(y) for _, y in vehicle.sides) - share * g.track.width)
     hull_builder.build(common, hull_inertia_3d(vehicle, m_track, I_loop), g.hull.mass + m_track)
     sides = [SideContext(common, side, y_s, share, m_track) for side, y_s in vehicle.sides]
     for ctx in sides:
