@@ -74,11 +74,17 @@ class PlaneFrame:
         return np.column_stack([o0 + pts[:, 0] * e0 - lat * e1, o1 + pts[:, 0] * e1 + lat * e0, pts[:, 1]])
 
 
-def _pin_polygon(x: float, y: float, z: float, r: float) -> np.ndarray:
-    """Closed polygon (PIN_POLYGON_POINTS + 1, 3) of a pin circle in the drawing's x-y plane."""
+def _pin_polygons(centres: np.ndarray, z: float, r: float) -> np.ndarray:
+    """Closed polygons (m, PIN_POLYGON_POINTS + 1, 3) of pin circles of radius ``r`` round
+    ``centres`` (m, 2) in the drawing's x-y plane at ``z``."""
     a = np.linspace(0.0, 2.0 * np.pi, PIN_POLYGON_POINTS + 1)
     a[-1] = 0.0
-    return np.column_stack([x + r * np.cos(a), y + r * np.sin(a), np.full(a.size, z)])
+    m = centres.shape[0]
+    out = np.empty((m, a.size, 3))
+    out[:, :, 0] = centres[:, :1] + r * np.cos(a)
+    out[:, :, 1] = centres[:, 1:2] + r * np.sin(a)
+    out[:, :, 2] = z
+    return out
 
 
 def _graphics_from_snapshot(nodes: np.ndarray, gx: np.ndarray, gsink: np.ndarray,
@@ -107,11 +113,12 @@ def _graphics_from_snapshot(nodes: np.ndarray, gx: np.ndarray, gsink: np.ndarray
         out.append(exu_graphics.Lines(W(pts).tolist(), color=list(opt.link_color)))
     if opt.show_pins and m >= 1:
         r = opt.pin_radius if opt.pin_radius is not None else 0.15 * (mean_len if mean_len > 0 else 0.05)
-        for p in nodes:
-            if frame is None:
+        if frame is None:
+            for p in nodes:
                 out.append(exu_graphics.Circle([float(p[0]), float(p[1]), z], float(r), list(opt.pin_color)))
-            else:
-                poly = frame(_pin_polygon(float(p[0]), float(p[1]), z, float(r)))
+        else:       # all pins' polygons mapped at once
+            polys = frame(_pin_polygons(nodes, z, float(r)).reshape(-1, 3)).reshape(m, -1, 3)
+            for poly in polys:
                 out.append(exu_graphics.Lines(poly.tolist(), color=list(opt.pin_color)))
 
     gx = np.zeros(0) if gx is None else np.asarray(gx, dtype=float).ravel()
