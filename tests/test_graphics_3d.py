@@ -234,6 +234,9 @@ def test_replay_draws_the_recorded_frame_not_the_current_one(yawing_run):
         assert np.linalg.norm(frames[k, 3:5] - current[2:]) > 1e-2       # the hull has turned since
         gd = replay.graphics_at(t)
         validate_graphics_data(None, gd)
+        # what SolutionViewer calls, at the visualization time it sets from a solution row
+        mbs.systemData.SetTime(t, exu.ConfigurationType.Visualization)
+        assert _canon(replay.graphics_data(mbs, h.object_number)) == _canon(gd)
         shape = replay.shape_at(t)
         O, ex = np.array([*frames[k, 1:3], 0.0]), np.array([*frames[k, 3:5], 0.0])
         ey = np.cross(EZ, ex)
