@@ -144,3 +144,16 @@ def test_mirrored_terrain_and_steering_mirror_the_results():
     scale = np.max(np.abs(a["loads"]["left"]))
     assert np.max(np.abs(a["loads"]["left"] - b["loads"]["right"])) < 1e-6 * scale
     assert np.max(np.abs(a["loads"]["right"] - b["loads"]["left"])) < 1e-6 * scale
+
+
+def test_reset_puts_the_sides_planes_back_at_the_start():
+    """A re-run after ``handle.reset()`` starts from the initial coordinates: the side's plane
+    (origin, heading, the wheels' unwrapped turns) goes back with it."""
+    m = build_vehicle_model_3d(_steered(0.3), course="flat", settle_time=0.1)
+    start = [(h.frame.origin.copy(), h.frame.heading.copy(), h.frame.phi.copy()) for h in m.loops.values()]
+    m.mbs.SolveDynamic(simulation_settings(0.3, 2e-3))
+    assert any(np.max(np.abs(h.frame.phi - s[2])) > 1e-3 for h, s in zip(m.loops.values(), start))   # the wheels turned
+    for h, (o, e, phi) in zip(m.loops.values(), start):
+        h.reset()
+        assert np.array_equal(h.frame.origin, o) and np.array_equal(h.frame.heading, e)
+        assert np.array_equal(h.frame.phi, phi)

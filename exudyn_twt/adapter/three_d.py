@@ -381,9 +381,14 @@ class TrackHandle3D(TrackSegmentHandle):
             self._record_frames.append((*self.frame.origin, *self.frame.heading))
 
     def reset(self) -> None:
+        """The planar handle's reset, and the side's plane back at the nodes' start state (a new
+        ``SolveDynamic`` starts from the initial coordinates; the plane and the wheels' unwrapped
+        turns are the adapter's time history, like its time base)."""
         super().reset()
         self._memo = None
         self._record_frames = []
+        c0 = np.concatenate([_node_start(self._mbs, n) for n in self.item_nodes])
+        self.frame = _Frame(self.n_wheels, self.plane.side_offset, c0)
 
     # -- graphics: the planar drawing in the side's plane ----------------------
     @property
