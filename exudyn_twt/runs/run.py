@@ -517,7 +517,16 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
         raise InputError(f"--drive {drive}: {exc}") from None
     if isinstance(course, (str, Path)):
         try:
-            terrain = get_course(course)
+            if getattr(veh, "model", "2d") == "3d":
+                from exudyn_twt.vehicles.model_3d import course_3d
+                terrain = course_3d(course, veh)          # a height field, the twist course or a 2D course
+            else:
+                from exudyn_twt.terramechanics import height_field as hf
+                key = str(course).strip().lower().replace("-", "_").replace(" ", "_")
+                if key in hf.height_field_names() or (Path(course).is_file() and hf._is_height_field_csv(Path(course))):
+                    raise ValueError(f"a 3D terrain (height field) needs a 3D vehicle (e.g. --vehicle m1a1_3d); "
+                                     f"{veh.name} is planar")
+                terrain = get_course(course)
         except (ValueError, OSError) as exc:
             raise InputError(f"--course {course}: {exc}") from None
     else:
@@ -1159,7 +1168,7 @@ class VehicleRun:
         with (contextlib.nullcontext() if interrupt._installed else interrupt):
             interrupt.escalate = False
             try:
-                taken, errors = draw_snapshots(out, self.inputs.terrain, frames, progress=drawing, stop=stop)
+                taken, errors = draw_snapshots(out, getattr(self.model, "terrain", None) or self.inputs.terrain, frames, progress=drawing, stop=stop)
                 schedule.taken.extend(taken)
                 not_drawn = [snap.name for _, snap in frames[len(started):]]
                 skipped += [f"{name}.png" for name in not_drawn]

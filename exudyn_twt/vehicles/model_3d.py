@@ -496,6 +496,31 @@ PROFILE_SPACING = 0.05
 piecewise linear along the side's line)."""
 
 
+def course_3d(course: Any, vehicle: Vehicle3D) -> Any:
+    """A course for the 3D vehicle: a name or CSV path resolved to a height field (``"twist"``,
+    with the vehicle's gauge, or a CSV whose header names ``y_m``) or to a planar course (the
+    2D names and x, z CSVs, under both tracks); anything else is returned as it is.
+    Raises ValueError naming the course."""
+    from exudyn_twt.terramechanics import height_field as hf
+    from exudyn_twt.terramechanics.courses import get_course
+
+    if not isinstance(course, (str, Path)):
+        return course
+    name = str(course)
+    key = name.strip().lower().replace("-", "_").replace(" ", "_")
+    if key in hf.height_field_names():
+        return hf.get_height_field(name, gauge=vehicle.hull_3d.gauge) if key == "twist" else hf.get_height_field(name)
+    if Path(name).is_file() and hf._is_height_field_csv(Path(name)):
+        return hf.get_height_field(name)
+    try:
+        return get_course(name)
+    except ValueError as exc:
+        if Path(name).is_file():
+            raise
+        raise ValueError(f"{exc}; for the 3D vehicle also {', '.join(hf.height_field_names())} or a height-field "
+                         f"CSV (columns {', '.join(hf.CSV_COLUMNS)})") from None
+
+
 def side_terrains(course: Any, vehicle: Vehicle3D, x_start: float = 0.0) -> dict[str, Any]:
     """The planar terrain under each side: a 2D course (name, CSV or Terrain) under both; a 3D
     terrain (a height field, ``"twist"``, a `~exudyn_twt.terramechanics.height_field.Field`)
@@ -505,20 +530,8 @@ def side_terrains(course: Any, vehicle: Vehicle3D, x_start: float = 0.0) -> dict
     for a course the same across; on a turn on a height field that varies in y the plane leaves
     the sampled line (docs/three-d.md)."""
     from exudyn_twt.terramechanics import height_field as hf
-    from exudyn_twt.terramechanics.courses import get_course
 
-    field = course
-    if isinstance(course, (str, Path)):
-        name = str(course)
-        key = name.strip().lower().replace("-", "_").replace(" ", "_")
-        if key in hf.height_field_names():
-            field = hf.get_height_field(name, gauge=vehicle.hull_3d.gauge) if key == "twist" else \
-                hf.get_height_field(name)
-        elif Path(name).is_file() and hf._is_height_field_csv(Path(name)):
-            field = hf.get_height_field(name)
-        else:
-            terrain = get_course(name)
-            return {side: terrain for side, _ in vehicle.sides}
+    field = course_3d(course, vehicle)
     if not isinstance(field, hf.Field):
         return {side: field for side, _ in vehicle.sides}
     if isinstance(field, hf.HeightField):
