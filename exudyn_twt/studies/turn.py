@@ -30,6 +30,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from exudyn_twt.support.errors import InputError, RunFailure
+from exudyn_twt.vehicles.vehicle_3d import SERVO_DAMPING   # the sprocket servo rate (its reasoning there)
 
 __all__ = ["TURN_COLUMNS", "turn_point", "turn_study", "add_arguments", "main"]
 
@@ -41,10 +42,6 @@ TURN_COLUMNS = ("speed_ratio", "radius_m", "yaw_rate_rad_s", "torque_outer_Nm", 
 belt speeds (the target's less the servo's speed error); ``yaw_rate_drift``: the relative change of
 the yaw rate between the two halves of the averaging window (a steady turn: small)."""
 
-SERVO_DAMPING = 2.0e6
-"""Sprocket servo rate per side [N m s/rad]: at the largest steady torque, about 30 kN m per side,
-the belt speed lags its target by 30e3 / 2e6 x 0.337 = 5 mm/s (the study reports the actual
-ratio and gives the theory the actual speeds)."""
 
 TURN_FILES = ("turn.csv", "turn.json", "turn.png")
 

@@ -44,7 +44,7 @@ from exudyn_twt.vehicles.subsystems import (
     RigidHull, SprocketTorqueDrive, SubsystemBuilder, TrailingArmTorsionBar, TranslationalTensioner, builder_for,
 )
 from exudyn_twt.vehicles.vehicle import GRAVITY, SpeedController, load_vehicle
-from exudyn_twt.vehicles.vehicle_3d import SpeedRatio, Vehicle3D, hull_inertia_3d
+from exudyn_twt.vehicles.vehicle_3d import SERVO_STEERINGS, Vehicle3D, hull_inertia_3d
 
 __all__ = ["SideContext", "VehicleModel3D", "build_vehicle_model_3d", "station_torque_3d"]
 
@@ -255,7 +255,7 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
     its reaction on the hull."""
 
     def build_sides(self, common: Context3D, sides: list[SideContext], settle_time: float, steering: Any) -> None:
-        if isinstance(steering, SpeedRatio):
+        if isinstance(steering, SERVO_STEERINGS):
             self._build_servos(common, sides, settle_time, steering)
             return
         drive = self.record
@@ -305,8 +305,8 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
 
 
     def _build_servos(self, common: Context3D, sides: list[SideContext], settle_time: float,
-                      steering: SpeedRatio) -> None:
-        """Speed-ratio steering: a rotary damper (TorsionalSpringDamper, no stiffness) between hull
+                      steering: Any) -> None:
+        """Speed-ratio and path-following steering (``SERVO_STEERINGS``): a rotary damper (TorsionalSpringDamper, no stiffness) between hull
         and each sprocket whose velocity offset is the side's target rate, set at every step
         (:meth:`set_targets`); no torque before the settling ends."""
         mbs = common.mbs
@@ -314,6 +314,7 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
         self.steering = steering
         self.settle_time = settle_time
         self.radius = float(self.sprocket_radius)
+        self.hull_node = common.hull_node
         for ctx in sides:
             m_h = ctx.axle_marker(common.hull_body, ctx.hull_local(ctx.place(self.sprocket_position)))
             m_s = ctx.axle_marker(ctx.objects["sprocket_body"])
@@ -323,14 +324,27 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
         self.side_torques = {ctx.side: 0.0 for ctx in sides}
 
     def set_targets(self, mbs: Any, t: float) -> None:
-        """Speed-ratio steering: the servos' target rates at Exudyn time ``t`` (a pre-step call)."""
+        """Speed-ratio and path-following steering: the servos' target rates at Exudyn time ``t``
+        (a pre-step call; a path-following steering reads the hull's pose at the step's start)."""
         tr = t - self.settle_time
         on = tr > 0.0
-        speeds = self.steering.belt_speeds(max(tr, 0.0))
+        pose = None
+        if on and self.steering.follows_path:
+            pose = self.hull_pose(mbs)
+        speeds = self.steering.belt_speeds(max(tr, 0.0), pose) if on else (0.0, 0.0)
         for side, u in zip(("left", "right"), speeds):
             obj = self.servos[side]
             mbs.SetObjectParameter(obj, "damping", self.steering.damping if on else 0.0)
             mbs.SetObjectParameter(obj, "velocityOffset", u / self.radius if on else 0.0)
+
+    def hull_pose(self, mbs: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The hull CoM's world (x, y) [m] and heading (the horizontal projection of its x axis,
+        unit length) in the current state."""
+        ov = exu.OutputVariableType
+        p = np.asarray(mbs.GetNodeOutput(self.hull_node, ov.Position))
+        A = np.asarray(mbs.GetNodeOutput(self.hull_node, ov.RotationMatrix)).reshape(3, 3)
+        h = A[:2, 0] / max(math.hypot(A[0, 0], A[1, 0]), 1e-12)
+        return p[:2].copy(), h
 
     def servo_torques(self, mbs: Any) -> dict[str, float]:
         """The servos' torques on the sprockets [N m] (+ drives forward) at the current state."""
@@ -622,7 +636,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     drive_builder.sprocket_radius = g.sprocket.radius
     drive_builder.sprocket_position = g.sprocket.position
     drive_builder.build_sides(common, sides, settle_time, vehicle.steering)
-    if isinstance(vehicle.steering, SpeedRatio):
+    if isinstance(vehicle.steering, SERVO_STEERINGS):
         prev = [None]
 
         def servo_pre_step(mbs_, t, _d=drive_builder):
