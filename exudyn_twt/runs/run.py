@@ -449,7 +449,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
                  snapshot_times: Any = None, gif_interval: float = 0.2, pressure_interval: float = 0.05,
                  spectrum_window: Any = None, drive: str = "file", torque_scale: float = 1.0,
                  x_start: float = 0.0, segment_tolerance: float | None = None,
-                 overwrite: bool = False) -> SimpleNamespace:
+                 overwrite: bool = False, steering: Any = None) -> SimpleNamespace:
     """Validate the inputs of :func:`run` and load the vehicle, course and soil.
 
     Nothing is written. The arguments are those of :func:`run`.
@@ -460,7 +460,8 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
         ``vehicle`` (the :class:`~exudyn_twt.vehicles.vehicle.Vehicle` with its drive variant),
         ``terrain``, ``soil`` (a soil law or None for the vehicle file's), ``out``
         (:class:`pathlib.Path`), ``snapshots`` (the explicit snapshot times [s], sorted, or None) and
-        the numbers as floats.
+        the numbers as floats; ``steering_source`` (where a 3D vehicle's steering came from,
+        :func:`exudyn_twt.runs.run_3d.choose_steering`; None for a 2D vehicle).
 
     Raises
     ------
@@ -515,6 +516,10 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
         veh = _drive_variant(veh, drive, torque_scale)
     except ValueError as exc:
         raise InputError(f"--drive {drive}: {exc}") from None
+    from exudyn_twt.runs.run_3d import choose_steering
+    veh, steering_source = choose_steering(veh, steering, drive=drive, torque_scale=torque_scale)
+    if getattr(veh, "model", "2d") != "3d":
+        steering_source = None
     if isinstance(course, (str, Path)):
         try:
             terrain = get_course(course)
@@ -537,7 +542,8 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     return SimpleNamespace(vehicle=veh, terrain=terrain, soil=soil, out=out, snapshots=snaps, duration=duration,
                            sample_interval=sample_interval, step=step, settle_time=settle_time,
                            gif_interval=gif_interval, pressure_interval=pressure_interval, x_start=x_start,
-                           torque_scale=torque_scale, segment_tolerance=segment_tolerance)
+                           torque_scale=torque_scale, segment_tolerance=segment_tolerance,
+                           steering_source=steering_source)
 
 
 def _check_model_options(veh: Any, soil_law: Any, *, soil_memory: bool, lumped_soil_width: bool) -> None:
@@ -794,12 +800,14 @@ class VehicleRun:
                  model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
                  course_features: list | None = None, track_elements: int | None = None,
                  track_adaptive: bool | None = None, soil_memory: bool = False,
-                 segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> None:
+                 segment_tolerance: float | None = None, lumped_soil_width: bool = False,
+                 steering: Any = None) -> None:
         inp = check_inputs(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
                            step=step, settle_time=settle_time, snapshot_times=snapshot_times,
                            gif_interval=gif_interval, pressure_interval=pressure_interval,
                            spectrum_window=spectrum_window, drive=drive, torque_scale=torque_scale,
-                           x_start=x_start, segment_tolerance=segment_tolerance, overwrite=overwrite)
+                           x_start=x_start, segment_tolerance=segment_tolerance, overwrite=overwrite,
+                           steering=steering)
         self.inputs = inp
         self.out, self.vehicle = inp.out, inp.vehicle
         self.course, self.track, self.drive = course, track, drive
@@ -1097,6 +1105,11 @@ class VehicleRun:
                              self.track, self.course, self.step, self.settle_time, solves=self._probe.solves())
         if self.kind == "3d":
             summary.update(self._probe.summary(self.samples(), lumped_soil_width=self.lumped_soil_width))
+            from exudyn_twt.runs.run_3d import path_summary
+            st = self.vehicle.steering
+            summary["steering"] = {**st.describe(), "source": inp.steering_source}
+            if getattr(st, "follows_path", False):
+                summary.update(path_summary(st, self.samples()))
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
         summary.update(self._times())
         # the kernels' compilation (part of the build; 0 when they came from the disk cache)
@@ -1235,7 +1248,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
         course_features: list | None = None, track_elements: int | None = None,
         track_adaptive: bool | None = None, soil_memory: bool = False,
-        segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> RunResult:
+        segment_tolerance: float | None = None, lumped_soil_width: bool = False,
+        steering: Any = None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     Every input is checked (:func:`check_inputs`) before the results folder is created
@@ -1270,6 +1284,12 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     over the sides, plus per-side and hull-motion columns (docs/vehicle-run.md, "The 3D run").
     lumped_soil_width (3D only): each side takes the planar model's soil law at the lumped
     width (k_c / (2 b)), so a straight run equals the 2D run.
+    steering (3D only): None (the vehicle file's ``[steering]``), a dict of the options
+    ``path``, ``lookahead``, ``speed_ratio``, ``torque_split`` (at most one of ``path``,
+    ``speed_ratio``, ``torque_split``; :func:`exudyn_twt.runs.run_3d.choose_steering`) or a
+    steering record (``TorqueSplit``, ``SpeedRatio``, ``PurePursuit``); the summary's
+    ``steering`` records it, and a pure-pursuit run the hull's error from the path
+    (``path_error_initial``, ``path_error_final``, ``path_error_max``, ``path_error_max_after_approach``).
 
     Returns the summary (also in ``summary.json``); ``summary["status"]`` is ``"ok"``,
     ``"interrupted"`` or ``"failed"`` (with ``summary["error"]``).
@@ -1289,7 +1309,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                       x_start=x_start, adaptive_step=adaptive_step, model_hook=model_hook, overwrite=overwrite,
                       paper_snapshots=paper_snapshots, course_features=course_features,
                       track_elements=track_elements, track_adaptive=track_adaptive, soil_memory=soil_memory,
-                      segment_tolerance=segment_tolerance, lumped_soil_width=lumped_soil_width).run()
+                      segment_tolerance=segment_tolerance, lumped_soil_width=lumped_soil_width,
+                      steering=steering).run()
 
 
 class _Skipped(Exception):
@@ -1542,6 +1563,18 @@ def _write_summary(out: Path, s: dict) -> None:
         nice.append(f"hull motion (3D)         max |roll| {math.degrees(s['roll_max']):.3g} deg, max |yaw rate| "
                     f"{math.degrees(s['yaw_rate_max']):.3g} deg/s, lateral drift {1e3 * s['lateral_drift']:.3g} mm; "
                     f"snapshots and GIF: {s['drawn_side']}")
+        st = s.get("steering") or {}
+        if st:
+            what = {"PurePursuit": lambda: f"pure pursuit on {st['path']} (lookahead {st['lookahead']:g} m, "
+                                           f"ratio within 1/{st['max_ratio']:g} .. {st['max_ratio']:g})",
+                    "SpeedRatio": lambda: f"sprocket speed ratio {st['ratio'][-1]:g} from t = {st['time'][-1]:g} s",
+                    "TorqueSplit": lambda: f"torque split {st['split'][-1]:g} from t = {st['time'][-1]:g} s"}
+            text = what.get(st.get("template"), lambda: str(st.get("template")))()
+            nice.append(f"steering                 {text} ({st.get('source')})")
+            if "path_error_max" in s:
+                nice.append(f"path error               {s['path_error_initial']:.3f} m at t = 0, "
+                            f"{s['path_error_final']:.3f} m at the end, max |error| {s['path_error_max']:.3f} m "
+                            f"({s['path_error_max_after_approach']:.3f} m after the first quarter)")
     if s.get("outputs_skipped"):
         nice.append(f"not written (Ctrl-C)     {', '.join(s['outputs_skipped'])}")
     if "snapshots" in s:
@@ -2192,6 +2225,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lumped-soil-width", action="store_true",
                         help="3D vehicle only: each side takes the 2D model's soil law at the lumped width (Bekker's "
                              "k_c / (2 b)) instead of its own track width, so a straight run equals the 2D run")
+    steer = parser.add_argument_group(
+        "steering (3D vehicle only; default: the vehicle file's [steering], straight for m1a1_3d)",
+        "At most one of --path, --speed-ratio, --torque-split. --path and --speed-ratio drive the sprockets "
+        "at target belt speeds (stiff speed servos): the speed rises from 0 to 4 m/s over a 4 s run-in "
+        "(or the vehicle file's speed schedule, if its steering has one); the drive torque is not used, "
+        "so --drive speed and --torque-scale are refused with them.")
+    one = steer.add_mutually_exclusive_group()
+    one.add_argument("--path", default=None, metavar="FILE.csv",
+                     help="follow this target path by pure pursuit: a CSV with the header x_m,y_m (world x "
+                          "forward, y left [m], at least 2 points; e.g. models/paths/lane_change.csv); each step "
+                          "the sprocket speed ratio of the arc to the point --lookahead ahead on the path")
+    one.add_argument("--speed-ratio", type=float, default=None, metavar="K",
+                     help="right / left belt speed after the run-in, > 0 (1 straight, > 1 turns left), "
+                          "reached 1 s after it")
+    one.add_argument("--torque-split", type=float, default=None, metavar="S",
+                     help="(T_left - T_right) / (T_left + T_right) of the drive torque after the 4 s run-in, in "
+                          "[-1, 1] (> 0 turns right), reached 1 s after it")
+    steer.add_argument("--lookahead", type=float, default=None, metavar="M",
+                       help="pure pursuit's lookahead along the path [m], > 0 (default: 8, about the hull's "
+                            "length); with --path")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -2212,7 +2265,8 @@ def main(args: argparse.Namespace) -> int:
             torque_scale=args.torque_scale, x_start=args.x_start, adaptive_step=not args.fixed_step,
             overwrite=args.overwrite, soil_memory=getattr(args, "soil_memory", False),
             segment_tolerance=getattr(args, "segment_tolerance", None),
-            lumped_soil_width=getattr(args, "lumped_soil_width", False))
+            lumped_soil_width=getattr(args, "lumped_soil_width", False),
+            steering={k: getattr(args, k, None) for k in ("path", "lookahead", "speed_ratio", "torque_split")})
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     if s.get("warning"):

@@ -22,6 +22,9 @@ torque and the largest pressure, and the hull's roll, yaw (unwrapped), yaw rate,
 position and turning radius (:func:`turning_radius`).
 
 Snapshots and the GIF draw the left track in its plane (the frame's ``side``).
+
+:func:`choose_steering` is the run's steering selection (``--path``, ``--lookahead``,
+``--speed-ratio``, ``--torque-split``; docs/vehicle-run.md "Steering"), checked before any work.
 """
 from __future__ import annotations
 
@@ -34,12 +37,151 @@ import exudyn as exu
 
 from exudyn_twt.runs.run import Sample, SideValues, _base_row, _segment_centre
 
-__all__ = ["SidesProbe", "turning_radius", "STRAIGHT_RADIUS", "DRAWN_SIDE"]
+__all__ = ["SidesProbe", "turning_radius", "STRAIGHT_RADIUS", "DRAWN_SIDE", "choose_steering", "STEERING_OPTIONS",
+           "DEFAULT_LOOKAHEAD", "RUN_IN_TIME", "RUN_IN_SPEED", "STEER_RAMP", "path_summary"]
 
 STRAIGHT_RADIUS = 1e6
 """A turning radius above this [m] is written as ``inf`` (a straight run: the yaw rate is round-off)."""
 DRAWN_SIDE = "left"
 """The side the snapshots and the GIF of a 3D run draw."""
+
+
+STEERING_OPTIONS = ("path", "speed_ratio", "torque_split")
+"""The run's steering choices (``--path``, ``--speed-ratio``, ``--torque-split``): at most one."""
+DEFAULT_LOOKAHEAD = 8.0
+"""``--path``'s lookahead [m] unless ``--lookahead``: about the hull's length (7.9 m, the box of
+models/vehicles/README.md [2]); a shorter one follows a bend more closely but weaves more (the skid
+steering answers late: the belts' slip), a longer one cuts corners more (docs/vehicle-run.md "Steering")."""
+RUN_IN_TIME = 4.0
+"""The run-in [s] of the speed-setting choices: the speed rises linearly from 0 to
+:data:`RUN_IN_SPEED` over it, straight (``--speed-ratio``, ``--torque-split`` steer after it)."""
+RUN_IN_SPEED = 4.0
+"""Target speed [m/s] (the mean belt speed) after the run-in, 14.4 km/h: 1 m/s^2 over the run-in, within
+the M1A1's traction on LETE sand (the turn study drives its turns at 2 m/s)."""
+STEER_RAMP = 1.0
+"""``--speed-ratio`` / ``--torque-split`` ramp from straight to their value over this [s] after the run-in."""
+
+
+def choose_steering(veh: Any, steering: Any, *, drive: str = "file", torque_scale: float = 1.0) -> tuple[Any, str]:
+    """The 3D vehicle ``veh`` with the run's steering, and where the steering came from.
+
+    Parameters
+    ----------
+    veh : Vehicle3D or a planar vehicle
+        The loaded vehicle (a steering choice with a planar one is refused).
+    steering : None, dict or a steering record
+        None: the vehicle file's ``[steering]``. A dict of the options, each None when not
+        given: ``path`` (a CSV file, :func:`~exudyn_twt.vehicles.vehicle_3d.read_path_csv`:
+        pure pursuit), ``lookahead`` [m] (> 0; with ``path``, or with a vehicle file whose steering
+        is PurePursuit), ``speed_ratio`` [-] (> 0, right / left belt speed after the run-in),
+        ``torque_split`` [-] (in [-1, 1], after the run-in); at most one of the last three. A
+        :class:`~exudyn_twt.vehicles.vehicle_3d.TorqueSplit`, ``SpeedRatio`` or ``PurePursuit``
+        is used as it is.
+    drive, torque_scale : the run's ``--drive`` and ``--torque-scale``: the speed-setting
+        steerings (path, speed ratio) do not use the drive torque, so they refuse
+        ``--drive speed`` and ``--torque-scale``.
+
+    Returns
+    -------
+    (vehicle, source)
+        ``source``: ``"vehicle file"``, ``"--path"``, ``"--speed-ratio"``, ``"--torque-split"``
+        or ``"given"`` (a steering record).
+
+    Raises
+    ------
+    InputError
+        One line naming the option: two choices at once, a bad value, an unreadable or bad path
+        file, a choice with a 2D vehicle, ``--lookahead`` without pure pursuit.
+    """
+    import dataclasses
+
+    from exudyn_twt.support.errors import InputError, number_input
+    from exudyn_twt.vehicles import vehicle_3d as v3
+    from exudyn_twt.vehicles.vehicle_3d import SERVO_DAMPING
+
+    if steering is None:
+        return veh, "vehicle file"
+    is_3d = getattr(veh, "model", "2d") == "3d"
+    if isinstance(steering, (v3.TorqueSplit, v3.SpeedRatio, v3.PurePursuit)):
+        if not is_3d:
+            raise InputError(f"steering: {veh.name} is a 2D (lumped) model; steering needs a 3D vehicle")
+        return dataclasses.replace(veh, steering=steering), "given"
+    if not isinstance(steering, dict):
+        raise InputError(f"steering must be None, a dict of the steering options or a steering record, "
+                         f"got {steering!r}")
+    unknown = set(steering) - set(STEERING_OPTIONS) - {"lookahead"}
+    if unknown:
+        raise InputError(f"steering: unknown option(s) {', '.join(sorted(unknown))}; known: path, lookahead, "
+                         "speed_ratio, torque_split")
+    given = [k for k in STEERING_OPTIONS if steering.get(k) is not None]
+    lookahead = steering.get("lookahead")
+    flag = {k: "--" + k.replace("_", "-") for k in (*STEERING_OPTIONS, "lookahead")}
+    if len(given) > 1:
+        raise InputError(f"{flag[given[0]]} and {flag[given[1]]} are two steerings; give one")
+    named = [flag[k] for k in given] + (["--lookahead"] if lookahead is not None else [])
+    if not named:
+        return veh, "vehicle file"
+    if not is_3d:
+        raise InputError(f"{named[0]}: steering applies to a 3D vehicle; the {veh.name} is a 2D (lumped) model "
+                         "(try --vehicle m1a1_3d)")
+    file_steering = veh.steering
+    if lookahead is not None:
+        lookahead = number_input("--lookahead", lookahead)
+        if not lookahead > 0.0:
+            raise InputError(f"--lookahead must be > 0 m, got {steering['lookahead']!r}")
+        if "path" not in given and not isinstance(file_steering, v3.PurePursuit):
+            raise InputError("--lookahead applies to pure pursuit: give --path FILE.csv (or a vehicle file whose "
+                             "steering is PurePursuit)")
+    choice = given[0] if given else "lookahead"
+    servo = choice in ("path", "speed_ratio") or (choice == "lookahead")
+    if servo and (drive != "file" or torque_scale != 1.0):
+        what = "--drive speed" if drive != "file" else "--torque-scale"
+        raise InputError(f"{what}: {flag[choice]} steers through the sprocket speed servos, which set the torques "
+                         "(no drive torque to control or scale); drop it")
+    if isinstance(file_steering, (v3.SpeedRatio, v3.PurePursuit)):
+        times, speeds, damping = file_steering.time, file_steering.speed, file_steering.damping
+    else:
+        times, speeds, damping = (0.0, RUN_IN_TIME), (0.0, RUN_IN_SPEED), SERVO_DAMPING
+    gauge = veh.hull_3d.gauge
+    if choice == "lookahead":
+        return dataclasses.replace(veh, steering=dataclasses.replace(file_steering, lookahead=lookahead)),             "vehicle file, --lookahead"
+    if choice == "path":
+        try:
+            st = v3.pure_pursuit_steering(str(v3.path_file(steering["path"])), DEFAULT_LOOKAHEAD if lookahead is None else lookahead,
+                                          times, speeds, damping, gauge,
+                                          getattr(file_steering, "max_ratio", v3.DEFAULT_MAX_RATIO))
+        except ValueError as exc:
+            raise InputError(f"--path: {exc}") from None
+        return dataclasses.replace(veh, steering=st), "--path"
+    t1, t2 = RUN_IN_TIME, RUN_IN_TIME + STEER_RAMP
+    if choice == "speed_ratio":
+        K = number_input("--speed-ratio", steering["speed_ratio"])
+        if not K > 0.0:
+            raise InputError(f"--speed-ratio must be > 0 (right / left belt speed; 1 straight, > 1 turns left), "
+                             f"got {steering['speed_ratio']!r}")
+        st = v3.speed_ratio_steering((0.0, t1, t2), (0.0, RUN_IN_SPEED, RUN_IN_SPEED), (1.0, 1.0, K), SERVO_DAMPING)
+        return dataclasses.replace(veh, steering=st), "--speed-ratio"
+    S = number_input("--torque-split", steering["torque_split"])
+    if not -1.0 <= S <= 1.0:
+        raise InputError(f"--torque-split must lie in [-1, 1] ((T_left - T_right) / (T_left + T_right); > 0 turns "
+                         f"right), got {steering['torque_split']!r}")
+    st = v3.TorqueSplit("TorqueSplit", (0.0, t1, t2), (0.0, 0.0, S))
+    return dataclasses.replace(veh, steering=st), "--torque-split"
+
+
+def path_summary(steering: Any, d: dict) -> dict:
+    """A pure-pursuit run's tracking, from its timeseries columns ``d``: the hull CoM's signed
+    cross-track error from the target path [m] (positive left of it,
+    :func:`~exudyn_twt.vehicles.vehicle_3d.cross_track_error`) at t = 0, at the end and its
+    largest magnitude, and the largest after the first 25 % of the rows (the approach done)."""
+    from exudyn_twt.vehicles.vehicle_3d import cross_track_error
+    t = d.get("t", np.zeros(0))
+    if t.size == 0:
+        return {}
+    e = cross_track_error(steering.path, d["hull_x"], d["lateral_position"])
+    return {"path_error_initial": float(e[0]), "path_error_final": float(e[-1]),
+            "path_error_max": float(np.max(np.abs(e))),
+            "path_error_max_after_approach": float(np.max(np.abs(e[len(e) // 4:])))}
 
 
 def turning_radius(speed: float, yaw_rate: float) -> float:
