@@ -2225,26 +2225,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lumped-soil-width", action="store_true",
                         help="3D vehicle only: each side takes the 2D model's soil law at the lumped width (Bekker's "
                              "k_c / (2 b)) instead of its own track width, so a straight run equals the 2D run")
+    from exudyn_twt.runs.run_3d import DEFAULT_LOOKAHEAD, RUN_IN_SPEED, RUN_IN_TIME, STEER_RAMP
     steer = parser.add_argument_group(
         "steering (3D vehicle only; default: the vehicle file's [steering], straight for m1a1_3d)",
-        "At most one of --path, --speed-ratio, --torque-split. --path and --speed-ratio drive the sprockets "
-        "at target belt speeds (stiff speed servos): the speed rises from 0 to 4 m/s over a 4 s run-in "
-        "(or the vehicle file's speed schedule, if its steering has one); the drive torque is not used, "
-        "so --drive speed and --torque-scale are refused with them.")
+        f"At most one of --path, --speed-ratio, --torque-split. --path and --speed-ratio drive the sprockets "
+        f"at target belt speeds (stiff speed servos): the speed rises from 0 to {RUN_IN_SPEED:g} m/s over a "
+        f"{RUN_IN_TIME:g} s run-in (or the vehicle file's speed schedule, if its steering has one); the drive "
+        "torque is not used, so --drive speed and --torque-scale are refused with them.")
     one = steer.add_mutually_exclusive_group()
     one.add_argument("--path", default=None, metavar="FILE.csv",
                      help="follow this target path by pure pursuit: a CSV with the header x_m,y_m (world x "
-                          "forward, y left [m], at least 2 points; e.g. models/paths/lane_change.csv); each step "
-                          "the sprocket speed ratio of the arc to the point --lookahead ahead on the path")
+                          "forward, y left [m], at least 2 points), or a shipped one by name (lane_change: "
+                          "models/paths/lane_change.csv); before each step the sprocket speed ratio of the arc "
+                          "to the point --lookahead ahead on the path")
     one.add_argument("--speed-ratio", type=float, default=None, metavar="K",
-                     help="right / left belt speed after the run-in, > 0 (1 straight, > 1 turns left), "
-                          "reached 1 s after it")
+                     help=f"right / left belt speed after the {RUN_IN_TIME:g} s run-in, > 0 (1 straight, > 1 turns "
+                          f"left), reached {STEER_RAMP:g} s after it")
     one.add_argument("--torque-split", type=float, default=None, metavar="S",
-                     help="(T_left - T_right) / (T_left + T_right) of the drive torque after the 4 s run-in, in "
-                          "[-1, 1] (> 0 turns right), reached 1 s after it")
+                     help=f"(T_left - T_right) / (T_left + T_right) of the drive torque after the {RUN_IN_TIME:g} s "
+                          f"run-in, in [-1, 1] (> 0 turns right), reached {STEER_RAMP:g} s after it")
     steer.add_argument("--lookahead", type=float, default=None, metavar="M",
-                       help="pure pursuit's lookahead along the path [m], > 0 (default: 8, about the hull's "
-                            "length); with --path")
+                       help=f"pure pursuit's lookahead along the path [m], > 0 (default: {DEFAULT_LOOKAHEAD:g}, "
+                            "about the hull's length); with --path")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 

@@ -133,7 +133,7 @@ def choose_steering(veh: Any, steering: Any, *, drive: str = "file", torque_scal
             raise InputError("--lookahead applies to pure pursuit: give --path FILE.csv (or a vehicle file whose "
                              "steering is PurePursuit)")
     choice = given[0] if given else "lookahead"
-    servo = choice in ("path", "speed_ratio") or (choice == "lookahead")
+    servo = choice != "torque_split"              # path, speed ratio, a pursuit file's lookahead
     if servo and (drive != "file" or torque_scale != 1.0):
         what = "--drive speed" if drive != "file" else "--torque-scale"
         raise InputError(f"{what}: {flag[choice]} steers through the sprocket speed servos, which set the torques "
@@ -144,10 +144,12 @@ def choose_steering(veh: Any, steering: Any, *, drive: str = "file", torque_scal
         times, speeds, damping = (0.0, RUN_IN_TIME), (0.0, RUN_IN_SPEED), SERVO_DAMPING
     gauge = veh.hull_3d.gauge
     if choice == "lookahead":
-        return dataclasses.replace(veh, steering=dataclasses.replace(file_steering, lookahead=lookahead)),             "vehicle file, --lookahead"
+        pp = dataclasses.replace(file_steering, lookahead=lookahead)
+        return dataclasses.replace(veh, steering=pp), "vehicle file, --lookahead"
     if choice == "path":
         try:
-            st = v3.pure_pursuit_steering(str(v3.path_file(steering["path"])), DEFAULT_LOOKAHEAD if lookahead is None else lookahead,
+            st = v3.pure_pursuit_steering(str(v3.path_file(steering["path"])),
+                                          DEFAULT_LOOKAHEAD if lookahead is None else lookahead,
                                           times, speeds, damping, gauge,
                                           getattr(file_steering, "max_ratio", v3.DEFAULT_MAX_RATIO))
         except ValueError as exc:

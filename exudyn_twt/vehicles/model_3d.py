@@ -306,8 +306,9 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
 
     def _build_servos(self, common: Context3D, sides: list[SideContext], settle_time: float,
                       steering: Any) -> None:
-        """Speed-ratio and path-following steering (``SERVO_STEERINGS``): a rotary damper (TorsionalSpringDamper, no stiffness) between hull
-        and each sprocket whose velocity offset is the side's target rate, set at every step
+        """Speed-ratio and path-following steering (``SERVO_STEERINGS``): a rotary damper
+        (TorsionalSpringDamper, no stiffness) between hull and each sprocket whose velocity
+        offset is the side's target rate, set at every step
         (:meth:`set_targets`); no torque before the settling ends."""
         mbs = common.mbs
         self.servos = {}
