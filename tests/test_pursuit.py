@@ -286,3 +286,16 @@ def test_the_steering_options_make_the_steerings_they_say():
     assert ts.steering.shares(0.0) == (0.5, 0.5) and ts.steering.shares(100.0) == pytest.approx((0.4, 0.6))
     # a pure-pursuit vehicle file takes --lookahead alone
     assert choose_steering(pp, {"lookahead": 3.0})[0].steering.lookahead == 3.0
+
+
+def test_the_summary_records_the_steering_of_the_command_line(tmp_path):
+    # a short run (0.1 s settling, 0.2 s: still in the run-in) through the command line
+    out = tmp_path / "sr"
+    assert cli.main(["run", "--vehicle", "m1a1_3d", "--course", "flat", "--speed-ratio", "1.5", "--duration", "0.2",
+                     "--settle-time", "0.1", "--no-gif", "--no-paper-snapshots", "--quiet", "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["steering"]["template"] == "SpeedRatio" and s["steering"]["source"] == "--speed-ratio"
+    assert s["steering"]["ratio"] == [1.0, 1.0, 1.5] and s["steering"]["time"] == [0.0, 4.0, 5.0]
+    assert "path_error_max" not in s
+    assert "steering                 sprocket speed ratio K at t = [0, 4, 5] s: [1, 1, 1.5] (--speed-ratio)" in \
+        (out / "summary.txt").read_text()

@@ -39,7 +39,10 @@ the names without the unit (:data:`SAMPLE_COLUMNS`), as :meth:`VehicleRun.sample
 A 3D vehicle (``--vehicle m1a1_3d``, :mod:`exudyn_twt.vehicles.model_3d`) runs the same way and
 writes the same files: the 2D columns over both sides (:data:`SAMPLE_COLUMNS_3D`), then per-side,
 roll, yaw, yaw-rate, lateral-position and turning-radius columns (:mod:`exudyn_twt.runs.run_3d`,
-docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track.
+docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track. It steers as
+its file's ``[steering]`` says, or by ``--path FILE.csv`` (pure pursuit on a target path, with
+``--lookahead``), ``--speed-ratio K`` or ``--torque-split S`` (:func:`exudyn_twt.runs.run_3d.choose_steering`,
+docs/vehicle-run.md "Steering").
 
 Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
 ``VehicleRun(...).run()``.
@@ -1528,6 +1531,11 @@ def _tension_note(s: dict) -> str:
     return f"; negative: compression, which the track carries through {what} (docs/theory.md Sec. 13)"
 
 
+def _gs(values) -> str:
+    """Numbers as ``[a, b, ...]`` in ``%g`` (summary.txt)."""
+    return "[" + ", ".join(f"{float(v):g}" for v in values) + "]"
+
+
 def _write_summary(out: Path, s: dict) -> None:
     with _whole_or_absent(out / "summary.json") as path:
         path.write_text(json.dumps(s, indent=2, default=float))
@@ -1567,8 +1575,8 @@ def _write_summary(out: Path, s: dict) -> None:
         if st:
             what = {"PurePursuit": lambda: f"pure pursuit on {st['path']} (lookahead {st['lookahead']:g} m, "
                                            f"ratio within 1/{st['max_ratio']:g} .. {st['max_ratio']:g})",
-                    "SpeedRatio": lambda: f"sprocket speed ratio {st['ratio'][-1]:g} from t = {st['time'][-1]:g} s",
-                    "TorqueSplit": lambda: f"torque split {st['split'][-1]:g} from t = {st['time'][-1]:g} s"}
+                    "SpeedRatio": lambda: f"sprocket speed ratio K at t = {_gs(st['time'])} s: {_gs(st['ratio'])}",
+                    "TorqueSplit": lambda: f"torque split at t = {_gs(st['time'])} s: {_gs(st['split'])}"}
             text = what.get(st.get("template"), lambda: str(st.get("template")))()
             nice.append(f"steering                 {text} ({st.get('source')})")
             if "path_error_max" in s:
