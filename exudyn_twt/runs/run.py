@@ -39,7 +39,10 @@ the names without the unit (:data:`SAMPLE_COLUMNS`), as :meth:`VehicleRun.sample
 A 3D vehicle (``--vehicle m1a1_3d``, :mod:`exudyn_twt.vehicles.model_3d`) runs the same way and
 writes the same files: the 2D columns over both sides (:data:`SAMPLE_COLUMNS_3D`), then per-side,
 roll, yaw, yaw-rate, lateral-position and turning-radius columns (:mod:`exudyn_twt.runs.run_3d`,
-docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track.
+docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track. It steers as
+its file's ``[steering]`` says, or by ``--path FILE.csv`` (pure pursuit on a target path, with
+``--lookahead``), ``--speed-ratio K`` or ``--torque-split S`` (:func:`exudyn_twt.runs.run_3d.choose_steering`,
+docs/vehicle-run.md "Steering").
 
 Code: :class:`VehicleRun` owns a run (build -> solve -> outputs); :func:`run` is
 ``VehicleRun(...).run()``.
@@ -449,7 +452,7 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
                  snapshot_times: Any = None, gif_interval: float = 0.2, pressure_interval: float = 0.05,
                  spectrum_window: Any = None, drive: str = "file", torque_scale: float = 1.0,
                  x_start: float = 0.0, segment_tolerance: float | None = None,
-                 overwrite: bool = False) -> SimpleNamespace:
+                 overwrite: bool = False, steering: Any = None) -> SimpleNamespace:
     """Validate the inputs of :func:`run` and load the vehicle, course and soil.
 
     Nothing is written. The arguments are those of :func:`run`.
@@ -460,7 +463,8 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
         ``vehicle`` (the :class:`~exudyn_twt.vehicles.vehicle.Vehicle` with its drive variant),
         ``terrain``, ``soil`` (a soil law or None for the vehicle file's), ``out``
         (:class:`pathlib.Path`), ``snapshots`` (the explicit snapshot times [s], sorted, or None) and
-        the numbers as floats.
+        the numbers as floats; ``steering_source`` (where a 3D vehicle's steering came from,
+        :func:`exudyn_twt.runs.run_3d.choose_steering`; None for a 2D vehicle).
 
     Raises
     ------
@@ -515,6 +519,10 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
         veh = _drive_variant(veh, drive, torque_scale)
     except ValueError as exc:
         raise InputError(f"--drive {drive}: {exc}") from None
+    from exudyn_twt.runs.run_3d import choose_steering
+    veh, steering_source = choose_steering(veh, steering, drive=drive, torque_scale=torque_scale)
+    if getattr(veh, "model", "2d") != "3d":
+        steering_source = None
     if isinstance(course, (str, Path)):
         try:
             if getattr(veh, "model", "2d") == "3d":
@@ -546,7 +554,8 @@ def check_inputs(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any
     return SimpleNamespace(vehicle=veh, terrain=terrain, soil=soil, out=out, snapshots=snaps, duration=duration,
                            sample_interval=sample_interval, step=step, settle_time=settle_time,
                            gif_interval=gif_interval, pressure_interval=pressure_interval, x_start=x_start,
-                           torque_scale=torque_scale, segment_tolerance=segment_tolerance)
+                           torque_scale=torque_scale, segment_tolerance=segment_tolerance,
+                           steering_source=steering_source)
 
 
 def _check_model_options(veh: Any, soil_law: Any, *, soil_memory: bool, lumped_soil_width: bool) -> None:
@@ -803,12 +812,14 @@ class VehicleRun:
                  model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
                  course_features: list | None = None, track_elements: int | None = None,
                  track_adaptive: bool | None = None, soil_memory: bool = False,
-                 segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> None:
+                 segment_tolerance: float | None = None, lumped_soil_width: bool = False,
+                 steering: Any = None) -> None:
         inp = check_inputs(vehicle, course, soil, track, duration=duration, out=out, sample_interval=sample_interval,
                            step=step, settle_time=settle_time, snapshot_times=snapshot_times,
                            gif_interval=gif_interval, pressure_interval=pressure_interval,
                            spectrum_window=spectrum_window, drive=drive, torque_scale=torque_scale,
-                           x_start=x_start, segment_tolerance=segment_tolerance, overwrite=overwrite)
+                           x_start=x_start, segment_tolerance=segment_tolerance, overwrite=overwrite,
+                           steering=steering)
         self.inputs = inp
         self.out, self.vehicle = inp.out, inp.vehicle
         self.course, self.track, self.drive = course, track, drive
@@ -1109,6 +1120,11 @@ class VehicleRun:
                              self.track, self.course, self.step, self.settle_time, solves=self._probe.solves())
         if self.kind == "3d":
             summary.update(self._probe.summary(self.samples(), lumped_soil_width=self.lumped_soil_width))
+            from exudyn_twt.runs.run_3d import path_summary
+            st = self.vehicle.steering
+            summary["steering"] = {**st.describe(), "source": inp.steering_source}
+            if getattr(st, "follows_path", False):
+                summary.update(path_summary(st, self.samples()))
         summary["drive"] = self.drive if inp.torque_scale == 1.0 else f"{self.drive} x {inp.torque_scale:g}"
         summary.update(self._times())
         # the kernels' compilation (part of the build; 0 when they came from the disk cache)
@@ -1247,7 +1263,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
         model_hook=None, overwrite: bool = False, paper_snapshots: bool = True,
         course_features: list | None = None, track_elements: int | None = None,
         track_adaptive: bool | None = None, soil_memory: bool = False,
-        segment_tolerance: float | None = None, lumped_soil_width: bool = False) -> RunResult:
+        segment_tolerance: float | None = None, lumped_soil_width: bool = False,
+        steering: Any = None) -> RunResult:
     """Run the full vehicle and write the results folder (see the module docstring).
 
     Every input is checked (:func:`check_inputs`) before the results folder is created
@@ -1282,6 +1299,12 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
     over the sides, plus per-side and hull-motion columns (docs/vehicle-run.md, "The 3D run").
     lumped_soil_width (3D only): each side takes the planar model's soil law at the lumped
     width (k_c / (2 b)), so a straight run equals the 2D run.
+    steering (3D only): None (the vehicle file's ``[steering]``), a dict of the options
+    ``path``, ``lookahead``, ``speed_ratio``, ``torque_split`` (at most one of ``path``,
+    ``speed_ratio``, ``torque_split``; :func:`exudyn_twt.runs.run_3d.choose_steering`) or a
+    steering record (``TorqueSplit``, ``SpeedRatio``, ``PurePursuit``); the summary's
+    ``steering`` records it, and a pure-pursuit run the hull's error from the path
+    (``path_error_initial``, ``path_error_final``, ``path_error_max``, ``path_error_max_after_approach``).
 
     Returns the summary (also in ``summary.json``); ``summary["status"]`` is ``"ok"``,
     ``"interrupted"`` or ``"failed"`` (with ``summary["error"]``).
@@ -1301,7 +1324,8 @@ def run(vehicle: Any = "m1a1", course: Any = "profile4_like", soil: Any = None, 
                       x_start=x_start, adaptive_step=adaptive_step, model_hook=model_hook, overwrite=overwrite,
                       paper_snapshots=paper_snapshots, course_features=course_features,
                       track_elements=track_elements, track_adaptive=track_adaptive, soil_memory=soil_memory,
-                      segment_tolerance=segment_tolerance, lumped_soil_width=lumped_soil_width).run()
+                      segment_tolerance=segment_tolerance, lumped_soil_width=lumped_soil_width,
+                      steering=steering).run()
 
 
 class _Skipped(Exception):
@@ -1519,6 +1543,11 @@ def _tension_note(s: dict) -> str:
     return f"; negative: compression, which the track carries through {what} (docs/theory.md Sec. 13)"
 
 
+def _gs(values) -> str:
+    """Numbers as ``[a, b, ...]`` in ``%g`` (summary.txt)."""
+    return "[" + ", ".join(f"{float(v):g}" for v in values) + "]"
+
+
 def _write_summary(out: Path, s: dict) -> None:
     with _whole_or_absent(out / "summary.json") as path:
         path.write_text(json.dumps(s, indent=2, default=float))
@@ -1554,6 +1583,18 @@ def _write_summary(out: Path, s: dict) -> None:
         nice.append(f"hull motion (3D)         max |roll| {math.degrees(s['roll_max']):.3g} deg, max |yaw rate| "
                     f"{math.degrees(s['yaw_rate_max']):.3g} deg/s, lateral drift {1e3 * s['lateral_drift']:.3g} mm; "
                     f"snapshots and GIF: {s['drawn_side']}")
+        st = s.get("steering") or {}
+        if st:
+            what = {"PurePursuit": lambda: f"pure pursuit on {st['path']} (lookahead {st['lookahead']:g} m, "
+                                           f"ratio within 1/{st['max_ratio']:g} .. {st['max_ratio']:g})",
+                    "SpeedRatio": lambda: f"sprocket speed ratio K at t = {_gs(st['time'])} s: {_gs(st['ratio'])}",
+                    "TorqueSplit": lambda: f"torque split at t = {_gs(st['time'])} s: {_gs(st['split'])}"}
+            text = what.get(st.get("template"), lambda: str(st.get("template")))()
+            nice.append(f"steering                 {text} ({st.get('source')})")
+            if "path_error_max" in s:
+                nice.append(f"path error               {s['path_error_initial']:.3f} m at t = 0, "
+                            f"{s['path_error_final']:.3f} m at the end, max |error| {s['path_error_max']:.3f} m "
+                            f"({s['path_error_max_after_approach']:.3f} m after the first quarter)")
     if s.get("outputs_skipped"):
         nice.append(f"not written (Ctrl-C)     {', '.join(s['outputs_skipped'])}")
     if "snapshots" in s:
@@ -2204,6 +2245,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lumped-soil-width", action="store_true",
                         help="3D vehicle only: each side takes the 2D model's soil law at the lumped width (Bekker's "
                              "k_c / (2 b)) instead of its own track width, so a straight run equals the 2D run")
+    from exudyn_twt.runs.run_3d import DEFAULT_LOOKAHEAD, RUN_IN_SPEED, RUN_IN_TIME, STEER_RAMP
+    steer = parser.add_argument_group(
+        "steering (3D vehicle only; default: the vehicle file's [steering], straight for m1a1_3d)",
+        f"At most one of --path, --speed-ratio, --torque-split. --path and --speed-ratio drive the sprockets "
+        f"at target belt speeds (stiff speed servos): the speed rises from 0 to {RUN_IN_SPEED:g} m/s over a "
+        f"{RUN_IN_TIME:g} s run-in (or the vehicle file's speed schedule, if its steering has one); the drive "
+        "torque is not used, so --drive speed and --torque-scale are refused with them.")
+    one = steer.add_mutually_exclusive_group()
+    one.add_argument("--path", default=None, metavar="FILE.csv",
+                     help="follow this target path by pure pursuit: a CSV with the header x_m,y_m (world x "
+                          "forward, y left [m], at least 2 points), or a shipped one by name (lane_change: "
+                          "models/paths/lane_change.csv); before each step the sprocket speed ratio of the arc "
+                          "to the point --lookahead ahead on the path")
+    one.add_argument("--speed-ratio", type=float, default=None, metavar="K",
+                     help=f"right / left belt speed after the {RUN_IN_TIME:g} s run-in, > 0 (1 straight, > 1 turns "
+                          f"left), reached {STEER_RAMP:g} s after it")
+    one.add_argument("--torque-split", type=float, default=None, metavar="S",
+                     help=f"(T_left - T_right) / (T_left + T_right) of the drive torque after the {RUN_IN_TIME:g} s "
+                          f"run-in, in [-1, 1] (> 0 turns right), reached {STEER_RAMP:g} s after it")
+    steer.add_argument("--lookahead", type=float, default=None, metavar="M",
+                       help=f"pure pursuit's lookahead along the path [m], > 0 (default: {DEFAULT_LOOKAHEAD:g}, "
+                            "about the hull's length); with --path")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -2224,7 +2287,8 @@ def main(args: argparse.Namespace) -> int:
             torque_scale=args.torque_scale, x_start=args.x_start, adaptive_step=not args.fixed_step,
             overwrite=args.overwrite, soil_memory=getattr(args, "soil_memory", False),
             segment_tolerance=getattr(args, "segment_tolerance", None),
-            lumped_soil_width=getattr(args, "lumped_soil_width", False))
+            lumped_soil_width=getattr(args, "lumped_soil_width", False),
+            steering={k: getattr(args, k, None) for k in ("path", "lookahead", "speed_ratio", "torque_split")})
     print((Path(args.out) / "summary.txt").read_text().split("\n\nall values:")[0])
     print(f"results in {args.out}/")
     if s.get("warning"):
