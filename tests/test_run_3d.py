@@ -151,9 +151,16 @@ def test_the_drive_options_keep_the_vehicle_3d():
     (["--lumped-soil-width"], "--lumped-soil-width applies to a 3D vehicle"),
     (["--vehicle", "m1a1_3d", "--lumped-soil-width", "--soil", "LETE sand (Reece)"], "is not a Bekker soil"),
     (["--vehicle", "m1a1_3d", "--duration", "0"], "--duration"),
+    (["--vehicle", "m1a1_3d", "--course", "nosuch"], "for the 3D vehicle also twist or a height-field CSV"),
+    (["--course", "twist"], "--course twist: a 3D terrain (height field) needs a 3D vehicle"),
+    (["--vehicle", "m1a1_3d", "--course", "HOLED_GRID"], "no row for the node (x_m, y_m) = (1.0, 1.0)"),
+    (["--course", "HOLED_GRID"], "a 3D terrain (height field) needs a 3D vehicle"),
 ])
 def test_a_bad_option_for_the_3d_run_is_one_line_and_writes_nothing(tmp_path, capsys, args, says):
     out = tmp_path / "r"
+    grid = tmp_path / "holed.csv"                     # a height field with a node missing
+    grid.write_text("x_m,y_m,z_m\n0,0,0\n1,0,0\n0,1,0\n")
+    args = [str(grid) if a == "HOLED_GRID" else a for a in args]
     assert cli.main(["run", "--out", str(out), *args]) == 2
     assert says in _one_error_line(capsys.readouterr().err)
     assert not out.exists()
@@ -188,3 +195,12 @@ def test_ctrl_c_keeps_the_3d_rows_and_writes_readable_files(tmp_path):
     for name in run_module.FIGURE_FILES:
         assert (out / name).stat().st_size > 0, name
     assert not [q.name for q in out.iterdir() if ".partial" in q.name]
+
+
+def test_the_3d_run_takes_the_twist_course_by_name(tmp_path):
+    """``--course twist``: the height field under the 3D vehicle (each side its own profile)."""
+    out = tmp_path / "twist"
+    assert cli.main(["run", "--vehicle", "m1a1_3d", "--course", "twist", "--out", str(out), "--duration", "0.3",
+                     "--settle-time", "0.3", "--quiet", "--no-gif", "--no-paper-snapshots"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "ok" and s["model"] == "3d" and s["course"] == "twist"
