@@ -538,14 +538,16 @@ class TrackSegmentHandle:
     """The index of a loop piece (:class:`TrackPieceView`); None: the whole element."""
 
     def current_state(self, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) absolute coordinates and velocities of the wheel nodes in mbs."""
+        """(N, 3) absolute coordinates and velocities of the wheel nodes in mbs (in the element's
+        plane: :meth:`absolute` of the item's nodes' coordinates)."""
         mbs = self._mbs
+        nodes = getattr(self, "item_nodes", self.wheel_nodes)
         q = np.concatenate([np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates,
                                                          configuration=configuration), dtype=float)
-                            for n in self.wheel_nodes])
+                            for n in nodes])
         v = np.concatenate([np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates_t,
                                                          configuration=configuration), dtype=float)
-                            for n in self.wheel_nodes])
+                            for n in nodes])
         return self.absolute(q, v)
 
     # -- solving --------------------------------------------------------------

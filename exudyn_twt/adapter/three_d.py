@@ -321,16 +321,6 @@ class TrackHandle3D(TrackSegmentHandle):
         qa, va, _, _ = self._mapped(q, q_t)
         return qa, va
 
-    def current_state(self, configuration=exu.ConfigurationType.Current) -> tuple[np.ndarray, np.ndarray]:
-        mbs = self._mbs
-        q = np.concatenate([np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates,
-                                                         configuration=configuration), dtype=float)
-                            for n in self.item_nodes])
-        v = np.concatenate([np.asarray(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates_t,
-                                                         configuration=configuration), dtype=float)
-                            for n in self.item_nodes])
-        return self.absolute(q, v)
-
     def _solve_extra(self, q, q_t) -> dict:
         if not self.lateral_shear:
             return {}

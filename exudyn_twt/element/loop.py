@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from exudyn_twt.element._fast import span_kernel
+from exudyn_twt.element.core.segment import lateral_velocity_array
 from exudyn_twt.element.segment import TrackSolveError, TrackSpan
 
 __all__ = ["TrackLoop", "LoopSolution", "PieceStats"]
@@ -414,15 +415,7 @@ class TrackLoop:
             qdot = np.array(qdot, dtype=float)
             qdot.shape = (nw, 3)
         if lateral_velocity is not None:
-            try:
-                lat = np.array(lateral_velocity, dtype=float).reshape(-1)
-            except (TypeError, ValueError):
-                raise ValueError(f"{self.name}: lateral_velocity must be {nw} numbers [m/s], got "
-                                 f"{lateral_velocity!r}") from None
-            if np.ndim(lateral_velocity) != 1 or lat.size != nw:
-                raise ValueError(f"{self.name}: lateral_velocity must have shape ({nw},) (one per wheel), got "
-                                 f"shape {np.shape(lateral_velocity)}")
-            lateral_velocity = lat
+            lateral_velocity = lateral_velocity_array(self.name, lateral_velocity, nw)
         return self._solve(q, qdot, dt, jacobian, _prepared_inputs(dt, jacobian), lateral_velocity)
 
     def _solve_prepared(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,

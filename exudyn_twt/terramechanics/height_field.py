@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike
 
 from exudyn_twt.terramechanics import courses
 from exudyn_twt.terramechanics.courses import _real
-from exudyn_twt.terramechanics.terrain import Terrain
+from exudyn_twt.terramechanics.terrain import Terrain, read_csv_text
 
 __all__ = [
     "Field",
@@ -300,13 +300,7 @@ class HeightField(Field):
             (names a missing node and the counts); fewer than 2 distinct x or y.
         """
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ValueError(f"{path}: cannot read height-field file ({exc})") from None
-        except UnicodeDecodeError as exc:
-            raise ValueError(f"{path}: not a UTF-8 text (CSV) height-field file (byte {exc.start}: "
-                             f"{exc.reason})") from None
+        text = read_csv_text(path, "height-field")
         header: list[str] | None = None
         cols: dict[str, int] = {}
         xs: list[float] = []

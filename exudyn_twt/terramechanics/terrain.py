@@ -28,6 +28,20 @@ def _scalar_or_array(value: np.ndarray, like: np.ndarray) -> float | np.ndarray:
     return float(value) if like.ndim == 0 else value
 
 
+def read_csv_text(path: Path, what: str) -> str:
+    """The text of a CSV data file; ValueError naming the file if it cannot be read, is not
+    UTF-8 or holds NUL bytes (``what``: the kind of file, for the message)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read {what} file ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a UTF-8 text (CSV) {what} file (byte {exc.start}: {exc.reason})") from None
+    if "\x00" in text:
+        raise ValueError(f"{path}: not a text (CSV) {what} file (it contains NUL bytes)")
+    return text
+
+
 class Terrain:
     """Piecewise-linear terrain height profile.
 
@@ -190,15 +204,7 @@ class Terrain:
             valid (the message names the line).
         """
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ValueError(f"{path}: cannot read terrain file ({exc})") from None
-        except UnicodeDecodeError as exc:
-            raise ValueError(f"{path}: not a UTF-8 text (CSV) terrain file (byte {exc.start}: "
-                             f"{exc.reason})") from None
-        if "\x00" in text:
-            raise ValueError(f"{path}: not a text (CSV) terrain file (it contains NUL bytes)")
+        text = read_csv_text(path, "terrain")
         header: list[str] | None = None
         rows: list[tuple[int, list[str]]] = []
         for lineno, raw in enumerate(text.splitlines(), start=1):

@@ -448,14 +448,8 @@ class VehicleModel3D:
 
     def loop_tensions(self) -> tuple[float, float]:
         """(min, max) tension over both loops [N] (last commit)."""
-        lo, hi = math.inf, -math.inf
-        for h in self.handles():
-            s = h.last_solution
-            if s is None or np.size(s.tension) == 0:
-                continue
-            lo = min(lo, float(np.min(s.tension)))
-            hi = max(hi, float(np.max(s.tension)))
-        return lo, hi
+        from exudyn_twt.vehicles.vehicle_model import tension_range
+        return tension_range(self.handles())
 
     def wheel_loads(self) -> dict[str, np.ndarray]:
         """Each side's roadwheel loads (vertical force of the ground segment on the wheels, rear

@@ -117,6 +117,18 @@ def make_track(vehicle: Vehicle, variant: str = "adaptive", *, elements: int | N
     return track, n_el, is_adaptive
 
 
+def tension_range(handles: Any) -> tuple[float, float]:
+    """(min, max) tension [N] over the track pieces' last committed solutions (inf, -inf if none)."""
+    lo, hi = math.inf, -math.inf
+    for h in handles:
+        s = h.last_solution
+        if s is None or np.size(s.tension) == 0:
+            continue
+        lo = min(lo, float(np.min(s.tension)))
+        hi = max(hi, float(np.max(s.tension)))
+    return lo, hi
+
+
 @dataclass
 class VehicleModel:
     """What :func:`build_vehicle_model` returns.
@@ -196,14 +208,7 @@ class VehicleModel:
 
     def loop_tensions(self) -> tuple[float, float]:
         """(min, max) tension over the ground segment and the free spans [N] (last commit)."""
-        lo, hi = math.inf, -math.inf
-        for h in self.handles():
-            s = h.last_solution
-            if s is None or np.size(s.tension) == 0:
-                continue
-            lo = min(lo, float(np.min(s.tension)))
-            hi = max(hi, float(np.max(s.tension)))
-        return lo, hi
+        return tension_range(self.handles())
 
     def span_tensions(self) -> dict[str, float]:
         """Mean tension of each free span [N] (last commit)."""

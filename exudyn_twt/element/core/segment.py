@@ -33,6 +33,20 @@ from exudyn_twt.element.core.records import FastPathStats, SegmentSolution, Trac
 from exudyn_twt.element.core.soil import SoilContact
 
 
+def lateral_velocity_array(name: str, lateral_velocity: Any, n_wheels: int) -> np.ndarray:
+    """``lateral_velocity`` as a float array (n_wheels,) [m/s]; ValueError naming ``name`` if it is
+    not numbers or not one per wheel."""
+    try:
+        v = np.array(lateral_velocity, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: lateral_velocity must be {n_wheels} numbers [m/s], got "
+                         f"{lateral_velocity!r}") from None
+    if np.ndim(lateral_velocity) != 1 or v.size != n_wheels:
+        raise ValueError(f"{name}: lateral_velocity must have shape ({n_wheels},) (one per wheel), got "
+                         f"shape {np.shape(lateral_velocity)}")
+    return v
+
+
 class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Condensation, MeshHistory):
     """Track segment between the first and the last of N >= 2 roadwheels.
 
@@ -293,14 +307,7 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         N = self.n_wheels
         v = None
         if lateral_velocity is not None:
-            try:
-                v = np.array(lateral_velocity, dtype=float).reshape(-1)
-            except (TypeError, ValueError):
-                raise ValueError(f"{self.name}: lateral_velocity must be {N} numbers [m/s], got "
-                                 f"{lateral_velocity!r}") from None
-            if np.ndim(lateral_velocity) != 1 or v.size != N:
-                raise ValueError(f"{self.name}: lateral_velocity must have shape ({N},) (one per wheel), got "
-                                 f"shape {np.shape(lateral_velocity)}")
+            v = lateral_velocity_array(self.name, lateral_velocity, N)
             if not np.all(np.isfinite(v)):
                 raise ValueError(f"{self.name}: lateral_velocity must be finite, got {v!r}")
         if not np.any(self._lateral_shear.values) and (v is None or not np.any(v)):
