@@ -81,20 +81,23 @@ class PartTimer:
         from exudyn_twt.adapter.exudyn import _REGISTRY_KEY
 
         mbs = self.mbs = model.mbs
-        handle = model.info["loop_handle"]
-        loop = handle.segment
-        seg = loop.pieces[0][0]
-        # the entries the run calls: the pre-validated ones where the pieces have them (a
-        # wrapped ``solve`` on the instance would send the adapter and the loop down the
-        # checked path instead); their looked-up entries are forgotten so the wrappers are taken
-        for obj, name in ((seg, "segment"), (loop, "loop_total")):
-            entry = "_solve_prepared" if hasattr(obj, "_solve_prepared") else "solve"
-            setattr(obj, entry, self.timed(name, getattr(obj, entry)))
-        if hasattr(loop, "_plan"):
-            loop._plan = handle._entry_of = None
-        mbs.SetObjectParameter(handle.object_number, "forceUserFunction", self.timed("force_uf", handle._force_uf))
-        mbs.SetObjectParameter(handle.object_number, "jacobianUserFunction",
-                               self.timed("jacobian_uf", handle._jacobian_uf))
+        # the 2D model's one loop, or the 3D model's two (their times add up); the entries the run
+        # calls: the pre-validated ones where the pieces have them (a wrapped ``solve`` on the
+        # instance would send the adapter and the loop down the checked path instead); their
+        # looked-up entries are forgotten so the wrappers are taken
+        loops = list(model.loops.values()) if hasattr(model, "loops") else [model.info["loop_handle"]]
+        for handle in loops:
+            loop = handle.segment
+            seg = loop.pieces[0][0]
+            for obj, name in ((seg, "segment"), (loop, "loop_total")):
+                entry = "_solve_prepared" if hasattr(obj, "_solve_prepared") else "solve"
+                setattr(obj, entry, self.timed(name, getattr(obj, entry)))
+            if hasattr(loop, "_plan"):
+                loop._plan = handle._entry_of = None
+            mbs.SetObjectParameter(handle.object_number, "forceUserFunction",
+                                   self.timed("force_uf", handle._force_uf))
+            mbs.SetObjectParameter(handle.object_number, "jacobianUserFunction",
+                                   self.timed("jacobian_uf", handle._jacobian_uf))
         composer = mbs.sys[_REGISTRY_KEY]
         composer.hooks = [self.timed("commit", h) for h in composer.hooks]
         if composer.previous is not None:
@@ -171,8 +174,6 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.repeat < 1:
         ap.error(f"--repeat must be >= 1, got {args.repeat}")
-    if args.parts and "3d" in str(args.vehicle):
-        ap.error("--parts times the 2D model's one loop; not the 3D vehicle's two")
     duration = DEFAULT_DURATION if args.full else args.duration
     runs = [one_run(args, duration, args.parts) for _ in range(args.repeat)]
     best = min(runs, key=lambda r: r["cpu"])
