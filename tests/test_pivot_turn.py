@@ -56,7 +56,7 @@ def pivot():
     return soil, track, q, sol
 
 
-def test_pivot_moment_against_quadratures_and_closed_form(pivot):
+def test_pivot_moment_against_quadratures_and_closed_form(pivot, record_property):
     soil, track, q, sol = pivot
     xc = q[:, 0].mean()
     lat = sol.lateral
@@ -70,11 +70,14 @@ def test_pivot_moment_against_quadratures_and_closed_form(pivot):
     load = float(np.sum(g.pressure * b * g.weight))
     L = SPACING * (N - 1)
     uniform = pivot_turn_resisting_moment(mu, 2 * load, L) / 2      # one track's share
-    print(f"pivot, one track: element {-M:.1f} N m, own shear quadrature {-own:.1f}, full mobilisation "
-          f"{full:.1f}, uniform closed form mu W L / 4 {uniform:.1f} (ratio {-M / uniform:.3f}); net lateral "
-          f"force {lat.forces.sum():.0f} N of mu W {mu * load:.0f} N")
-    assert M < 0.0                                        # resists the yaw (omega > 0)
-    assert abs(M - own) <= 1e-6 * abs(M)
-    assert 0.98 * full <= -M <= full * (1 + 1e-9)
-    assert 1.0 < -M / uniform < 1.25
-    assert abs(lat.forces.sum()) < 0.06 * mu * load
+    # both printed (spec Sec. 4 check 3) where the suite keeps its output: the junit XML report's
+    # properties (``pytest --junitxml``) and every failing assertion's message
+    report = (f"pivot, one track: element {-M:.1f} N m, own shear quadrature {-own:.1f}, full mobilisation "
+              f"{full:.1f}, uniform closed form mu W L / 4 {uniform:.1f} (ratio {-M / uniform:.3f}); net lateral "
+              f"force {lat.forces.sum():.0f} N of mu W {mu * load:.0f} N")
+    record_property("pivot_turn", report)
+    assert M < 0.0, report                                # resists the yaw (omega > 0)
+    assert abs(M - own) <= 1e-6 * abs(M), report
+    assert 0.98 * full <= -M <= full * (1 + 1e-9), report
+    assert 1.0 < -M / uniform < 1.25, report
+    assert abs(lat.forces.sum()) < 0.06 * mu * load, report

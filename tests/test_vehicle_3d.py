@@ -135,7 +135,6 @@ def test_mirrored_terrain_and_steering_mirror_the_results():
                      "roll": math.atan2(R[2, 1], R[2, 2]), "yaw": math.atan2(R[1, 0], R[0, 0]),
                      "pitch": math.atan2(R[2, 0], R[0, 0]), "loads": m.wheel_loads()})
     a, b = runs
-    print({k: (a[k], b[k]) for k in ("x", "y", "z", "pitch", "roll", "yaw")})
     assert abs(a["yaw"]) > 2e-4 and abs(a["roll"]) > 1e-4 and abs(a["y"]) > 1e-5    # it turned and rolled
     for key in ("x", "z", "pitch"):
         assert abs(a[key] - b[key]) < 1e-6 * max(abs(a[key]), 1e-3)
