@@ -11,6 +11,9 @@ laws the element uses, so that simulated results can be checked against them.
 - :func:`pivot_turn_resisting_moment`, :func:`pivot_turn_moment_quadrature`,
   :func:`kinematic_turning_radius`, :func:`skid_steer_steady_state`: skid steering of a
   two-track vehicle (Steeds; Wong, Theory of Ground Vehicles, ch. 7; spec three-d.md Sec. 4).
+- :func:`side_slope_creep_shift`, :func:`side_slope_critical_angle`,
+  :func:`side_slope_slide_acceleration`: a tracked vehicle at rest on a side slope, lateral
+  Janosi-Hanamoto shear (spec three-d.md Sec. 4 check 5).
 
 All plain Bekker (no onset regularisation, no cohesion ramp): the closed forms are
 what the regularised laws tend to as the onset sinkage goes to zero.
@@ -40,6 +43,10 @@ __all__ = [
     "kinematic_turning_radius",
     "skid_steer_steady_state",
     "SkidSteerState",
+    "side_slope_lateral_resistance",
+    "side_slope_creep_shift",
+    "side_slope_critical_angle",
+    "side_slope_slide_acceleration",
 ]
 
 
@@ -549,6 +556,139 @@ def pivot_turn_moment_quadrature(x: ArrayLike, pressure: ArrayLike, width: float
         pq = ps[:, :-1] * (1.0 - node) + ps[:, 1:] * node
         total += float(np.sum(0.5 * h * np.abs(xq) * (2.0 * c + m * pq.sum(axis=0))))
     return b * total
+
+
+# ---------------------------------------------------------------------------
+# Side slope (spec three-d.md Sec. 4, check 5)
+# ---------------------------------------------------------------------------
+
+def _slope_angle(alpha: float) -> float:
+    a = _finite("alpha", alpha)
+    if not abs(a) < 0.5 * math.pi:
+        raise ValueError(f"alpha must be an angle in rad with |alpha| < pi/2, got {alpha!r}")
+    return a
+
+
+def _nonnegative(name: str, value: float) -> float:
+    v = _finite(name, value)
+    if v < 0.0:
+        raise ValueError(f"{name} must be >= 0, got {value!r}")
+    return v
+
+
+def side_slope_lateral_resistance(alpha: float, weight: float, cohesion: float, friction_angle: float,
+                                  contact_area: float) -> float:
+    """Fully mobilised lateral resistance of a tracked vehicle on a side slope [N]:
+    ``F_max = c A + W cos(alpha) tan(phi)``.
+
+    A vehicle at rest on a plane tilted by alpha about its x axis that shifts sideways as a
+    rigid body shears every ground point by the same lateral displacement j, so with the
+    Janosi-Hanamoto law ``tau = (c + p tan phi)(1 - exp(-j/K))`` the lateral resistance is
+    ``F_max (1 - exp(-j/K))`` whatever the pressure distribution: the pressures integrate to
+    the normal load W cos(alpha), the cohesion to c A.
+
+    Parameters
+    ----------
+    alpha : float
+        Slope angle [rad], |alpha| < pi/2.
+    weight : float
+        Vehicle weight W = m g [N], >= 0.
+    cohesion : float
+        Soil cohesion c [Pa], >= 0.
+    friction_angle : float
+        Soil friction angle phi [rad], in [0, pi/2).
+    contact_area : float
+        A [m^2], >= 0: the contact area of both tracks (2 b L for two tracks of width b and
+        contact length L).
+    """
+    a = _slope_angle(alpha)
+    W = _nonnegative("weight", weight)
+    c = _nonnegative("cohesion", cohesion)
+    phi = _nonnegative("friction_angle", friction_angle)
+    if not phi < 0.5 * math.pi:
+        raise ValueError(f"friction_angle must be < pi/2 rad, got {friction_angle!r}")
+    A = _nonnegative("contact_area", contact_area)
+    return c * A + W * math.cos(a) * math.tan(phi)
+
+
+def side_slope_creep_shift(alpha: float, weight: float, cohesion: float, friction_angle: float,
+                           contact_area: float, shear_modulus: float) -> float:
+    """Static lateral shift of a tracked vehicle at rest on a side slope [m] (creep regime):
+    ``j* = -K ln(1 - W sin|alpha| / (c A + W cos(alpha) tan(phi)))``.
+
+    The equilibrium ``F_max (1 - exp(-j/K)) = W sin|alpha|`` of the downhill weight and the
+    lateral Janosi-Hanamoto resistance of a rigid lateral shift j (every ground point sheared by
+    j; `side_slope_lateral_resistance`). The shift is downhill, its magnitude returned.
+
+    Parameters
+    ----------
+    alpha, weight, cohesion, friction_angle, contact_area
+        As `side_slope_lateral_resistance` (rad, N, Pa, rad, m^2).
+    shear_modulus : float
+        Janosi-Hanamoto shear deformation modulus K [m], > 0.
+
+    Raises
+    ------
+    ValueError
+        At or above the critical angle (`side_slope_critical_angle`): no static shift, the
+        vehicle slides.
+    """
+    F = side_slope_lateral_resistance(alpha, weight, cohesion, friction_angle, contact_area)
+    K = _positive("shear_modulus", shear_modulus)
+    r = _nonnegative("weight", weight) * math.sin(abs(float(alpha)))
+    if not r < F:
+        raise ValueError(f"alpha = {alpha!r} rad: W sin(alpha) = {r:.6g} N >= c A + W cos(alpha) tan(phi) = "
+                         f"{F:.6g} N, at or above the critical angle: the vehicle slides, no static shift")
+    return -K * math.log1p(-r / F)
+
+
+def side_slope_critical_angle(weight: float, cohesion: float, friction_angle: float, contact_area: float) -> float:
+    """The side slope above which a tracked vehicle slides [rad]: the root of
+    ``W sin(alpha) = c A + W cos(alpha) tan(phi)``, ``alpha_c = phi + asin(c A cos(phi) / W)``.
+
+    Parameters as `side_slope_lateral_resistance` (N, Pa, rad, m^2), ``weight`` > 0.
+
+    Returns
+    -------
+    float
+        alpha_c [rad] in [phi, pi/2]; pi/2 where c A >= W (it holds on any slope short of the
+        vertical). For c = 0 it is phi.
+    """
+    W = _positive("weight", weight)
+    side_slope_lateral_resistance(0.0, W, cohesion, friction_angle, contact_area)   # the checks
+    phi = float(friction_angle)
+    k = float(cohesion) * float(contact_area) / W
+    if k >= 1.0:
+        return 0.5 * math.pi
+    return min(phi + math.asin(k * math.cos(phi)), 0.5 * math.pi)
+
+
+def side_slope_slide_acceleration(alpha: float, mass: float, cohesion: float, friction_angle: float,
+                                  contact_area: float, gravity: float = 9.81) -> float:
+    """Downhill acceleration of a tracked vehicle sliding sideways on a side slope [m/s^2], the
+    lateral shear fully mobilised (j >> K): ``a = g (sin|alpha| - cos(alpha) tan(phi)) - c A / m``.
+
+    Parameters
+    ----------
+    alpha : float
+        Slope angle [rad], |alpha| < pi/2.
+    mass : float
+        Vehicle mass m [kg], > 0 (everything the soil carries: hull, running gear, tracks).
+    cohesion, friction_angle, contact_area
+        c [Pa], phi [rad], A [m^2] (both tracks), as `side_slope_lateral_resistance`.
+    gravity : float
+        g [m/s^2], > 0.
+
+    Returns
+    -------
+    float
+        a [m/s^2]; > 0 above the critical angle (`side_slope_critical_angle`), <= 0 below it
+        (no slide: the value is then only the fully mobilised force balance per unit mass).
+    """
+    m = _positive("mass", mass)
+    g = _positive("gravity", gravity)
+    F = side_slope_lateral_resistance(alpha, m * g, cohesion, friction_angle, contact_area)
+    return g * math.sin(abs(float(alpha))) - F / m
 
 
 def kinematic_turning_radius(speed_ratio: float, gauge: float) -> float:

@@ -16,7 +16,8 @@ What differs from the planar model, on purpose:
   k_c / (2b); each 3D side has its physical width b. ``lumped_soil_width=True`` gives
   each side the planar model's pressure law (k_c halved), which makes a straight run on
   a course the same under both tracks the planar run (tests/test_vehicle_3d.py);
-- the settling dashpot also damps y, roll and yaw.
+- the settling dashpot also damps y, roll and yaw;
+- ``side_slope=alpha`` tilts gravity on every body (a plane tilted about x, in its own frame).
 """
 from __future__ import annotations
 
@@ -61,12 +62,16 @@ class Context3D:
     ground: int
     shift: np.ndarray
     graphics: bool
-    gravity: float
+    gravity: float                 # g normal to the (level) ground [m/s^2]: the track pieces' in-plane weight
     hull_body: int = -1
     hull_node: int = -1
     hull_position: np.ndarray | None = None     # (x, z) of the hull CoM in the course frame
     body_positions: dict = field(default_factory=dict)
     symbolic: list = field(default_factory=list)   # the symbolic user functions (kept alive)
+    gravity_vector: list | None = None             # every body's gravity [m/s^2] (world); None: (0, 0, -gravity)
+
+    def body_gravity(self) -> list:
+        return list(self.gravity_vector) if self.gravity_vector is not None else [0.0, 0.0, -self.gravity]
 
 
 class SideContext:
@@ -109,7 +114,7 @@ class SideContext:
         J = self.share * float(inertia)
         body = self.mbs.CreateRigidBody(
             inertia=RigidBodyInertia(mass=m, inertiaTensor=np.diag([0.5 * J, J, 0.5 * J])),
-            referencePosition=self.world(pos), gravity=[0.0, 0.0, -self.gravity],
+            referencePosition=self.world(pos), gravity=self.common.body_gravity(),
             graphicsDataList=gfx or [])
         node = self.mbs.GetObject(body)["nodeNumber"]
         self.bodies.append(body)
@@ -163,7 +168,7 @@ class RigidHull3D(RigidHull):
         gfx = [exu_graphics.Brick([0, 0, 0.0], [7.6, 3.4, 1.15], color=[0.5, 0.55, 0.4, 1.0])] if common.graphics else []
         body = common.mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=float(mass), inertiaTensor=inertia),
                                           referencePosition=[float(pos[0]), 0.0, float(pos[1])],
-                                          gravity=[0.0, 0.0, -common.gravity], graphicsDataList=gfx)
+                                          gravity=common.body_gravity(), graphicsDataList=gfx)
         common.hull_body = int(body)
         common.hull_node = int(common.mbs.GetObject(body)["nodeNumber"])
         common.body_positions[int(body)] = np.array([float(pos[0]), 0.0, float(pos[1])])
@@ -533,7 +538,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
                            min_pitch_fraction: float = 0.25, track_inertia: bool = True,
                            track_elements: int | None = None, track_adaptive: bool | None = None,
                            segment_tolerance: float | None = None,
-                           lumped_soil_width: bool = False) -> VehicleModel3D:
+                           lumped_soil_width: bool = False, side_slope: float = 0.0) -> VehicleModel3D:
     """Build and assemble the Exudyn model of the 3D ``vehicle`` on ``course`` and ``soil``.
 
     Parameters as :func:`~exudyn_twt.vehicles.vehicle_model.build_vehicle_model` (a 2D course
@@ -543,6 +548,17 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
         False (default): each side's soil law at its own track width (Bekker's k_c / b with
         the physical b). True: the planar lumped model's law (k_c / (2 b)), by giving each
         side k_c / 2; with it a straight run equals the planar run (Bekker soils only).
+    side_slope : float
+        alpha [rad], |alpha| < pi/2 (default 0): the ground is a plane tilted by alpha about
+        the x axis, modelled in the ground's frame, where the terrain stays as given and
+        gravity tilts: every body's gravity is g (0, -sin(alpha), -cos(alpha)), so for
+        alpha > 0 the downhill side is -y (the right track's side) and the left track is the
+        upper one. The track pieces (massless, quasi-static, in the vertical plane of their
+        side) carry their weight in-plane with g cos(alpha); the lateral part of the whole
+        track's weight, m_track g sin(alpha), acts on the hull, which carries the track
+        loops' inertia and moves them sideways (guide horns). The initial vertical placement
+        of the wheels (a static settle with the full g) is not tilted: the settling dashpot
+        takes up the difference (spec three-d.md Sec. 4 check 5; docs/three-d-checks.md).
     """
     from exudyn_twt.terramechanics.courses import get_course
     from exudyn_twt.vehicles import vehicle_model as vm
@@ -552,6 +568,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     if not isinstance(vehicle, Vehicle3D):
         raise TypeError(f"build_vehicle_model_3d: {getattr(vehicle, 'name', vehicle)!r} is not a 3D vehicle "
                         "(its file has no [vehicle] model = \"3d\"); build_vehicle_model builds planar ones")
+    alpha = _side_slope(side_slope)
     if course is None:
         course = "profile4_like"
     g = vehicle.running_gear
@@ -606,7 +623,9 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     if post_step is not None:
         mbs.SetPostStepUserFunction(post_step)
     ground = mbs.AddObject(ObjectGround())
-    common = Context3D(mbs=mbs, ground=ground, shift=np.array([x_start, dz]), graphics=graphics, gravity=GRAVITY)
+    g_n = GRAVITY * math.cos(alpha)                    # normal to the ground (GRAVITY exactly at alpha = 0)
+    common = Context3D(mbs=mbs, ground=ground, shift=np.array([x_start, dz]), graphics=graphics, gravity=g_n,
+                       gravity_vector=[0.0, -GRAVITY * math.sin(alpha), -g_n])
     hull_builder.build(common, hull_inertia_3d(vehicle, m_track, I_loop), g.hull.mass + m_track)
     sides = [SideContext(common, side, y_s, share, m_track) for side, y_s in vehicle.sides]
     for ctx in sides:
@@ -617,7 +636,8 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
         for rb in roller_builders:
             rb.build(ctx)
     m_hw = mbs.AddMarker(MarkerBodyPosition(bodyNumber=common.hull_body, localPosition=[0.0, 0.0, 0.0]))
-    mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, 0.0, (m_track - wrapped_mass) * GRAVITY]))
+    # the pieces' weight (normal to the ground) acts through the pieces; all of the track's lateral weight on the hull
+    mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, 0.0, (m_track - wrapped_mass) * g_n]))
     settle = _settling_dashpot_3d(common, vehicle, body_mass, settle_damping)
     drive_builder.sprocket_radius = g.sprocket.radius
     drive_builder.sprocket_position = g.sprocket.position
@@ -651,4 +671,17 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
               "span_length": span_len, "transmitted_weight": 2 * transmitted, "wrapped_track_mass": wrapped_mass,
               "elements": elements, "adaptive": adaptive, "track": track, "side_track": s_track,
               "side_soil": side_soil, "track_inertia_mass": m_track, "track_pitch_inertia": I_loop,
-              "symbolic": common.symbolic, "lumped_soil_width": bool(lumped_soil_width)})
+              "symbolic": common.symbolic, "lumped_soil_width": bool(lumped_soil_width),
+              "side_slope": alpha, "gravity_vector": list(common.gravity_vector)})
+
+
+def _side_slope(alpha: Any) -> float:
+    """The checked side-slope angle [rad] of :func:`build_vehicle_model_3d`."""
+    try:
+        a = float(alpha)
+    except (TypeError, ValueError):
+        raise ValueError(f"side_slope = {alpha!r}: must be an angle in rad") from None
+    if isinstance(alpha, bool) or not (math.isfinite(a) and abs(a) < 0.5 * math.pi):
+        raise ValueError(f"side_slope = {alpha!r}: must be a finite angle in rad with |side_slope| < pi/2 "
+                         "(the ground's tilt about the x axis)")
+    return a
