@@ -19,6 +19,8 @@ Half step (1 ms): creep (pure law) 7.43 mm, slide 1.71750 m/s^2; the shipped ele
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,13 +30,17 @@ import exudyn as exu
 from exudyn_twt.terramechanics import closed_forms as cf
 from exudyn_twt.terramechanics.terrain import Terrain
 from exudyn_twt.vehicles.model_3d import build_vehicle_model_3d, release_settling_3d
-from exudyn_twt.vehicles.vehicle import GRAVITY, load_vehicle
-from exudyn_twt.vehicles.vehicle_3d import speed_ratio_steering
+from exudyn_twt.vehicles.vehicle import GRAVITY
 from exudyn_twt.vehicles.vehicle_model import simulation_settings
+
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.insert(0, _HERE)
+
+from _lateral_law import accumulating_commit, parked_vehicle  # noqa: E402
 
 SETTLE = 0.8
 DT = 2e-3
-PARK_DAMPING = 1e6            # N m s/rad per side: the sprockets held to the hull (a parking brake's damper)
 
 
 # ---------------------------------------------------------------------------
@@ -96,13 +102,6 @@ def test_builder_refuses_a_bad_slope():
 # the 3D model
 # ---------------------------------------------------------------------------
 
-def parked_vehicle():
-    """The 3D M1A1 with its sprockets held to the hull (speed-ratio servos at zero speed)."""
-    v = load_vehicle("m1a1_3d")
-    from dataclasses import replace
-    return replace(v, steering=speed_ratio_steering([0.0, 60.0], [0.0, 0.0], [1.0, 1.0], PARK_DAMPING))
-
-
 def run_on_slope(deg: float, end: float, dt: float = DT, settle: float = SETTLE) -> dict:
     """Build the parked vehicle on a side slope of ``deg`` degrees, settle (dashpot), release,
     run ``end`` s more; the history at every accepted step."""
@@ -156,37 +155,6 @@ def run_on_slope(deg: float, end: float, dt: float = DT, settle: float = SETTLE)
             "Fy": h[:, 6], "mass": mass, "soil": soil, "area": area, "normal": normal, "full": full, "jy": np.concatenate(jy), "model": model}
 
 
-def _accumulating_commit():
-    """`_fast.commit_lateral_shear` without the restart at a reversal (j_y + v_y dt always): the
-    pure displacement law of the spec (three-d.md Sec. 3), for the comparison in the creep test."""
-    from numba import njit
-    from exudyn_twt.element import _fast
-
-    bracket, advance = _fast._bracket, _fast.advance_labels
-
-    @njit(cache=False)
-    def commit(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, yfirst, yvals, q, vlat, tx, tslope, tx0, tz0):
-        k0 = math.floor(sigA / sp) - 1
-        k1 = math.ceil((sigA + L) / sp) + 1
-        nk = k1 - k0 + 1
-        X = np.empty(nk)
-        contact = np.empty(nk, dtype=np.bool_)
-        jx = np.empty(nk)
-        advance(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, k0, tx, tslope, tx0, tz0, X, contact, jx)
-        out = np.zeros(nk)
-        ny = yvals.size
-        for ii in range(nk):
-            if not contact[ii]:
-                continue
-            idx = k0 + ii - yfirst
-            j = yvals[idx] if (idx >= 0 and idx < ny) else 0.0
-            vy = bracket(X[ii], q, vlat)[3]
-            out[ii] = j + vy * dt
-        return k0, out
-
-    return commit
-
-
 def _closed(r: dict, deg: float) -> dict:
     """The closed forms with the run's mass, soil and the element's own contact area."""
     s = r["soil"]
@@ -223,7 +191,7 @@ def test_creep_with_the_pure_displacement_law(monkeypatch):
     track's stretch under the wheels) takes part of the resultant: a rigid shift is the closed
     form's assumption. Tolerance 1.0 .. 1.2 j*; the force to 3 %."""
     from exudyn_twt.element import _fast
-    monkeypatch.setattr(_fast, "commit_lateral_shear", _accumulating_commit())
+    monkeypatch.setattr(_fast, "commit_lateral_shear", accumulating_commit())
     deg = 15.0
     r = run_on_slope(deg, 0.8)
     cl = _closed(r, deg)

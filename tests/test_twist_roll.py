@@ -2,8 +2,8 @@
 
 Course: `height_field.twist_course` with the vehicle's gauge, 5 cm raised-cosine bumps 1.5 m
 long, the first under the left track (y = +B/2) centred on the rear roadwheel at the start,
-the second under the right track 8.2 m further on (each under the other side's flat). The
-vehicle settles on the first bump (dashpot, 0.8 s), then drives at 2 m/s (speed-ratio servos,
+the second under the right track 8 m further on (each under the other side's flat). The
+vehicle settles on the first bump (dashpot, 0.8 s), then drives at 1.5 m/s (speed-ratio servos,
 0.3 s ramp): the rear wheel rolls off the bump, the hull rolls freely on flat ground under both
 tracks until the front right wheel reaches the second bump.
 
@@ -11,10 +11,14 @@ Roll convention: roll = atan2(R_zy, R_zz) of the hull's rotation matrix R (body 
 x forward, y left, z up); a rotation about +x by theta has R_zy = sin(theta), R_zz = cos(theta),
 so roll > 0 lifts the left side (+y) (checked on `RotationMatrixX` below).
 
-Measured (2 ms steps): static roll on the first bump +3.51 mrad (left up); the free roll after
-it: zero crossings 0.41, 0.39, 0.43 s apart, 1.21 Hz; roll on the second bump negative. At
-rest (flat, a 30 kN m roll torque for 50 ms, /tmp experiment in docs/three-d-checks.md):
-1.26 Hz, damping ratio 0.145.
+Measured (2 ms steps, 3.25 s, about 12 .. 30 s wall): static roll on the first bump +3.51 mrad
+(left up); the free roll after it: zero crossings 0.409 and 0.395 s apart, 1.24 Hz; roll on the
+second bump -2.5 mrad (right up) by the end. No step halved (adaptive steps allowed), the
+elements' rejected steps, unsolved trials and commit re-solves 0; each side's ground load
+>= 215 kN (a quarter of its share is 70 kN). At rest (flat, a 30 kN m roll-torque pulse of 50 ms,
+an experiment in docs/three-d-checks.md): 1.26 Hz, damping ratio 0.145; with j_y accumulated
+(no restart, `test_roll_at_rest_against_the_estimate`) 1.174 Hz, 0.75 % from the estimate's held
+limit (undamped, 1.166 Hz).
 
 Independent roll frequency (`roll_mode_estimate`, a linear (y, roll) model of the hull on its
 suspension): roll stiffness k_roll = sum over both sides' stations of k_eff (B/2)^2, k_eff the
@@ -23,9 +27,9 @@ station's vertical stiffness at the wheel (torsion bar through the arm geometry,
 spacing, n W_i / z_i), less the overturning W_s h_c of the sprung weight over the wheel
 centres; inertia the hull file's roll inertia with the track loops' m_t (B/2)^2 and the
 hull-fixed wheels; damping the stations' dampers' c (B/2)^2. Its two limits: lateral free
-(roll about the CoM) 1.42 Hz, lateral held at the wheel centres with the force at the ground
+(roll about the CoM) 1.43 Hz, lateral held at the wheel centres with the force at the ground
 (the element's kinematics: lateral slip of the wheel centre, force and roll moment at the
-ground points) 1.10 Hz, both damped. The measured frequency lies between them (1.21 Hz); the
+ground points) 1.13 Hz, both damped. The measured frequency lies between them (1.24 Hz); the
 Janosi lateral restraint with the restart at reversals (docs/theory.md "Lateral shear") has no
 closed-form dynamic stiffness, and the measured roll centre (0.65 m below the CoM, above the
 wheel centres, 0.8 m) says it is not the held limit: so the check is the bracket, and the
@@ -191,3 +195,71 @@ def test_twist_course_roll_sign_and_frequency():
     weight = (model.info["body_mass"] + model.info["track_inertia_mass"]) * GRAVITY
     assert np.min(side_load[t > 0.1]) > 0.25 * 0.5 * weight
     assert np.all(np.isfinite(h))
+
+
+def test_roll_at_rest_against_the_estimate(monkeypatch):
+    """The parked vehicle on flat ground, released after settling, a 30 kN m roll torque on the
+    hull for 50 ms, then free: with j_y accumulated (the spec's law; tests/_lateral_law.py) the
+    roll rings at 1.174 Hz (half periods 0.431, 0.420 s), damping ratio 0.094 from the decay,
+    against the held limit of `roll_mode_estimate`: 1.166 Hz undamped (+0.75 %; the measured
+    damping shifts it by 0.4 %; the estimate's own damping ratio from the stations' dampers,
+    0.23, is not what the run shows: recorded in docs/three-d-checks.md). Tolerance 5 %: the
+    lateral restraint is the Janosi tangent, finite (28 MN/m), which the limit takes as rigid, and
+    the unsprung parts' share of the motion is approximate. With the shipped element (restart at
+    reversals) the same run rings at 1.263 Hz, damping ratio 0.145: printed, not checked."""
+    import sys
+    from pathlib import Path
+    here = str(Path(__file__).resolve().parent)
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    from _lateral_law import accumulating_commit, parked_vehicle
+    from exudyn.itemInterface import LoadTorqueVector, MarkerBodyRigid
+    from exudyn_twt.element import _fast
+    from exudyn_twt.terramechanics.terrain import Terrain
+
+    monkeypatch.setattr(_fast, "commit_lateral_shear", accumulating_commit())
+    pulse, width, end = 3.0e4, 0.05, 1.5
+    rec = []
+    state = {"model": None, "released": False, "loads": None}
+
+    def post(mbs_, t):
+        m = state["model"]
+        if m is None:
+            return True
+        if not state["released"] and t >= SETTLE - 1e-9:
+            state["loads"] = {k: np.array(x) for k, x in m.wheel_loads().items()}
+            release_settling_3d(m)
+            state["released"] = True
+        rec.append([t, roll_angle(m.hull_state()["rotation"])])
+        return True
+
+    model = build_vehicle_model_3d(parked_vehicle(), course=Terrain.flat(), settle_time=SETTLE, post_step=post)
+    state["model"] = model
+    mbs = model.mbs
+    hull = [i for i in range(mbs.systemData.NumberOfObjects()) if mbs.GetObject(i)["objectType"] == "RigidBody"
+            and int(mbs.GetObject(i)["nodeNumber"]) == int(model.nodes["hull"])][0]
+    marker = mbs.AddMarker(MarkerBodyRigid(bodyNumber=hull, localPosition=[0.0, 0.0, 0.0]))
+    mbs.AddLoad(LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=lambda
+                                 mbs_, t, load: [pulse if SETTLE <= t < SETTLE + width else 0.0, 0.0, 0.0]))
+    mbs.SetPreStepUserFunction(lambda mbs_, t: model.drive.set_targets(mbs_, t) or True)
+    mbs.Assemble()
+    ss = simulation_settings(SETTLE + end, DT, absolute_tolerance=newton_absolute_tolerance(model.info["track"].EA))
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    mbs.SolveDynamic(ss)
+    h = np.array(rec)
+    t, roll = h.T
+    free = t > SETTLE + width + 0.05
+    z = _zero_crossings(t[free], roll[free])
+    half = np.diff(z)
+    f = 1.0 / (2.0 * float(np.mean(half)))
+    est = roll_mode_estimate(model.vehicle, state["loads"])
+    fh, zh = est["held"]
+    f_undamped = fh / math.sqrt(1.0 - zh * zh)
+    peaks = [abs(float(np.max(np.abs(roll[(t > a) & (t < b)])))) for a, b in zip(z[:-1], z[1:])]
+    zeta = float(np.mean([math.log(p0 / p1) for p0, p1 in zip(peaks[:-1], peaks[1:])])) / math.pi
+    print(f"roll at rest (accumulated j_y): crossings {np.round(z, 4)}, half periods {np.round(half, 4)} s, {f:.4f} Hz, "
+          f"damping ratio {zeta:.3f} (peaks {np.round(np.array(peaks) * 1e3, 4)} mrad); estimate held {f_undamped:.4f} Hz "
+          f"undamped ({fh:.4f} damped at zeta {zh:.3f}), free {est['free'][0]:.4f} Hz")
+    assert len(z) >= 3
+    assert roll[free][0] > 0.0                                   # the +x torque lifted the left side first
+    assert abs(f / f_undamped - 1.0) <= 0.05
