@@ -18,6 +18,7 @@ Half step (1 ms): creep (pure law) 7.43 mm, slide 1.71750 m/s^2; the shipped ele
 """
 from __future__ import annotations
 
+import logging
 import math
 import sys
 from pathlib import Path
@@ -39,6 +40,7 @@ if _HERE not in sys.path:
 
 from _lateral_law import accumulating_commit, parked_vehicle  # noqa: E402
 
+_LOG = logging.getLogger(__name__)      # the measured numbers (pytest --log-cli-level=INFO shows them)
 SETTLE = 0.8
 DT = 2e-3
 
@@ -198,7 +200,7 @@ def test_creep_with_the_pure_displacement_law(monkeypatch):
     m = _window(r, 0.4)
     shift = -float(np.mean(r["y_wheels"][m]))
     force = float(np.mean(r["Fy"][m]))
-    print(f"side slope {deg} deg, accumulating j_y: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
+    _LOG.info(f"side slope {deg} deg, accumulating j_y: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
           f"(ratio {shift / cl['j_star']:.3f}); lateral force {force / 1e3:.2f} kN, W sin {cl['W_sin'] / 1e3:.2f} kN, "
           f"F_max {cl['F_max'] / 1e3:.2f} kN; A {r['area']:.3f} m^2; j_y {r['jy'].min() * 1e3:.2f} .. "
           f"{r['jy'].max() * 1e3:.2f} mm; roll {r['roll'][-1]:.4f} rad")
@@ -220,7 +222,7 @@ def test_creep_with_the_shipped_element():
     cl = _closed(r, deg)
     m = _window(r, 0.4)
     shift = -float(np.mean(r["y_wheels"][m]))
-    print(f"side slope {deg} deg, shipped element: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
+    _LOG.info(f"side slope {deg} deg, shipped element: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
           f"(ratio {shift / cl['j_star']:.3f})")
     assert 1.0 <= shift / cl["j_star"] <= 1.2
 
@@ -239,7 +241,7 @@ def test_slide_acceleration():
     acc = -_acceleration(r, "y", 0.1)
     force = float(np.mean(r["Fy"][_window(r, 0.1)]))
     balance = (cl["W_sin"] - force) / r["mass"]
-    print(f"side slope {deg} deg: acceleration {acc:.4f} m/s^2, closed form {cl['a_slide']:.4f} "
+    _LOG.info(f"side slope {deg} deg: acceleration {acc:.4f} m/s^2, closed form {cl['a_slide']:.4f} "
           f"({acc / cl['a_slide'] - 1:+.2%}), force balance {balance:.4f}; lateral force {force / 1e3:.1f} kN of "
           f"F_max {cl['F_max'] / 1e3:.1f} kN; A {r['area']:.3f} m^2, alpha_c {math.degrees(cl['alpha_c']):.2f} deg")
     assert cl["a_slide"] > 0.0
@@ -261,7 +263,7 @@ def test_critical_angle_bracketed():
     v_below, v_above = float(below["vy"][-1]), float(above["vy"][-1])
     acc_below = -_acceleration(below, "y", 0.1)        # downhill +
     acc_above = -_acceleration(above, "y", 0.1)
-    print(f"alpha_c {math.degrees(cb['alpha_c']):.2f} / {math.degrees(ca['alpha_c']):.2f} deg; 30 deg: lateral speed "
+    _LOG.info(f"alpha_c {math.degrees(cb['alpha_c']):.2f} / {math.degrees(ca['alpha_c']):.2f} deg; 30 deg: lateral speed "
           f"{v_below:.4f} m/s, downhill acceleration {acc_below:.3f} m/s^2, shift {-below['y_wheels'][-1] * 1e3:.1f} mm "
           f"(j* {cb['j_star'] * 1e3:.1f} mm); 33 deg: {v_above:.3f} m/s, acceleration {acc_above:.3f} m/s^2 (closed "
           f"form {ca['a_slide']:.3f})")

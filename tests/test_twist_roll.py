@@ -38,6 +38,7 @@ number is recorded for the comparison with a sharper model (docs/three-d-checks.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 
 import numpy as np
@@ -53,6 +54,7 @@ from exudyn_twt.vehicles.vehicle import GRAVITY, load_vehicle
 from exudyn_twt.vehicles.vehicle_3d import hull_inertia_3d, speed_ratio_steering
 from exudyn_twt.vehicles.vehicle_model import newton_absolute_tolerance, simulation_settings
 
+_LOG = logging.getLogger(__name__)      # the measured numbers (pytest --log-cli-level=INFO shows them)
 SETTLE = 0.8
 DT = 2e-3
 SPEED = 1.5
@@ -169,7 +171,7 @@ def test_twist_course_roll_sign_and_frequency():
     half = np.diff(z)
     f = 1.0 / (2.0 * float(np.mean(half)))
     est = roll_mode_estimate(model.vehicle, state["settled_loads"])
-    print(f"twist: static roll on the left bump {static * 1e3:.3f} mrad; roll on the right bump "
+    _LOG.info(f"twist: static roll on the left bump {static * 1e3:.3f} mrad; roll on the right bump "
           f"{float(np.min(roll[on_right])) * 1e3:.3f} mrad; free roll crossings {np.round(z, 4)}, half periods "
           f"{np.round(half, 4)} s, {f:.4f} Hz; estimate: lateral free {est['free'][0]:.4f} Hz (zeta "
           f"{est['free'][1]:.3f}), held {est['held'][0]:.4f} Hz (zeta {est['held'][1]:.3f}); k_roll "
@@ -257,7 +259,7 @@ def test_roll_at_rest_against_the_estimate(monkeypatch):
     f_undamped = fh / math.sqrt(1.0 - zh * zh)
     peaks = [abs(float(np.max(np.abs(roll[(t > a) & (t < b)])))) for a, b in zip(z[:-1], z[1:])]
     zeta = float(np.mean([math.log(p0 / p1) for p0, p1 in zip(peaks[:-1], peaks[1:])])) / math.pi
-    print(f"roll at rest (accumulated j_y): crossings {np.round(z, 4)}, half periods {np.round(half, 4)} s, {f:.4f} Hz, "
+    _LOG.info(f"roll at rest (accumulated j_y): crossings {np.round(z, 4)}, half periods {np.round(half, 4)} s, {f:.4f} Hz, "
           f"damping ratio {zeta:.3f} (peaks {np.round(np.array(peaks) * 1e3, 4)} mrad); estimate held {f_undamped:.4f} Hz "
           f"undamped ({fh:.4f} damped at zeta {zh:.3f}), free {est['free'][0]:.4f} Hz")
     assert len(z) >= 3
