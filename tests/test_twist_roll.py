@@ -208,7 +208,7 @@ def test_roll_at_rest_against_the_estimate(monkeypatch):
     0.23, is not what the run shows: recorded in docs/three-d-checks.md). Tolerance 5 %: the
     lateral restraint is the Janosi tangent, finite (28 MN/m), which the limit takes as rigid, and
     the unsprung parts' share of the motion is approximate. With the shipped element (restart at
-    reversals) the same run rings at 1.263 Hz, damping ratio 0.145: printed, not checked."""
+    reversals) the same run rings at 1.263 Hz, damping ratio 0.145 (an experiment, not run here)."""
     import sys
     from pathlib import Path
     here = str(Path(__file__).resolve().parent)
