@@ -201,3 +201,23 @@ def test_lateral_velocity_is_checked_before_any_work():
     mem = make_segment(soil_memory=SoilMemory())
     with pytest.raises(ValueError, match="soil memory"):
         mem.solve(q, lateral_velocity=np.ones(7))
+
+
+def test_reversal_law_elastic_range_then_plastic():
+    """`_fast.lateral_shear_reversal` (docs/theory.md "Lateral shear", reversal): j_y + d while
+    the slip goes on, or reverses within the elastic range c K; from beyond it the reverse slip
+    starts at +/- c K (the plastic part is not recovered); odd in (j, d); continuous in d away from
+    the elastic range's edge, where the clip is at most exp(-c) of the mobilised shear."""
+    from exudyn_twt.element._fast import LATERAL_ELASTIC_RANGE as c, lateral_shear_reversal as rev
+    K = 0.012
+    cap = c * K
+    assert rev(0.01, 0.002, K) == 0.012 and rev(-0.01, -0.002, K) == -0.012          # loading
+    assert rev(0.5, 0.002, K) == 0.502                                               # loading beyond c K
+    assert rev(0.02, -0.001, K) == 0.019 and rev(-0.02, 0.001, K) == -0.019          # elastic reversal
+    assert rev(cap, -1e-4, K) == cap - 1e-4
+    assert rev(0.5, -1e-4, K) == cap - 1e-4 and rev(-0.5, 1e-4, K) == -(cap - 1e-4)   # plastic part dropped
+    assert rev(0.5, -1.0, K) == cap - 1.0                                            # sheared the other way
+    assert rev(0.0, -0.003, K) == -0.003 and rev(0.3, 0.0, K) == 0.3
+    # the stress right after a clip: at most exp(-c) of the full shear below the stress before it
+    r_before, r_after = 1.0 - np.exp(-0.5 / K), 1.0 - np.exp(-cap / K)
+    assert r_before - r_after <= np.exp(-c) * (1 + 1e-9)

@@ -8,13 +8,18 @@ the element's yaw moment sum F_y,i x_i
 - equals the independent quadrature of its own lateral shear records, sum b tau_y w x
   (w the length each point stands for), to 1e-6 (measured 1e-16: the lever rule is exact);
 - equals the full-mobilisation quadrature of its own pressure, sum mu p b w |x|, to 2 %
-  (measured 99.7 %: the shear builds up over K at the entry and at the reversal);
+  (measured 98.9 %: the shear builds up over K at the entry, and behind the reversal at the
+  centre the old shear is undone over the elastic range c K of docs/theory.md "Lateral shear");
 - exceeds the uniform-pressure closed form mu W_g L / 4 (Steeds; Wong ch. 7) with the
   track's own ground load W_g by what the pressure distribution explains (the loads peak at
   the end wheels, at the largest lever arms): both printed; measured 1.12;
-- and the net lateral force is small against the track's mu W_g (measured 5.7 %), where
-  without the restart of j_y at a reversal (docs/theory.md "Lateral shear") the track slid
-  sideways as a whole with no moment (787 N m).
+- and the net lateral force is below what the reversal zone explains: behind the centre, over
+  x < x_c = sqrt(c K B) (where j_y = x^2 / B has undone the elastic range c K), the shear still
+  acts the old way, which at most moves twice the zone's full-mobilisation force (the quadrature
+  of the element's own pressure over it) from one side to the other (measured 22.8 kN, 13.1 % of
+  mu W_g, against the bound 24.0 kN); where a reversal did not
+  discard the plastic displacement (j_y accumulated through it) the track slid sideways as a
+  whole with no moment (787 N m).
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ import numpy as np
 import pytest
 
 import exudyn_twt as twt
+from exudyn_twt.element._fast import LATERAL_ELASTIC_RANGE
 from exudyn_twt.element.segment import TrackSegment
 from exudyn_twt.element.statics import settle_wheels
 from exudyn_twt.terramechanics import soils
@@ -80,4 +86,8 @@ def test_pivot_moment_against_quadratures_and_closed_form(pivot, record_property
     assert abs(M - own) <= 1e-6 * abs(M), report
     assert 0.98 * full <= -M <= full * (1 + 1e-9), report
     assert 1.0 < -M / uniform < 1.25, report
-    assert abs(lat.forces.sum()) < 0.06 * mu * load, report
+    x_c = math.sqrt(LATERAL_ELASTIC_RANGE * soil.shear_modulus * GAUGE)
+    zone = max(float(np.sum((mu * g.pressure * b * g.weight)[(x > 0) & (x < x_c)])),
+               float(np.sum((mu * g.pressure * b * g.weight)[(x < 0) & (x > -x_c)])))
+    record_property("pivot_turn_zone", f"x_c {x_c:.3f} m, net lateral force bound 2 x zone {2 * zone:.0f} N")
+    assert abs(lat.forces.sum()) < 2.0 * zone, report

@@ -6,15 +6,12 @@ speed-ratio servos at zero speed), settles with the dashpot (0.8 s), is released
 (`closed_forms.side_slope_*`) with m = 57 200 kg (W = 561.1 kN) and the element's own contact
 area A (both tracks, b times the length of the points with pressure > 0):
 
-- creep, 15 deg: j* = 6.86 mm; with j_y accumulated (the spec's law, the restart at a reversal
-  taken out) the wheels shift 7.42 mm (1.08 j*), the lateral force 144.6 kN = W sin (0.4 %);
-  with the shipped element 11.7 mm (1.71 j*) and creeping on: xfail, a physics defect
-  (docs/three-d-checks.md "Side slope");
+- creep, 15 deg: j* = 6.86 mm; the wheels shift 7.42 mm (1.08 j*), the lateral force 144.6 kN
+  = W sin (0.4 %) (docs/three-d-checks.md "Side slope");
 - slide, 40 deg: 1.7175 m/s^2 against a = g (sin - cos tan phi) - c A / m = 1.672 (+2.7 %);
 - critical angle 31.6 deg, between 30 deg (held, decelerating) and 33 deg (slides, 0.345 m/s^2).
 
-Half step (1 ms): creep (pure law) 7.43 mm, slide 1.71750 m/s^2; the shipped element's creep
-13.2 mm (it does not converge with the step). Closed forms' unit tests first.
+Half step (1 ms): creep 7.45 mm, slide 1.71750 m/s^2. Closed forms' unit tests first.
 """
 from __future__ import annotations
 
@@ -38,7 +35,7 @@ _HERE = str(Path(__file__).resolve().parent)
 if _HERE not in sys.path:
     sys.path.insert(0, _HERE)
 
-from _lateral_law import accumulating_commit, parked_vehicle  # noqa: E402
+from _lateral_law import parked_vehicle  # noqa: E402
 
 _LOG = logging.getLogger(__name__)      # the measured numbers (pytest --log-cli-level=INFO shows them)
 SETTLE = 0.8
@@ -182,49 +179,32 @@ def _acceleration(r: dict, key: str, lo: float) -> float:
     return 2.0 * float(np.polyfit(r["t"][m], r[key][m], 2)[0])
 
 
-def test_creep_with_the_pure_displacement_law(monkeypatch):
-    """15 deg, j_y accumulated without the restart (the spec's law): the wheels' lateral shift (the
-    element's j_y is the integral of the wheel centres' lateral velocity) over the last 0.4 s
-    against j* = -K ln(1 - W sin / (c A + W cos tan phi)) (A the element's contact area);
-    measured 7.30 mm (7.0 .. 7.7 while the roll-lateral mode, ~0.8 s period, swings) against
-    6.86 mm: 1.06; the lateral force 145.2 kN = W sin alpha (0.1 %). The excess: the element's
-    j_y is not one value over the contact (1.1 .. 7.6 mm; the contact ends see the track's
-    longitudinal to-and-fro of a few mm, new labels start at 0) and j_x (up to 9 mm, the
-    track's stretch under the wheels) takes part of the resultant: a rigid shift is the closed
-    form's assumption. Tolerance 1.0 .. 1.2 j*; the force to 3 %."""
-    from exudyn_twt.element import _fast
-    monkeypatch.setattr(_fast, "commit_lateral_shear", accumulating_commit())
+def test_creep_shift_against_the_closed_form():
+    """15 deg: the wheels' lateral shift (the element's j_y is the integral of the wheel centres'
+    lateral velocity) over the last 0.4 s against j* = -K ln(1 - W sin / (c A + W cos tan phi))
+    (A the element's contact area); measured 7.42 mm against 6.86 mm: 1.08; the lateral force
+    144.6 kN = W sin alpha (0.4 %). The excess: the element's j_y is not one value over the contact
+    (1.1 .. 7.6 mm; the contact ends see the track's longitudinal to-and-fro of a few mm, new labels
+    start at 0) and j_x (up to 9 mm, the track's stretch under the wheels) takes part of the
+    resultant: a rigid shift is the closed form's assumption. Tolerance 1.0 .. 1.2 j*; the force
+    to 3 %. The small to-and-fro of a vehicle at rest stays within the elastic range of the lateral
+    shear (docs/theory.md "Lateral shear", reversal: 3 K = 36 mm here), so it holds: the same run
+    with j_y simply accumulated gives the same shift to 1e-6 m. (With the earlier law, which
+    restarted j_y at every reversal, the vehicle ratcheted downhill: 11.7 mm at 0.8 s, 1.71 j*,
+    and 13.2 mm at 1 ms steps.)"""
     deg = 15.0
     r = run_on_slope(deg, 0.8)
     cl = _closed(r, deg)
     m = _window(r, 0.4)
     shift = -float(np.mean(r["y_wheels"][m]))
     force = float(np.mean(r["Fy"][m]))
-    _LOG.info(f"side slope {deg} deg, accumulating j_y: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
-          f"(ratio {shift / cl['j_star']:.3f}); lateral force {force / 1e3:.2f} kN, W sin {cl['W_sin'] / 1e3:.2f} kN, "
-          f"F_max {cl['F_max'] / 1e3:.2f} kN; A {r['area']:.3f} m^2; j_y {r['jy'].min() * 1e3:.2f} .. "
-          f"{r['jy'].max() * 1e3:.2f} mm; roll {r['roll'][-1]:.4f} rad")
+    _LOG.info(f"side slope {deg} deg: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
+              f"(ratio {shift / cl['j_star']:.3f}); lateral force {force / 1e3:.2f} kN, W sin {cl['W_sin'] / 1e3:.2f} kN, "
+              f"F_max {cl['F_max'] / 1e3:.2f} kN; A {r['area']:.3f} m^2; j_y {r['jy'].min() * 1e3:.2f} .. "
+              f"{r['jy'].max() * 1e3:.2f} mm; roll {r['roll'][-1]:.4f} rad")
     assert 1.0 <= shift / cl["j_star"] <= 1.2
     assert abs(force - cl["W_sin"]) <= 0.03 * cl["W_sin"]
     assert np.max(np.abs(r["vy"][m])) < 0.02                  # at rest: no slide
-
-
-@pytest.mark.xfail(strict=True, reason="physics defect: the restart of j_y where the lateral slip reverses "
-                   "(docs/theory.md 'Lateral shear') throws the mobilised shear away at every small reversal "
-                   "of a vehicle at rest, which then ratchets downhill (docs/three-d-checks.md)")
-def test_creep_with_the_shipped_element():
-    """15 deg, the shipped element: the same check as with the pure law. Measured: the wheels'
-    shift 13.0 mm after 0.8 s (1.9 j*) and still growing in steps (the lateral force drops
-    by ~15 kN at a reversal, to 133 kN, then rebuilds by a further shift); at 30 deg 53 mm
-    (1.6 j* = 33 mm), 2 mm/s at the end."""
-    deg = 15.0
-    r = run_on_slope(deg, 0.8)
-    cl = _closed(r, deg)
-    m = _window(r, 0.4)
-    shift = -float(np.mean(r["y_wheels"][m]))
-    _LOG.info(f"side slope {deg} deg, shipped element: wheels' shift {shift * 1e3:.3f} mm, j* {cl['j_star'] * 1e3:.3f} mm "
-          f"(ratio {shift / cl['j_star']:.3f})")
-    assert 1.0 <= shift / cl["j_star"] <= 1.2
 
 
 def test_slide_acceleration():
@@ -252,9 +232,10 @@ def test_slide_acceleration():
 
 def test_critical_angle_bracketed():
     """alpha_c = 31.6 deg (c A = 6.3 kN on the element's A, W = 561 kN) lies between a slope where
-    the parked vehicle is held (30 deg: its lateral motion decelerates, fitted -0.10 m/s^2, 2 mm/s
-    at 0.8 s after the release; with the shipped element it has crept 53 mm, 1.6 j*, by the
-    ratchet of the xfail test above) and one where it slides away (33 deg: 0.27 m/s at 0.6 s and
+    the parked vehicle is held (30 deg: its lateral motion decelerates, fitted -0.11 m/s^2, 4.6 mm/s
+    at 0.8 s after the release, shifted 52 mm against j* = 33 mm: near the critical angle the
+    points that pass the elastic range 3 K = 36 mm creep at each to-and-fro, docs/theory.md "Lateral
+    shear") and one where it slides away (33 deg: 0.27 m/s at 0.6 s and
     accelerating at 0.345 m/s^2; the closed form's 0.278 m/s^2 is the small difference
     W sin - F_max, the element's force is 98.7 % of F_max)."""
     below = run_on_slope(30.0, 0.8)

@@ -16,9 +16,8 @@ Measured (2 ms steps, 3.25 s, about 12 .. 30 s wall): static roll on the first b
 second bump -2.5 mrad (right up) by the end. No step halved (adaptive steps allowed), the
 elements' rejected steps, unsolved trials and commit re-solves 0; each side's ground load
 >= 215 kN (a quarter of its share is 70 kN). At rest (flat, a 30 kN m roll-torque pulse of 50 ms,
-an experiment in docs/three-d-checks.md): 1.26 Hz, damping ratio 0.145; with j_y accumulated
-(no restart, `test_roll_at_rest_against_the_estimate`) 1.174 Hz, 0.75 % from the estimate's held
-limit (undamped, 1.166 Hz).
+`test_roll_at_rest_against_the_estimate`): 1.174 Hz, 0.75 % from the estimate's held limit
+(undamped, 1.166 Hz).
 
 Independent roll frequency (`roll_mode_estimate`, a linear (y, roll) model of the hull on its
 suspension): roll stiffness k_roll = sum over both sides' stations of k_eff (B/2)^2, k_eff the
@@ -30,8 +29,8 @@ hull-fixed wheels; damping the stations' dampers' c (B/2)^2. Its two limits: lat
 (roll about the CoM) 1.43 Hz, lateral held at the wheel centres with the force at the ground
 (the element's kinematics: lateral slip of the wheel centre, force and roll moment at the
 ground points) 1.13 Hz, both damped. The measured frequency lies between them (1.24 Hz); the
-Janosi lateral restraint with the restart at reversals (docs/theory.md "Lateral shear") has no
-closed-form dynamic stiffness, and the measured roll centre (0.65 m below the CoM, above the
+Janosi lateral restraint of a driving track (j_y with the reversals of docs/theory.md "Lateral
+shear") has no closed-form dynamic stiffness, and the measured roll centre (0.65 m below the CoM, above the
 wheel centres, 0.8 m) says it is not the held limit: so the check is the bracket, and the
 number is recorded for the comparison with a sharper model (docs/three-d-checks.md).
 """
@@ -199,27 +198,25 @@ def test_twist_course_roll_sign_and_frequency():
     assert np.all(np.isfinite(h))
 
 
-def test_roll_at_rest_against_the_estimate(monkeypatch):
+def test_roll_at_rest_against_the_estimate():
     """The parked vehicle on flat ground, released after settling, a 30 kN m roll torque on the
-    hull for 50 ms, then free: with j_y accumulated (the spec's law; tests/_lateral_law.py) the
-    roll rings at 1.174 Hz (half periods 0.431, 0.420 s), damping ratio 0.094 from the decay,
+    hull for 50 ms, then free (the lateral shear's to-and-fro within its elastic range, docs/theory.md
+    "Lateral shear": j_y accumulates): the roll rings at 1.174 Hz (half periods 0.431, 0.420 s), damping ratio 0.094 from the decay,
     against the held limit of `roll_mode_estimate`: 1.166 Hz undamped (+0.75 %; the measured
     damping shifts it by 0.4 %; the estimate's own damping ratio from the stations' dampers,
     0.23, is not what the run shows: recorded in docs/three-d-checks.md). Tolerance 5 %: the
     lateral restraint is the Janosi tangent, finite (28 MN/m), which the limit takes as rigid, and
-    the unsprung parts' share of the motion is approximate. With the shipped element (restart at
-    reversals) the same run rings at 1.263 Hz, damping ratio 0.145 (an experiment, not run here)."""
+    the unsprung parts' share of the motion is approximate. (With the earlier law that restarted j_y
+    at every reversal the same run rang at 1.263 Hz, damping ratio 0.145.)"""
     import sys
     from pathlib import Path
     here = str(Path(__file__).resolve().parent)
     if here not in sys.path:
         sys.path.insert(0, here)
-    from _lateral_law import accumulating_commit, parked_vehicle
+    from _lateral_law import parked_vehicle
     from exudyn.itemInterface import LoadTorqueVector, MarkerBodyRigid
-    from exudyn_twt.element import _fast
     from exudyn_twt.terramechanics.terrain import Terrain
 
-    monkeypatch.setattr(_fast, "commit_lateral_shear", accumulating_commit())
     pulse, width, end = 3.0e4, 0.05, 1.5
     rec = []
     state = {"model": None, "released": False, "loads": None}

@@ -2682,7 +2682,7 @@ def commit_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, tx, tsl
 
 @njit(cache=True, error_model="numpy")
 def commit_lateral_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, yfirst, yvals, q, vlat, tx, tslope,
-                         tx0, tz0):
+                         tx0, tz0, K):
     """New lateral shear field j_y at commit (docs/theory.md "Lateral shear"), on the labels of
     `commit_shear`'s: grid points in ground contact (as j_x's, `advance_labels`) advance by
     v_y(X) dt (`_bracket`: v_y of the wheels ``vlat`` [m/s] linear in X between them), points off
@@ -2703,10 +2703,29 @@ def commit_lateral_shear(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals,
         idx = k0 + ii - yfirst
         j = yvals[idx] if (idx >= 0 and idx < ny) else 0.0
         _a, _tv, _tf, vy, _dv = _bracket(X[ii], q, vlat)
-        # where the lateral slip reverses, the soil is sheared anew the other way: j_y restarts
-        # (docs/theory.md "Lateral shear"; without it a pivot turn has no moment of resistance)
-        out[ii] = vy * dt if j * vy < 0.0 else j + vy * dt
+        out[ii] = lateral_shear_reversal(j, vy * dt, K)
     return k0, out
+
+
+LATERAL_ELASTIC_RANGE = 3.0
+"""c: a ground point's lateral shear displacement is recovered on a reversal of its slip up to c K
+(K the soil's shear modulus), where Janosi-Hanamoto's shear is 1 - exp(-c) = 95 % mobilised; what
+lies beyond is plastic flow (docs/theory.md "Lateral shear", reversal)."""
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def lateral_shear_reversal(j, d, K):
+    """A ground point's lateral shear displacement after the lateral slip ``d`` [m] from ``j`` [m]
+    (docs/theory.md "Lateral shear", reversal): ``j + d``, except that where the slip reverses
+    (j d < 0) from beyond the elastic range c K (:data:`LATERAL_ELASTIC_RANGE`), the
+    displacement beyond it is plastic and not recovered: the reverse slip starts from +/- c K."""
+    if j * d < 0.0:
+        cap = LATERAL_ELASTIC_RANGE * K
+        if j > cap:
+            j = cap
+        elif j < -cap:
+            j = -cap
+    return j + d
 
 
 @njit(cache=True, error_model="numpy")

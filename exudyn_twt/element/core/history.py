@@ -202,7 +202,7 @@ class MeshHistory:
             first, jy = _fast.commit_lateral_shear(sigma_A, L, dt, vA, vB, sol.s, sol.nodes, cm.shear.spacing,
                                                    cm.shear.first, cm.shear.values, ys.first, ys.values,
                                                    np.ascontiguousarray(q, dtype=float), lateral.velocity,
-                                                   *self._commit_terrain_of())
+                                                   *self._commit_terrain_of(), float(self.soil.shear_modulus))
             self._lateral_shear = ShearField._of(ys.spacing, first, jy)
         elif self._lateral_shear.values.size:
             self._lateral_shear = ShearField(self._lateral_shear.spacing)
