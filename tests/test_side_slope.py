@@ -7,7 +7,7 @@ speed-ratio servos at zero speed), settles with the dashpot (0.8 s), is released
 area A (both tracks, b times the length of the points with pressure > 0):
 
 - creep, 15 deg: j* = 6.86 mm; the wheels shift 7.42 mm (1.08 j*), the lateral force 144.6 kN
-  = W sin (0.4 %) (docs/three-d-checks.md "Side slope");
+  = W sin (0.4 %) (docs/three-d.md 6.5);
 - slide, 40 deg: 1.7175 m/s^2 against a = g (sin - cos tan phi) - c A / m = 1.672 (+2.7 %);
 - critical angle 31.6 deg, between 30 deg (held, decelerating) and 33 deg (slides, 0.345 m/s^2).
 
@@ -214,7 +214,7 @@ def test_slide_acceleration():
     1.672 m/s^2 (+2.7 %); the element's lateral force 263.4 kN is 99.4 % of c A + W cos tan phi
     (the contact's ends, the cohesion ramp h(z)), and the force balance (W sin - F_y) / m = 1.701
     m/s^2 is what the hull does to 1 %. Tolerances 5 % (closed form), 2 % (force balance). At
-    1 ms steps: see docs/three-d-checks.md."""
+    1 ms steps: see docs/three-d.md 6.5."""
     deg = 40.0
     r = run_on_slope(deg, 0.8)
     cl = _closed(r, deg)

@@ -11,9 +11,9 @@ Roll convention: roll = atan2(R_zy, R_zz) of the hull's rotation matrix R (body 
 x forward, y left, z up); a rotation about +x by theta has R_zy = sin(theta), R_zz = cos(theta),
 so roll > 0 lifts the left side (+y) (checked on `RotationMatrixX` below).
 
-Measured (2 ms steps, 3.25 s, about 12 .. 30 s wall): static roll on the first bump +3.51 mrad
-(left up); the free roll after it: zero crossings 0.409 and 0.395 s apart, 1.24 Hz; roll on the
-second bump -2.5 mrad (right up) by the end. No step halved (adaptive steps allowed), the
+Measured (2 ms steps, 3.25 s, about 12 .. 30 s wall): static roll on the first bump +3.46 mrad
+(left up); the free roll after it: zero crossings 0.423 and 0.423 s apart, 1.18 Hz; roll on the
+second bump -2.66 mrad (right up) by the end (at 1 ms steps: 3.454, 1.175 Hz, -2.669 mrad). No step halved (adaptive steps allowed), the
 elements' rejected steps, unsolved trials and commit re-solves 0; each side's ground load
 >= 215 kN (a quarter of its share is 70 kN). At rest (flat, a 30 kN m roll-torque pulse of 50 ms,
 `test_roll_at_rest_against_the_estimate`): 1.174 Hz, 0.75 % from the estimate's held limit
@@ -28,11 +28,11 @@ centres; inertia the hull file's roll inertia with the track loops' m_t (B/2)^2 
 hull-fixed wheels; damping the stations' dampers' c (B/2)^2. Its two limits: lateral free
 (roll about the CoM) 1.43 Hz, lateral held at the wheel centres with the force at the ground
 (the element's kinematics: lateral slip of the wheel centre, force and roll moment at the
-ground points) 1.13 Hz, both damped. The measured frequency lies between them (1.24 Hz); the
+ground points) 1.13 Hz, both damped. The measured frequency lies between them (1.18 Hz); the
 Janosi lateral restraint of a driving track (j_y with the reversals of docs/theory.md "Lateral
 shear") has no closed-form dynamic stiffness, and the measured roll centre (0.65 m below the CoM, above the
 wheel centres, 0.8 m) says it is not the held limit: so the check is the bracket, and the
-number is recorded for the comparison with a sharper model (docs/three-d-checks.md).
+number is recorded for the comparison with a sharper model (docs/three-d.md 6.6).
 """
 from __future__ import annotations
 
@@ -204,7 +204,7 @@ def test_roll_at_rest_against_the_estimate():
     "Lateral shear": j_y accumulates): the roll rings at 1.174 Hz (half periods 0.431, 0.420 s), damping ratio 0.094 from the decay,
     against the held limit of `roll_mode_estimate`: 1.166 Hz undamped (+0.75 %; the measured
     damping shifts it by 0.4 %; the estimate's own damping ratio from the stations' dampers,
-    0.23, is not what the run shows: recorded in docs/three-d-checks.md). Tolerance 5 %: the
+    0.23, is not what the run shows: recorded in docs/three-d.md 6.6). Tolerance 5 %: the
     lateral restraint is the Janosi tangent, finite (28 MN/m), which the limit takes as rigid, and
     the unsprung parts' share of the motion is approximate. (With the earlier law that restarted j_y
     at every reversal the same run rang at 1.263 Hz, damping ratio 0.145.)"""

@@ -589,7 +589,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
         track's weight, m_track g sin(alpha), acts on the hull, which carries the track
         loops' inertia and moves them sideways (guide horns). The initial vertical placement
         of the wheels (a static settle with the full g) is not tilted: the settling dashpot
-        takes up the difference (spec three-d.md Sec. 4 check 5; docs/three-d-checks.md).
+        takes up the difference (spec three-d.md Sec. 4 check 5; docs/three-d.md 6.5).
     """
     from exudyn_twt.terramechanics.courses import get_course
     from exudyn_twt.vehicles import vehicle_model as vm
