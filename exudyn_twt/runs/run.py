@@ -1072,8 +1072,8 @@ class VehicleRun:
         ss = simulation_settings(settle_time + self.duration, step, adaptive=self.adaptive_step,
                                  absolute_tolerance=newton_absolute_tolerance(self._probe.track_EA))
         if getattr(model, "model", "2d") == "3d":
-            # about 470 unknowns (7 per rigid body): a dense LU per step would cost 10x the 2D run
-            ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+            from exudyn_twt.vehicles.model_3d import solver_settings_3d
+            solver_settings_3d(ss)                  # sparse LU, the Jacobian kept across steps
         self._open_results()
         status, error = "ok", None
         # Exudyn warns about "large amount (N) of memory allocations" after a solve in which

@@ -70,9 +70,7 @@ def turn_point(ratio: float, *, soil: str = "LETE sand", speed: float = 2.0, dur
         The measured values (see :data:`TURN_COLUMNS`) and ``pressure`` (x [m] from the hull
         centre, pressure per side [Pa]) for the theory, ``mass`` [kg], ``weight`` [N].
     """
-    import exudyn as exu
-
-    from exudyn_twt.vehicles.model_3d import build_vehicle_model_3d, release_settling_3d
+    from exudyn_twt.vehicles.model_3d import build_vehicle_model_3d, release_settling_3d, solver_settings_3d
     from exudyn_twt.vehicles.vehicle import load_vehicle
     from exudyn_twt.vehicles.vehicle_3d import speed_ratio_steering
     from exudyn_twt.vehicles.vehicle_model import newton_absolute_tolerance, simulation_settings
@@ -107,7 +105,7 @@ def turn_point(ratio: float, *, soil: str = "LETE sand", speed: float = 2.0, dur
     state["model"] = model
     ss = simulation_settings(settle_time + duration, step,
                              absolute_tolerance=newton_absolute_tolerance(model.info["track"].EA))
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    solver_settings_3d(ss)
     model.mbs.SolveDynamic(ss, storeSolver=True)
     wall = time.perf_counter() - t0
     a = np.array([s[:8] for s in samples])

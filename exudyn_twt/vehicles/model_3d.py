@@ -500,6 +500,21 @@ def _settling_dashpot_3d(common: Context3D, v: Vehicle3D, body_mass: float, sett
         damping=np.diag([c_z, c_z, c_z, c_r, c_t, c_t]), visualization=VObjectConnectorRigidBodySpringDamper(show=False)))
 
 
+def solver_settings_3d(ss: Any) -> Any:
+    """Adapt the 2D model's `vehicle_model.simulation_settings` ``ss`` to the 3D model (in place;
+    returns it): Eigen's sparse LU.
+
+    The 3D M1A1 has 502 unknowns (39 rigid bodies with Euler parameters and their joints) against
+    the 2D model's 98: a dense LU per step doubles the run (CPU 33.0 against 16.0 s for 3 s of the
+    default course). Keeping the Jacobian across steps (``modifiedNewtonJacUpdatePerStep = False``,
+    ``maxModifiedNewtonIterations = 2``) is slower on the running vehicle (51.8 against 37.1 s for
+    10 s: 4.4 Newton iterations per step instead of 3.3), so the Jacobian stays per step
+    (docs/three-d.md "Speed")."""
+    import exudyn as exu
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    return ss
+
+
 def release_settling_3d(model: VehicleModel3D) -> None:
     """Switch the settling dashpot off (called at t = settle_time)."""
     model.mbs.SetObjectParameter(model.settle_damper, "damping", np.zeros((6, 6)))
