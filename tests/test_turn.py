@@ -66,8 +66,10 @@ def test_a_short_turn_table(tmp_path, capsys):
         assert math.isfinite(turn[key]) and turn[key] > 0, key
     assert turn["theory_torque_inner_Nm"] < 0
     assert turn["sinkage_outer_m"] > 0 and turn["sinkage_inner_m"] > 0
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
     assert "R Wong" in printed and f"results in {out}" in printed
+    assert "memory allocations" not in printed + captured.err        # Exudyn's per-point warning kept out
 
     # a second table into the same folder is refused, the first one kept
     before = (out / "turn.csv").read_bytes()

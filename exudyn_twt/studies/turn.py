@@ -106,7 +106,15 @@ def turn_point(ratio: float, *, soil: str = "LETE sand", speed: float = 2.0, dur
     ss = simulation_settings(settle_time + duration, step,
                              absolute_tolerance=newton_absolute_tolerance(model.info["track"].EA))
     solver_settings_3d(ss)
-    model.mbs.SolveDynamic(ss, storeSolver=True)
+    import exudyn.solver as exu_solver
+    # Exudyn's warning about per-step allocations (the track items' user functions' results, as
+    # in `twt run`, which counts them in its summary instead) would print once per point
+    threshold = exu_solver.solverCheckMemoryAllocationsThreshold
+    exu_solver.solverCheckMemoryAllocationsThreshold = float("inf")
+    try:
+        model.mbs.SolveDynamic(ss, storeSolver=True)
+    finally:
+        exu_solver.solverCheckMemoryAllocationsThreshold = threshold
     wall = time.perf_counter() - t0
     a = np.array([s[:8] for s in samples])
     rates = np.array([s[8] for s in samples])
