@@ -203,6 +203,50 @@ def test_lateral_velocity_is_checked_before_any_work():
         mem.solve(q, lateral_velocity=np.ones(7))
 
 
+def test_prepared_entry_checks_lateral_velocity_as_solve_does():
+    """The adapter's entry (`_solve_prepared`) checks the lateral velocities in one compiled call
+    (`_fast.lateral_check`): the same solutions bitwise over committed steps, and the same
+    errors, as the public `solve`."""
+    from exudyn_twt.element import _fast
+    q = seven_wheel_states()
+    assert _fast.lateral_check(np.zeros(7), q, np.zeros(0)) == _fast.LATERAL_PLANAR
+    assert _fast.lateral_check(np.zeros(7), q, np.array([0.0, 1e-9])) == _fast.LATERAL_OK
+    assert _fast.lateral_check(np.r_[np.zeros(6), np.inf], q, np.zeros(0)) == _fast.LATERAL_NOT_FINITE
+    unsorted = q.copy()
+    unsorted[[2, 3]] = unsorted[[3, 2]]
+    assert _fast.lateral_check(np.ones(7), unsorted, np.zeros(0)) == _fast.LATERAL_UNSORTED
+    assert _fast.lateral_check(np.ones(7), q, np.zeros(0)) == _fast.LATERAL_OK
+
+    class Prepared:           # `roll`'s solve through the adapter's entry
+        def __init__(self, seg):
+            self.seg = seg
+
+        def solve(self, q, qd, dt, lateral_velocity=None):
+            return self.seg._solve_prepared(q.copy(), qd.copy(), float(dt), True,
+                                            None if lateral_velocity is None else np.array(lateral_velocity))
+
+        def commit(self, sol):
+            self.seg.commit(sol)
+
+    public, prepared = make_segment(), make_segment()
+    sols_a, _, _ = roll(public, 6)
+    sols_b, _, _ = roll(Prepared(prepared), 6)
+    for a, b in zip(sols_a, sols_b):
+        for name in ("forces", "jacobian", "damping", "lateral_forces", "lateral_moments", "lateral_damping"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.array_equal(public.lateral_shear_field.values, prepared.lateral_shear_field.values)
+    seg = make_segment()
+    qd = np.zeros_like(q)
+    with pytest.raises(ValueError, match="lateral_velocity must be finite"):
+        seg._solve_prepared(q.copy(), qd, 0.0, True, np.full(7, np.nan))
+    with pytest.raises(ValueError, match="strictly ascending in X"):
+        seg._solve_prepared(unsorted, qd, 0.0, True, np.ones(7))
+    assert seg.stats.fast == 0 and seg.stats.reference == 0
+    from exudyn_twt.terramechanics.soil_memory import SoilMemory
+    with pytest.raises(ValueError, match="soil memory"):
+        make_segment(soil_memory=SoilMemory())._solve_prepared(q.copy(), qd, 0.0, True, np.ones(7))
+
+
 def test_reversal_law_elastic_range_then_plastic():
     """`_fast.lateral_shear_reversal` (docs/theory.md "Lateral shear", reversal): j_y + d while
     the slip goes on, or reverses within the elastic range c K; from beyond it the reverse slip

@@ -173,3 +173,33 @@ def test_a_solve_set_on_a_piece_or_overridden_by_a_subclass_is_called():
 
     assert prepared_solve(Wrapped.__new__(Wrapped)) is None
     assert prepared_solve(object()) is None
+
+
+def test_loop_lateral_outputs_are_the_ground_segments_on_its_wheels():
+    """`TrackLoop.solve` with lateral velocities: the union's lateral forces, moments and
+    derivative blocks are the ground segment's, placed at its wheels (the free span has no
+    lateral shear); a solve without the Jacobian carries no lateral matrices."""
+    loop, seg, span, q = loop_of_segment_and_span()
+    _, twin, _, _ = loop_of_segment_and_span()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 1.0, -1.0 / RADIUS
+    v = 0.2 + 0.4 * (q[:, 0] - q[3, 0])
+    sol = loop.solve(q, qd, 1e-3, lateral_velocity=v)
+    ref = twin.solve(q[:7], qd[:7], 1e-3, lateral_velocity=v[:7]).lateral
+    lat = sol.lateral
+    assert np.array_equal(lat.velocity, v)
+    assert np.array_equal(lat.forces[:7], ref.forces) and lat.forces[7] == 0.0
+    assert np.array_equal(lat.moments[:7], ref.moments) and lat.moments[7] == 0.0
+    assert np.any(ref.forces != 0.0) and np.any(ref.damping != 0.0)
+    for name, rows, cols in (("damping", 7, 7), ("jacobian", 7, 21), ("qdot_jacobian", 7, 21), ("coupling", 21, 7)):
+        M, R = getattr(lat, name), getattr(ref, name)
+        assert np.array_equal(M[:rows, :cols], R), name
+        M = M.copy()
+        M[:rows, :cols] = 0.0
+        assert not np.any(M), name
+    loop.commit(sol)
+    twin.commit(twin.solve(q[:7], qd[:7], 1e-3, lateral_velocity=v[:7]))
+    lat = loop.solve(q, qd, 1e-3, jacobian=False, lateral_velocity=v).lateral
+    assert lat.damping is None and lat.jacobian is None and lat.qdot_jacobian is None and lat.coupling is None
+    assert np.array_equal(lat.forces[:7], twin.solve(q[:7], qd[:7], 1e-3, jacobian=False,
+                                                        lateral_velocity=v[:7]).lateral.forces)

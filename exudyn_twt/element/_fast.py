@@ -2616,6 +2616,41 @@ def input_check(q, qdot, q_trial, q_commit):
     return fin, dtr, dcm
 
 
+LATERAL_PLANAR = 0
+"""`lateral_check`: the lateral velocities and the committed lateral field are all zero (the planar model)."""
+LATERAL_NOT_FINITE = 1
+"""`lateral_check`: a lateral velocity is not finite."""
+LATERAL_UNSORTED = 2
+"""`lateral_check`: the wheel centres are not strictly ascending in X."""
+LATERAL_OK = 3
+"""`lateral_check`: a solve with lateral shear."""
+
+
+@njit(cache=True, error_model="numpy")
+def lateral_check(v, q, jy):
+    """The checks of a solve's lateral velocities ``v`` (N,) [m/s] in one call (the prologue of
+    `TrackSegment._lateral_input`): LATERAL_NOT_FINITE, else LATERAL_PLANAR if ``v`` and the
+    committed lateral field ``jy`` are all zero, else LATERAL_UNSORTED if the wheel centres'
+    X (``q[:, 0]``) do not strictly ascend, else LATERAL_OK."""
+    nonzero = False
+    for i in range(v.size):
+        if not math.isfinite(v[i]):
+            return LATERAL_NOT_FINITE
+        if v[i] != 0.0:
+            nonzero = True
+    if not nonzero:
+        for i in range(jy.size):
+            if jy[i] != 0.0:
+                nonzero = True
+                break
+    if not nonzero:
+        return LATERAL_PLANAR
+    for i in range(q.shape[0] - 1):
+        if not q[i + 1, 0] - q[i, 0] > 0.0:
+            return LATERAL_UNSORTED
+    return LATERAL_OK
+
+
 # ---------------------------------------------------------------- docs/theory.md Sec. 7 (commit of j)
 @njit(cache=True, error_model="numpy")
 def advance_labels(sigA, L, dt, vA, vB, s_nodes, nodes, sp, sfirst, svals, k0, tx, tslope, tx0, tz0, X, contact, jc):

@@ -557,10 +557,7 @@ def _union_lateral(loop: TrackLoop, plan: "_CallPlan", items: list, velocity: np
     nw = loop.n_wheels
     F = np.zeros(nw)
     M = np.zeros(nw)
-    D = np.zeros((nw, nw))
-    J = np.zeros((nw, 3 * nw))
-    Jd = np.zeros((nw, 3 * nw))
-    C = np.zeros((3 * nw, nw))
+    with_jacobian = []
     full = True
     for k, w in plan.lateral.items():
         lat = getattr(items[k], "lateral", None)
@@ -570,14 +567,20 @@ def _union_lateral(loop: TrackLoop, plan: "_CallPlan", items: list, velocity: np
         M[w] += lat.moments
         if lat.damping is None or lat.jacobian is None or lat.qdot_jacobian is None or lat.coupling is None:
             full = False
-            continue
-        cols = (3 * w[:, None] + np.arange(3)).ravel()
-        D[np.ix_(w, w)] += lat.damping
-        J[np.ix_(w, cols)] += lat.jacobian
-        Jd[np.ix_(w, cols)] += lat.qdot_jacobian
-        C[np.ix_(cols, w)] += lat.coupling
-    if not full:
-        D = J = Jd = C = None
+        elif full:
+            with_jacobian.append((k, lat))
+    if not full:            # a force call (no Jacobian blocks): no matrices allocated
+        return UnionLateral(velocity, F, M, None, None, None, None)
+    D = np.zeros((nw, nw))
+    J = np.zeros((nw, 3 * nw))
+    Jd = np.zeros((nw, 3 * nw))
+    C = np.zeros((3 * nw, nw))
+    for k, lat in with_jacobian:
+        ww, wc, cw = plan.lateral_blocks[k]
+        D[ww] += lat.damping
+        J[wc] += lat.jacobian
+        Jd[wc] += lat.qdot_jacobian
+        C[cw] += lat.coupling
     return UnionLateral(velocity, F, M, D, J, Jd, C)
 
 
@@ -587,7 +590,7 @@ class _CallPlan:
     its pre-validated entry (`prepared_solve`) or None, its rows and wheels in the union, its
     `PieceStats` and name)."""
 
-    __slots__ = ("entries", "group_of", "n", "group", "calls", "no_rows", "lateral")
+    __slots__ = ("entries", "group_of", "n", "group", "calls", "no_rows", "lateral", "lateral_blocks")
 
     def __init__(self, loop: TrackLoop) -> None:
         self.entries = list(loop.pieces)
@@ -601,3 +604,9 @@ class _CallPlan:
         # the pieces with lateral shear (a ground segment; the free spans have none): index -> wheels
         self.lateral = {k: np.asarray(idx, dtype=np.int64) for k, (piece, idx) in enumerate(self.entries)
                         if hasattr(piece, "lateral_shear_field")}
+        # their blocks in the union's lateral matrices (`_union_lateral`): (wheels x wheels,
+        # wheels x their coordinates, their coordinates x wheels), as np.ix_ index tuples
+        self.lateral_blocks = {}
+        for k, w in self.lateral.items():
+            cols = (3 * w[:, None] + np.arange(3)).ravel()
+            self.lateral_blocks[k] = (np.ix_(w, w), np.ix_(w, cols), np.ix_(cols, w))

@@ -1073,7 +1073,7 @@ class VehicleRun:
                                  absolute_tolerance=newton_absolute_tolerance(self._probe.track_EA))
         if getattr(model, "model", "2d") == "3d":
             from exudyn_twt.vehicles.model_3d import solver_settings_3d
-            solver_settings_3d(ss)                  # sparse LU, the Jacobian kept across steps
+            solver_settings_3d(ss)                  # sparse LU (the Jacobian stays per step)
         self._open_results()
         status, error = "ok", None
         # Exudyn warns about "large amount (N) of memory allocations" after a solve in which

@@ -393,7 +393,9 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         jacobian : bool
             A Python bool.
         lateral_velocity : np.ndarray, shape (N,), optional
-            As `solve`'s (checked here: shape and finiteness).
+            As `solve`'s: a float64 C-contiguous (N,) array [m/s], owned by the segment from
+            here on like q (the solution's ``lateral.velocity`` may be it); checked here for
+            finiteness.
 
         Returns
         -------
@@ -407,8 +409,16 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         fin, dtr, dcm = _fast.input_check(q, qdot, q if tr is None else tr.q, self._committed.q)
         if not fin:
             return self.solve(q, qdot, dt, jacobian, lateral_velocity)
-        lateral = self._lateral_input(lateral_velocity, q) if (lateral_velocity is not None
-                                                                or self._lateral_shear.values.size) else None
+        lateral = None
+        if lateral_velocity is not None:
+            # the common case in one compiled call; anything else (and every error) as `solve`
+            code = _fast.lateral_check(lateral_velocity, q, self._lateral_shear.values)
+            if code == _fast.LATERAL_OK and self.has_ground and self._memory is None:
+                lateral = lateral_velocity.copy()
+            elif code != _fast.LATERAL_PLANAR:
+                lateral = self._lateral_input(lateral_velocity, q)
+        elif self._lateral_shear.values.size:
+            lateral = self._lateral_input(None, q)
         return self._solve_checked(q, qdot, dt, jacobian, (dtr, dcm), lateral)
 
     def _solve_checked(self, q: np.ndarray, qdot: np.ndarray, dt: float, jacobian: bool,
