@@ -393,3 +393,16 @@ def test_graphics_data_is_valid_exudyn_graphics(tmp_path):
     # the object carries the graphics user function
     vis = mbs.GetObject(h.object_number)
     assert vis.get("VgraphicsDataUserFunction", 0) != 0
+
+
+def test_state_key_is_the_bitwise_state():
+    """The solution cache's key (`state_key`): the same for the same coordinates as an array or
+    a list, another for any other bit (a changed last bit, the other zero, another dt)."""
+    from exudyn_twt.adapter.exudyn import state_key
+    q = np.array([0.1, -2.0, 3.5])
+    v = np.array([1.0, 0.0, -0.5])
+    key = state_key(q, v, 1e-3)
+    assert key == state_key(q.tolist(), v.tolist(), 1e-3) == state_key(q.copy(), v.copy(), 1e-3)
+    assert key != state_key(np.nextafter(q, 1.0), v, 1e-3)
+    assert key != state_key(q, v * np.array([1.0, -1.0, 1.0]), 1e-3)     # -0.0
+    assert key != state_key(q, v, 2e-3)

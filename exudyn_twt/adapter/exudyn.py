@@ -343,15 +343,24 @@ def _ensure_composer(mbs) -> _PostStepComposer:
 # the handle: owns the user functions of one registered segment
 # ---------------------------------------------------------------------------
 
+def state_key(q: Any, q_t: Any, dt: float) -> tuple:
+    """The solution cache's key of a state: the bytes of q and q_t as float64 (bitwise equal
+    coordinates, as Exudyn passes them to every user function of a step and returns them
+    after it) and dt. Making it costs 0.6 us where ``(tuple(q), tuple(q_t), dt)`` cost 9 us
+    for the 84 coordinates of a 3D track side; a zero of the other sign is another key (one
+    more solve, never another state's solution)."""
+    return (np.asarray(q, dtype=float).tobytes(), np.asarray(q_t, dtype=float).tobytes(), dt)
+
+
 class _SolutionCache:
-    """The last few solutions by state key ``(tuple(q), tuple(q_t), dt)``, least recently used
+    """The last few solutions by state key (`state_key`), least recently used
     first out: what the ``OrderedDict`` it replaces did (a hit moves to the end, a replaced
     value keeps its place, a new key goes to the end, the oldest leave first).
 
     A key is found by comparing it with the few kept ones (``==``, most recent first) instead
-    of hashing it: a tuple of floats does not keep its hash, and hashing 2 x 3N floats at every
-    look-up and insertion was 1.3 % of the main job's instructions (callgrind). Equal keys are
-    the same under both (``==`` decides in a dict too)."""
+    of hashing it (hashing the former keys, tuples of 2 x 3N floats, at every look-up and
+    insertion was 1.3 % of the main job's instructions, callgrind). Equal keys are the same
+    under both (``==`` decides in a dict too)."""
 
     __slots__ = ("keys", "values")
 
@@ -579,7 +588,7 @@ class TrackSegmentHandle:
         return entry
 
     def _solve(self, t: float, q, q_t, dt: float, jacobian: bool = True):
-        key = (tuple(q), tuple(q_t), dt)
+        key = state_key(q, q_t, dt)
         cache = self._cache
         kept = cache.find(key)
         if kept >= 0:
@@ -748,11 +757,10 @@ class TrackSegmentHandle:
             lst = self._ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(self.object_number), dtype=np.int64)
         q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)[lst]
         v = np.asarray(mbs.systemData.GetODE2Coordinates_t(), dtype=float)[lst]
-        key = (tuple(q.tolist()), tuple(v.tolist()), dt)
-        sol = self._cache.get(key)
+        sol = self._cache.get(state_key(q, v, dt))
         if sol is None:
             self.stats.commit_resolves += 1
-            sol = self._solve(t, q.tolist(), v.tolist(), dt)
+            sol = self._solve(t, q, v, dt)
         try:
             self.segment.commit(sol)
         except Exception as exc:
