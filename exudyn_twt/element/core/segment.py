@@ -393,9 +393,8 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         jacobian : bool
             A Python bool.
         lateral_velocity : np.ndarray, shape (N,), optional
-            As `solve`'s: a float64 C-contiguous (N,) array [m/s], owned by the segment from
-            here on like q (the solution's ``lateral.velocity`` may be it); checked here for
-            finiteness.
+            As `solve`'s, as a float64 (N,) array [m/s] (the solution keeps a copy); checked
+            here (finiteness, wheel order) in one compiled call, its errors those of `solve`.
 
         Returns
         -------
