@@ -698,11 +698,9 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     drive_builder.sprocket_position = g.sprocket.position
     drive_builder.build_sides(common, sides, settle_time, vehicle.steering)
     if isinstance(vehicle.steering, SERVO_STEERINGS):
-        prev = [None]
-
-        def servo_pre_step(mbs_, t, _d=drive_builder):
+        def servo_pre_step(mbs_, t, _d=drive_builder):      # the system is new: no pre-step to chain
             _d.set_targets(mbs_, t)
-            return True if prev[0] is None else prev[0](mbs_, t)
+            return True
 
         mbs.SetPreStepUserFunction(servo_pre_step)
     loops, grounds, spans = {}, {}, {}
