@@ -11,30 +11,36 @@ read from the built model) is rebuilt twice with no Python in the loop:
   (``NodeRigidBodyEP``) and Exudyn's joints (``CreateRevoluteJoint``, ``CreatePrismaticJoint``),
   Eigen's sparse LU (``model_3d.solver_settings_3d``);
 - ``tree``: one ``ObjectKinematicTree`` (minimal coordinates: the hull's 3 translations and
-  yaw, pitch, roll, then one coordinate per joint), Exudyn's dense LU.
+  yaw, pitch, roll, then one coordinate per joint), Exudyn's dense LU;
+- ``own``: the floor of a minimal-coordinate model of our own, the tree's 44 coordinates as one
+  ``ObjectGenericODE2`` whose mass matrix, forces and Jacobian come from Python user functions
+  (a linear stand-in: the tree's mass matrix at the design position, the same springs; it
+  measures Exudyn's side and the callbacks, not the cost of computing M(q) and the forces).
 
-In both, the track and the soil are replaced by a linear 6-DOF spring-damper holding the
+In all three, the track and the soil are replaced by a linear 6-DOF spring-damper holding the
 hull (``HULL_STIFFNESS``), the road arms' torsion bars and the tensioners by linear joint
 springs (all C++ items), and the vehicle settles under gravity from its design position at
 the run's step (2 ms) with the run's Newton settings (``vehicle_model.simulation_settings``).
 Without the track loops' Jacobian blocks the redundant LU has less fill than in the run
 (its factorization here 0.81 ms per Jacobian against 1.9 ms in the 3D run, Exudyn's timer): this is the
-floor of each formulation. Both settle to the same hull sinkage (10.02 mm). Printed: unknowns, Newton iterations and Jacobians per step, CPU
+floor of each formulation. All three settle to the same hull sinkage (10.02 mm). Printed: unknowns, Newton iterations and Jacobians per step, CPU
 time per step, and Exudyn's timers per step (factorization, Jacobian, ODE2 right-hand side).
 
 Measured (this 2-core machine, quiet, ``--duration 2 --repeat 3``, 2026-12-22):
 
-=========  ========  ======  ===========  ============  ========  =====
-variant    unknowns  us/step factorization Jacobian     RHS       Newton
-=========  ========  ======  ===========  ============  ========  =====
-redundant  502       1218    808          213           43        1.00
-tree       44        1140    62           1005          26        1.00
-=========  ========  ======  ===========  ============  ========  =====
+=========  ========  ======  =============  ========  ===  ======
+variant    unknowns  us/step factorization  Jacobian  RHS  Newton
+=========  ========  ======  =============  ========  ===  ======
+redundant  502       1099    729            192       40   1.00
+tree       44        1057    58             931       24   1.00
+own        44        124     57             16        28   1.00
+=========  ========  ======  =============  ========  ===  ======
 
-The tree removes the factorization but Exudyn has no analytic Jacobian for it: it
-differentiates the tree's equations numerically over its 44 coordinates and their rates, which costs
-what the LU saved. Either way Exudyn's own step stays above the whole 2D step (839 us), so
-minimal coordinates in Exudyn do not bring the 3D run to 2.5x the 2D run (docs/three-d.md
+The tree removes the factorization, but Exudyn has no analytic Jacobian for it: it
+differentiates the tree's equations numerically over its 44 coordinates and their rates, which
+costs what the LU saved. Exudyn's items therefore keep its own step above the whole 2D step
+(839 us). The same 44 coordinates with the mass matrix and an analytic Jacobian supplied by us
+cost 124 us per step. That is the way to a 3D run within 2.5x of the 2D run (docs/three-d.md
 "Speed").
 
     python benchmarks/bench_mechanism_3d.py
@@ -57,8 +63,8 @@ import numpy as np  # noqa: E402
 import exudyn as exu  # noqa: E402
 from exudyn.itemInterface import (  # noqa: E402
     MarkerBodyPosition, MarkerBodyRigid, NodeGenericData, NodeGenericODE2, ObjectConnectorCartesianSpringDamper,
-    ObjectConnectorRigidBodySpringDamper, ObjectConnectorTorsionalSpringDamper, ObjectGround,
-    ObjectKinematicTree,
+    ObjectConnectorRigidBodySpringDamper, ObjectConnectorTorsionalSpringDamper, ObjectGenericODE2,
+    ObjectGround, ObjectKinematicTree,
 )
 from exudyn.rigidBodyUtilities import RigidBodyInertia, RotationMatrixX  # noqa: E402
 
@@ -257,6 +263,51 @@ def build_tree(mech: dict):
     return SC, mbs, False, int(node)
 
 
+def build_own(mech: dict):
+    """The floor of our own minimal-coordinate model: the tree's 44 coordinates as one
+    ObjectGenericODE2 whose mass matrix, forces and Jacobian come from Python user functions
+    (as a compiled model of ours would deliver them), here a linear stand-in: the tree's mass
+    matrix at the design position, the same joint springs and hull support, the weight on the
+    hull's z. It measures Exudyn's side and the callbacks, not physics."""
+    SCt, mbst, _, _ = build_tree(mech)
+    ss = settings(0.0, 1.0, False)
+    ss.timeIntegration.numberOfSteps = 1
+    ss.timeIntegration.endTime = 1e-9
+    mbst.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    M = np.array(mbst.sys["dynamicSolver"].GetSystemMassMatrix())
+    tree = next(mbst.GetObject(i) for i in range(mbst.systemData.NumberOfObjects())
+                if mbst.GetObject(i)["objectType"] == "KinematicTree")
+    K = np.diag(np.asarray(tree["jointPControlVector"], dtype=float))
+    D = np.diag(np.asarray(tree["jointDControlVector"], dtype=float))
+    n = M.shape[0]
+    weight = np.zeros(n)
+    weight[2] = -9.81 * sum(b["mass"] for b in mech["bodies"])
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    node = mbs.AddNode(NodeGenericODE2(referenceCoordinates=[0.0] * n, initialCoordinates=[0.0] * n,
+                                       initialCoordinates_t=[0.0] * n, numberOfODE2Coordinates=n))
+    out_f = np.empty(n)
+    out_j = np.empty((n, n))
+
+    def mass(mbs_, t, item, q, q_t):
+        return M
+
+    def force(mbs_, t, item, q, q_t):
+        np.subtract(weight, K @ q, out=out_f)
+        np.subtract(out_f, D @ q_t, out=out_f)
+        return out_f
+
+    def jacobian(mbs_, t, item, q, q_t, f, f_t):
+        np.multiply(K, f, out=out_j)
+        np.add(out_j, f_t * D, out=out_j)
+        return out_j
+
+    mbs.AddObject(ObjectGenericODE2(nodeNumbers=[node], massMatrixUserFunction=mass, forceUserFunction=force,
+                                    jacobianUserFunction=jacobian))
+    mbs.Assemble()
+    return SC, mbs, False, int(node)
+
+
 def measure(build, mech: dict, duration: float, step: float) -> dict:
     SC, mbs, sparse, hull = build(mech)
     ss = settings(duration, step, sparse)
@@ -286,7 +337,7 @@ def main(argv=None) -> int:
     mech = mechanism()
     print(f"mechanism of m1a1_3d: {len(mech['bodies'])} bodies, {len(mech['joints'])} joints; {a.duration:g} s at "
           f"{a.step:g} s steps, best of {a.repeat}")
-    for name, build in (("redundant", build_redundant), ("tree", build_tree)):
+    for name, build in (("redundant", build_redundant), ("tree", build_tree), ("own", build_own)):
         runs = [measure(build, mech, a.duration, a.step) for _ in range(max(1, a.repeat))]
         r = min(runs, key=lambda x: x["cpu"])
         print(f"{name:9s}  {r['unknowns']:3d} unknowns ({r['ode2']} ODE2 + {r['ae']} AE)  "
