@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike
 
 from exudyn_twt.terramechanics import courses
 from exudyn_twt.terramechanics.courses import _real
-from exudyn_twt.terramechanics.terrain import Terrain, read_csv_text
+from exudyn_twt.terramechanics.terrain import Terrain, csv_cells, read_csv_text
 
 __all__ = [
     "Field",
@@ -307,11 +307,7 @@ class HeightField(Field):
         ys: list[float] = []
         zs: list[float] = []
         seen: dict[tuple[float, float], int] = {}
-        for lineno, raw in enumerate(text.splitlines(), start=1):
-            line = raw.split("#", 1)[0].strip()
-            if not line:
-                continue
-            cells = [c.strip() for c in line.split(",")]
+        for lineno, cells in csv_cells(text.splitlines()):
             if header is None:
                 header = cells
                 lower = [h.lower() for h in header]
@@ -595,10 +591,8 @@ def _is_height_field_csv(path: Path) -> bool:
     """Whether the file's header names the column ``y_m`` (a height field, not an x, z course)."""
     try:
         with open(path, encoding="utf-8") as fh:
-            for raw in fh:
-                line = raw.split("#", 1)[0].strip()
-                if line:
-                    return "y_m" in [c.strip().lower() for c in line.split(",")]
+            for _, cells in csv_cells(fh):
+                return "y_m" in [c.lower() for c in cells]
     except (OSError, UnicodeDecodeError):
         return False
     return False

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -41,6 +42,15 @@ def read_csv_text(path: Path, what: str) -> str:
         raise ValueError(f"{path}: not a text (CSV) {what} file (it contains NUL bytes)")
     return text
 
+
+
+def csv_cells(lines) -> Iterator[tuple[int, list[str]]]:
+    """(line number from 1, its comma-separated cells stripped) of each line of a CSV data
+    text's ``lines`` that holds more than a comment (``#`` to the end of a line)."""
+    for lineno, raw in enumerate(lines, start=1):
+        line = raw.split("#", 1)[0].strip()
+        if line:
+            yield lineno, [c.strip() for c in line.split(",")]
 
 class Terrain:
     """Piecewise-linear terrain height profile.
@@ -207,11 +217,7 @@ class Terrain:
         text = read_csv_text(path, "terrain")
         header: list[str] | None = None
         rows: list[tuple[int, list[str]]] = []
-        for lineno, raw in enumerate(text.splitlines(), start=1):
-            line = raw.split("#", 1)[0].strip()
-            if not line:
-                continue
-            cells = [c.strip() for c in line.split(",")]
+        for lineno, cells in csv_cells(text.splitlines()):
             if header is None:
                 header = cells
             else:
