@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from exudyn_twt.element._fast import span_kernel
+from exudyn_twt.element.core.records import LateralForces
 from exudyn_twt.element.core.segment import lateral_velocity_array
 from exudyn_twt.element.segment import TrackSolveError, TrackSpan
 
@@ -538,19 +539,10 @@ class TrackLoop:
                 piece.commit(sol.pieces[k])
 
 
-@dataclass
-class UnionLateral:
-    """The lateral shear outputs of a loop's pieces over the union's wheels (`TrackLoop.solve`
-    with ``lateral_velocity``): as `~exudyn_twt.element.core.records.LateralSolution`, summed,
-    in the union's wheel order; the Jacobian blocks None where a piece gave none."""
-
-    velocity: np.ndarray
-    forces: np.ndarray
-    moments: np.ndarray
-    damping: np.ndarray | None
-    jacobian: np.ndarray | None
-    qdot_jacobian: np.ndarray | None
-    coupling: np.ndarray | None
+UnionLateral = LateralForces
+"""The lateral shear outputs of a loop's pieces over the union's wheels (`TrackLoop.solve` with
+``lateral_velocity``): `~exudyn_twt.element.core.records.LateralForces`, summed, in the union's
+wheel order; the Jacobian blocks None where a piece gave none."""
 
 
 def _union_lateral(loop: TrackLoop, plan: "_CallPlan", items: list, velocity: np.ndarray) -> UnionLateral:

@@ -108,8 +108,9 @@ class SegmentSolution:
 
 
 @dataclass
-class LateralSolution:
-    """Lateral shear outputs of a segment solve (docs/theory.md "Lateral shear").
+class LateralForces:
+    """The lateral shear's forces on wheels and their derivatives (a segment's, in
+    `LateralSolution`; a loop's, summed over its pieces, in `TrackLoop.solve`'s ``lateral``).
 
     Attributes
     ----------
@@ -124,8 +125,6 @@ class LateralSolution:
     jacobian : (N, 3N) d forces / d q.ravel() (in-plane wheel states).
     qdot_jacobian : (N, 3N) d forces / d qdot.ravel().
     coupling : (3N, N) d (in-plane forces).ravel() / d velocity (tau_x falls with j_y).
-    shear : (n_ground,) tau_y at the ground samples [Pa] (the points of ``SegmentSolution.ground``).
-    shear_displacement : (n_ground,) j_y there [m].
     """
 
     velocity: np.ndarray
@@ -135,6 +134,19 @@ class LateralSolution:
     jacobian: np.ndarray | None
     qdot_jacobian: np.ndarray | None
     coupling: np.ndarray | None
+
+
+@dataclass
+class LateralSolution(LateralForces):
+    """Lateral shear outputs of a segment solve (docs/theory.md "Lateral shear"): the
+    `LateralForces` and, at the ground samples,
+
+    Attributes
+    ----------
+    shear : (n_ground,) tau_y at the ground samples [Pa] (the points of ``SegmentSolution.ground``).
+    shear_displacement : (n_ground,) j_y there [m].
+    """
+
     shear: np.ndarray
     shear_displacement: np.ndarray
 
