@@ -651,8 +651,7 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     stations = g.stations_rear_to_front
     rw = g.roadwheel
     wheel = Wheel(rw.radius, rw.contact_stiffness)
-    body_mass = (g.hull.mass + sum(a.arm_mass for a in stations) + len(stations) * rw.mass
-                 + g.idler.mass + g.sprocket.mass + sum(r.mass for r in g.support_rollers))
+    body_mass = vm.running_gear_mass(g)
     pieces, _ = g.track_loop()
     s_track = side_track(track, share)
     s_wheel = Wheel(rw.radius, share * rw.contact_stiffness)
@@ -684,12 +683,8 @@ def build_vehicle_model_3d(vehicle: Vehicle3D | str = "m1a1_3d", course: Any = N
     hull_builder.build(common, hull_inertia_3d(vehicle, m_track, I_loop), g.hull.mass + m_track)
     sides = [SideContext(common, side, y_s, share, m_track) for side, y_s in vehicle.sides]
     for ctx in sides:
-        suspension_builder.build(ctx, roadwheel_builder, stations)
-        idler_builder.build(ctx, tensioner_builder)
-        sprocket_builder.build(ctx)
-        ctx.nodes["rollers"] = []
-        for rb in roller_builders:
-            rb.build(ctx)
+        vm.build_running_gear(ctx, stations, suspension_builder, roadwheel_builder, idler_builder, tensioner_builder,
+                              sprocket_builder, roller_builders)
     m_hw = mbs.AddMarker(MarkerBodyPosition(bodyNumber=common.hull_body, localPosition=[0.0, 0.0, 0.0]))
     # the pieces' weight (normal to the ground) acts through the pieces; all of the track's lateral weight on the hull
     mbs.AddLoad(LoadForceVector(markerNumber=m_hw, loadVector=[0.0, 0.0, (m_track - wrapped_mass) * g_n]))

@@ -228,6 +228,28 @@ class VehicleModel:
         return float(self.info["body_mass"])
 
 
+def running_gear_mass(v: Any) -> float:
+    """Mass [kg] of the hull and the running gear of vehicle ``v`` (arms, roadwheels, idler,
+    sprocket, support rollers), without the track."""
+    stations = v.stations_rear_to_front
+    return (v.hull.mass + sum(a.arm_mass for a in stations) + len(stations) * v.roadwheel.mass
+            + v.idler.mass + v.sprocket.mass + sum(r.mass for r in v.support_rollers))
+
+
+def build_running_gear(ctx: Any, stations: Sequence, suspension_builder: Any, roadwheel_builder: Any,
+                       idler_builder: Any, tensioner_builder: Any, sprocket_builder: Any,
+                       roller_builders: Sequence) -> None:
+    """Add the running gear to the context ``ctx`` (a planar model or one side of a 3D one): the
+    road-arm stations with their roadwheels, the idler on its tensioner, the sprocket and the
+    support rollers (``ctx.nodes["rollers"]``), in this order."""
+    suspension_builder.build(ctx, roadwheel_builder, stations)
+    idler_builder.build(ctx, tensioner_builder)
+    sprocket_builder.build(ctx)
+    ctx.nodes["rollers"] = []
+    for rb in roller_builders:
+        rb.build(ctx)
+
+
 def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soil: Any = None, *,
                         track_variant: str = "adaptive", settle_time: float = 0.8, x_start: float = 0.0,
                         record_interval: float | None = None, settle_damping: float = 1.0,
@@ -316,8 +338,7 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
     stations = v.stations_rear_to_front          # segment order
     rw = v.roadwheel
     wheel = Wheel(rw.radius, rw.contact_stiffness)
-    body_mass = (v.hull.mass + sum(a.arm_mass for a in stations) + len(stations) * rw.mass
-                 + v.idler.mass + v.sprocket.mass + sum(r.mass for r in v.support_rollers))
+    body_mass = running_gear_mass(v)
     pieces, _ = v.track_loop()
     dz, span_len, wrapped_mass, transmitted = _vertical_placement(v, track, elements, adaptive, T0, wheel, pieces,
                                                                   body_mass, terrain, soil, x_start)
@@ -332,12 +353,8 @@ def build_vehicle_model(vehicle: Vehicle | str = "m1a1", course: Any = None, soi
                        track_inertia_mass=m_track, track_pitch_inertia=I_loop)
 
     hull_builder.build(ctx)
-    suspension_builder.build(ctx, roadwheel_builder, stations)
-    idler_builder.build(ctx, tensioner_builder)
-    sprocket_builder.build(ctx)
-    ctx.nodes["rollers"] = []
-    for rb in roller_builders:
-        rb.build(ctx)
+    build_running_gear(ctx, stations, suspension_builder, roadwheel_builder, idler_builder, tensioner_builder,
+                       sprocket_builder, roller_builders)
     _add_gravity(ctx, (m_track - wrapped_mass) * g)
     settle_obj, settle_rot = _add_settling_dashpot(ctx, v, stations, body_mass, settle_damping)
     drive_builder.build(ctx, settle_time)
