@@ -757,6 +757,7 @@ class TrackSegmentHandle:
             lst = self._ltg = np.asarray(mbs.systemData.GetObjectLTGODE2(self.object_number), dtype=np.int64)
         q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)[lst]
         v = np.asarray(mbs.systemData.GetODE2Coordinates_t(), dtype=float)[lst]
+        self._accepted_coordinates = (q, v)       # the item's coordinates and rates at this step
         sol = self._cache.get(state_key(q, v, dt))
         if sol is None:
             self.stats.commit_resolves += 1

@@ -359,9 +359,7 @@ class TrackHandle3D(TrackSegmentHandle):
 
     def _post_step(self, mbs, t) -> None:
         super()._post_step(mbs, t)
-        lst = self._ltg
-        q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)[lst]
-        v = np.asarray(mbs.systemData.GetODE2Coordinates_t(), dtype=float)[lst]
+        q, v = self._accepted_coordinates
         self._memo = None
         _, _, _, data = self._mapped(q, v)
         self.frame.commit(data)
