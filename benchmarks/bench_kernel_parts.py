@@ -119,7 +119,7 @@ def captured_arguments(pitch, elements: int) -> tuple[list, tuple]:
 
 _PARAMETERS = ("q", "qdot", "dt", "cst", "icst", "wheel", "terr", "gauss", "s0", "ma", "mb", "svals", "sfirst",
                "mode", "Y0", "bq", "bqd", "bnodes", "bSq", "bSqd", "same_top", "blabels", "inertia", "lab_c",
-               "nodes_c", "vel_c", "jac", "wf", "wi", "of", "cap")
+               "nodes_c", "vel_c", "jac", "wf", "wi", "of", "cap", "lat", "lout")
 
 
 def kernel_views(args: list) -> dict:
@@ -148,7 +148,7 @@ class Blocks:
 
     def __init__(self, args: list):
         (q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, sfirst, mode, Y0, bq, bqd, bnodes, bSq,
-         bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap) = args
+         bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap, lat, lout) = args
         self.args = args
         _fast.solve_kernel(*args)
         v = kernel_views(args)
@@ -160,14 +160,14 @@ class Blocks:
                                                 "KF", "du", "dqs", "cw", "s", "radii", "kwheel"))
         YA[:] = Yo
         self.evaluate = (YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
-                         svals, sfirst, bk, bscr, sm, nodes_c)
+                         svals, sfirst, lat, bk, bscr, sm, nodes_c)
         _call(_fast._evaluate, self.evaluate)
         (P, D, U, Lo, U2, Lo2, T, Tp, lam, unit, kneg, psi, grad, pe, pw, Fa, Fb, Ga, Gb, E, gforce, gi, gf,
          isc) = evA
         if not np.array_equal(T, v["To"]):          # the views are the kernel's: its tensions again
             raise RuntimeError("bench_kernel_parts: the re-evaluated tensions differ from the solve's")
         self.condense = (YA, evA, cx, ce, dt, s, d, dd, ma, mb, kb, dkb, inertia, istiff, dstiff, yhat, dyhat, radii,
-                         cst, icst, jac, F, J, Dm, Co, Xq, Xd, cw, K)
+                         cst, icst, jac, F, J, Dm, Co, Xq, Xd, cw, K, lat.size > 0)
         _call(_fast._condense, self.condense)
         dPdd, Pe, Pd, Pn, C4, Rf, cmap, cinv, Gf = cw
         bend = icst[_fast.I_BEND] != 0
@@ -221,11 +221,11 @@ class Blocks:
         if icst[_fast.I_GROUND]:
             ev_stages.append(("  soil contact", _fast._soil_contact,
                               (YA, P, D, U, Lo, E, gforce, gi, gf, isc, m - 1, d, s, cx, dt, cst, icst, terr, gauss,
-                               svals, sfirst, bk, sm, nodes_c)))
+                               svals, sfirst, bk, sm, nodes_c, q, lat)))
         if npt:
             self.stages["condensation"].insert(2, ("  soil context coefficients", _fast._soil_coefficients,
                                                    (gi, gf, isc[2], s, d, ma, mb, cx[_fast.X_L], dt, ce, C4, Pe,
-                                                    Pd)))
+                                                    Pd, lat.size > 0)))
         du2 = du[:2 * nb].reshape((2 * nb, 1))
         self.newton = (D, U, Lo, U2, Lo2, kneg, np.bool_(isc[3] != 0), bend, KF, nb, bw, P, du2)
         self.context = (q, qdot, radii, cst, s0, ma, mb, cx, ce, s, d, dd)
