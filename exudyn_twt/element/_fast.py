@@ -2774,6 +2774,42 @@ def commit_velocities(nodes, labels, lab_c, nodes_c, dt):
     return v
 
 
+@njit(cache=True, error_model="numpy")
+def history_drift(nodes, nodes_c, du_dq, du_dqdot, q, q_c, qdot, qdot_c, drift_c):
+    """The history drift of a commit and the next step's predictor base (docs/theory.md Sec. 9).
+
+    ``drift`` (m - 2, 2) [m]: the part of the committed step's free-node motion that the
+    sensitivities of the step's base did not foresee, nodes - nodes_c - du_dq (q - q_c) -
+    du_dqdot (qdot - qdot_c), with ``nodes_c``, ``q_c``, ``qdot_c``, ``du_dq``, ``du_dqdot`` the
+    previous commit's. It is the effect of what the previous commit changed besides q and qdot
+    (shear history, the soil damping's reference, committed node velocities, soil memory)
+    plus the predictor's second-order terms. ``start`` (m, 2): the nodes the next step's
+    predictor starts from, ``nodes`` moved by the drift extrapolated to the next step,
+    2 drift - drift_c (drift_c the previous commit's drift, same shape), or by the drift alone
+    if ``drift_c`` is empty. Returns (drift, start)."""
+    m = nodes.shape[0]
+    N = q.shape[0]
+    nqq = 3 * N
+    dq = np.empty(nqq)
+    dqd = np.empty(nqq)
+    for c in range(nqq):
+        dq[c] = q[c // 3, c % 3] - q_c[c // 3, c % 3]
+        dqd[c] = qdot[c // 3, c % 3] - qdot_c[c // 3, c % 3]
+    drift = np.empty((m - 2, 2))
+    start = nodes.copy()
+    second = drift_c.shape[0] == m - 2
+    for f in range(m - 2):
+        for r in range(2):
+            row = 2 * f + r
+            acc = 0.0
+            for c in range(nqq):
+                acc += du_dq[row, c] * dq[c] + du_dqdot[row, c] * dqd[c]
+            v = nodes[f + 1, r] - nodes_c[f + 1, r] - acc
+            drift[f, r] = v
+            start[f + 1, r] += 2.0 * v - drift_c[f, r] if second else v
+    return drift, start
+
+
 # ---------------------------------------------------------------- free span: docs/theory.md Sec. 2-3 closed form
 @njit(cache=True, error_model="numpy")
 def span_kernel(q, radii, phi_ref0, phi_ref1, beta_ref, Lref, EA, eps, width_tr, half_w):

@@ -15,8 +15,15 @@ from exudyn_twt.element.mesh import ShearField
 from exudyn_twt.element.core.records import SegmentSolution, _Base, _Committed, _Context
 
 
+_NO_DRIFT = np.empty((0, 2))
+
+
 class MeshHistory:
     """Predictor, first guess and `commit` of `TrackSegment`."""
+
+    history_predictor: bool = True
+    """Start a step's first solve from the committed nodes moved by the history drift
+    (`_fast.history_drift`); False: from the committed nodes (the first-order predictor alone)."""
 
     @property
     def mesh(self):
@@ -28,20 +35,23 @@ class MeshHistory:
         """The committed shear-displacement field on material points."""
         return self._committed.shear
 
-    def _base(self, q: np.ndarray, dists: tuple[float, float] | None = None) -> _Base | None:
+    def _base(self, q: np.ndarray, dists: tuple[float, float] | None = None,
+              dt: float | None = None) -> _Base | None:
         """The state the predictor starts from: the committed solution or, if closer in q
         (max-norm), the last trial solution since the commit; None without sensitivities
         (then a trial within 1e-3 L of q, else the cold guess). ``dists``: the max-norms
-        |q - trial q|, |q - committed q| if known (`_fast.input_check`)."""
+        |q - trial q|, |q - committed q| if known (`_fast.input_check`). A step ``dt`` [s]
+        equal to the committed one starts from the committed nodes moved by the history
+        drift (`_fast.history_drift`), any other from the committed nodes."""
         cm = self._committed
         base = None
         if cm.du_dq is not None:
             cb = self.__dict__.get("_committed_base")
             if cb is None or cb[0] is not cm:       # built once per commit
-                cb = self._committed_base = (cm, _Base(q=cm.q, qdot=cm.qdot, nodes=cm.nodes, du_dq=cm.du_dq,
-                                                       du_dqdot=cm.du_dqdot, labels=cm.labels,
-                                                       same_topology=cm.same_topology))
-            base = cb[1]
+                plain = _Base(q=cm.q, qdot=cm.qdot, nodes=cm.nodes, du_dq=cm.du_dq, du_dqdot=cm.du_dqdot,
+                              labels=cm.labels, same_topology=cm.same_topology)
+                cb = self._committed_base = (cm, plain, plain if cm.start is None else plain._replace(nodes=cm.start))
+            base = cb[2] if dt == cm.dt else cb[1]
         tr = self._trial
         if self.warm_start and tr is not None and self._trial_serial == cm.serial:
             if dists is None:
@@ -220,7 +230,21 @@ class MeshHistory:
         travel = max(abs(sigma_A - cm.sigma_A), abs(sigma_A + L - cm.sigma_A - cm.L))
         mesh = cm.mesh.remeshed(L, sigma_A, margin=2.0 * travel)
         same_topology = mesh is cm.mesh or np.array_equal(mesh.pins, cm.mesh.pins)
+        drift, start = self._history_drift(cm, q, qdot, dt, sol.nodes)
         self._serial += 1
         self._committed = _Committed(q.copy(), sol.nodes.copy(), sol.s.copy(), L, A, B, sigma_A, mesh, shear,
                                      self._serial, qdot.copy(), st.du_dq, st.du_dqdot, labels, velocities,
-                                     same_topology)
+                                     same_topology, dt, drift, start)
+
+    def _history_drift(self, cm: _Committed, q: np.ndarray, qdot: np.ndarray, dt: float,
+                       nodes: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The commit's history drift and the next step's predictor base (`_fast.history_drift`,
+        docs/theory.md Sec. 9), or (None, None) where the last two commits do not make one:
+        not two time steps of the same dt, no sensitivities, or other nodes (a re-mesh)."""
+        if not (self.history_predictor and dt > 0.0 and cm.dt == dt and cm.du_dq is not None
+                and cm.qdot is not None and cm.same_topology and cm.nodes is not None
+                and nodes.shape == cm.nodes.shape and cm.du_dq.shape[0] == 2 * (nodes.shape[0] - 2)):
+            return None, None
+        drift_c = cm.drift if cm.drift is not None else _NO_DRIFT
+        return _fast.history_drift(nodes, cm.nodes, cm.du_dq, cm.du_dqdot, np.ascontiguousarray(q, dtype=float),
+                                   cm.q, np.ascontiguousarray(qdot, dtype=float), cm.qdot, drift_c)

@@ -345,6 +345,9 @@ class _Committed:
     labels: np.ndarray | None = None     # material labels of the committed nodes [m]
     velocities: np.ndarray | None = None  # (m, 2) committed node velocities [m/s] (inertia)
     same_topology: bool = True           # the next step's mesh has the committed nodes
+    dt: float = 0.0                      # the committed step [s]
+    drift: np.ndarray | None = None      # (m - 2, 2) history drift of the free nodes [m] (`_fast.history_drift`)
+    start: np.ndarray | None = None      # (m, 2) the next step's predictor base: nodes moved by the drift [m]
 
 
 class _StepContext(NamedTuple):

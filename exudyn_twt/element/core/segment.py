@@ -424,7 +424,7 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
                        dists: tuple[float, float] | None, lateral: np.ndarray | None = None) -> SegmentSolution:
         """`solve` after its input checks (q, qdot finite (N, 3) float arrays, dt a float >= 0;
         ``dists``: `_base`'s distances if measured; ``lateral``: `_lateral_input`'s)."""
-        base = self._base(q, dists)
+        base = self._base(q, dists, dt)
         newton_failed = False
         if self._fast_ok:
             self._newton_failed = False
