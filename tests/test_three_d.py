@@ -132,6 +132,29 @@ def test_map_matrix_is_the_derivative_and_gives_the_rates():
     assert np.allclose(lin.jacobian(J, None, 2.0, 5.0), B.T @ (2.0 * J) @ B, rtol=0, atol=1e-12)
 
 
+def test_map_reads_the_normalized_euler_parameters():
+    """Scaling a node's Euler parameters (Exudyn's iterates have |ep| = 1 only to its tolerance)
+    changes neither the in-plane states nor the rates' map's null direction: the map's Jacobian
+    B has no component along ep (n^T G(ep) ep = 0), so the state must not have one either
+    (with the raw ep, Exudyn's Newton took 2.83 instead of 2.14 iterations per step)."""
+    yaw = 0.4
+    R_h = RotationMatrixZ(yaw)
+    p_h = np.array([1.0, 2.0, 0.9])
+    wheel_pos = [p_h + R_h @ np.array([x, 1.1, -0.6]) for x in (-1.0, 0.0, 1.0)]
+    wheel_R = [_rotation_about([0, 1.0, 0], a) @ R_h for a in (0.2, -0.4, 1.0)]
+    c = _state(p_h, R_h, wheel_pos, wheel_R)
+    frame = _Frame(3, 1.1, c)
+    qa, _, B, _ = frame.map(c, np.zeros_like(c))
+    for node in range(4):
+        for scale in (1.0 + 1e-6, 1.0 - 3e-7, 1.3):
+            cs = c.copy()
+            cs[7 * node + 3:7 * node + 7] *= scale
+            qs, _, _, _ = frame.map(cs, np.zeros_like(cs))
+            assert np.allclose(qs, qa, rtol=0, atol=1e-14), (node, scale, qs - qa)
+    for i in range(3):
+        assert abs(float(B.gn[i] @ c[7 * i + 3:7 * i + 7])) < 1e-15
+
+
 def test_generalized_forces_act_as_exudyns_force_and_torque():
     """B^T (F_X, F_Z, M) on a free EP body moves it as LoadForceVector F_X e_x + F_Z e_z and
     LoadTorqueVector M n do (n = e_x x e_z), with the hull's heading yawed."""

@@ -21,14 +21,19 @@ point and X_P its X in the plane of the last accepted step. A straight run along
 world x axis therefore has X = world x exactly, the 2D model's coordinate.
 
 The wheel nodes are ``NodeRigidBodyEP`` (Euler parameters: no singular orientation for
-a spinning wheel or a yawing hull; Exudyn's default for ``CreateRigidBody``). The
+a spinning wheel or a yawing hull; Exudyn's default for ``CreateRigidBody``). The map reads
+the rotations of the normalized Euler parameters ep / |ep|: Exudyn's Newton iterates keep
+|ep| = 1 only to its tolerance, and the map's Jacobian (below) has no component along ep
+itself. The
 Exudyn item is one ``ObjectGenericODE2`` over the side's wheel nodes and the hull node.
 Its Jacobian is the planar element's, mapped with the same linear map B as the forces
 (K_3D = B^T K_2D B, D_3D = B^T D_2D B); what it drops:
 
-- the derivative of B itself (the turn of e_x with the hull's yaw, and of the Euler
-  parameters' G matrix): terms of the size force x rotation, the geometric stiffness of
-  the mapping; Newton converges without them (iteration counts in docs/three-d.md);
+- the derivative of B itself (the turn of e_x with the hull's yaw; the torques' map G(ep)^T n
+  and the spin rate n^T G(ep) ep_t, both linear in ep): terms of the size force x rotation and
+  damping x spin rate. Added exactly, the torque and spin-rate terms changed Exudyn's Newton
+  iterations per step by 0.004 (2.141 with, 2.137 without, 5 s of the 3D M1A1), so they are
+  left out;
 - the dependence of X on the hull node's coordinates: X_w = (p_w - P) . e_x + X_P, whose
   derivative by the hull position is e_x,c - e_x (zero at the committed heading) and by
   the yaw (p_w - P) . e_y (zero for a wheel in the side's plane).
