@@ -39,8 +39,8 @@ def plane_map(c, ct, n, y_s, origin_c, heading_c, body_vector, alpha_c, phi_c, q
     # convergence, and the map's Jacobian (the rate map n^T G) says the state does not change
     # along ep itself; with the raw ep in the rotation matrix phi and X did, and Exudyn's Newton
     # converged linearly (2.83 instead of 2.14 iterations per step, docs/three-d.md)
-    s_ = 1.0 / math.sqrt(c[h + 3] * c[h + 3] + c[h + 4] * c[h + 4] + c[h + 5] * c[h + 5] + c[h + 6] * c[h + 6])
-    _rotation(c[h + 3] * s_, c[h + 4] * s_, c[h + 5] * s_, c[h + 6] * s_, A)
+    u = 1.0 / math.sqrt(c[h + 3] * c[h + 3] + c[h + 4] * c[h + 4] + c[h + 5] * c[h + 5] + c[h + 6] * c[h + 6])
+    _rotation(c[h + 3] * u, c[h + 4] * u, c[h + 5] * u, c[h + 6] * u, A)
     hx0 = A[0, 0]
     hx1 = A[1, 0]
     norm = math.sqrt(hx0 * hx0 + hx1 * hx1)
@@ -67,8 +67,8 @@ def plane_map(c, ct, n, y_s, origin_c, heading_c, body_vector, alpha_c, phi_c, q
         e3 = c[k + 6]
         qa[i, 0] = (c[k] - O0) * ex0 + (c[k + 1] - O1) * ex1
         qa[i, 1] = c[k + 2]
-        s_ = 1.0 / math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
-        _rotation(e0 * s_, e1 * s_, e2 * s_, e3 * s_, A)
+        u = 1.0 / math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+        _rotation(e0 * u, e1 * u, e2 * u, e3 * u, A)
         b0 = A[0, 0] * body_vector[i, 0] + A[0, 1] * body_vector[i, 1] + A[0, 2] * body_vector[i, 2]
         b1 = A[1, 0] * body_vector[i, 0] + A[1, 1] * body_vector[i, 1] + A[1, 2] * body_vector[i, 2]
         b2 = A[2, 0] * body_vector[i, 0] + A[2, 1] * body_vector[i, 1] + A[2, 2] * body_vector[i, 2]
@@ -186,4 +186,3 @@ def map_lateral_jacobian(Jl, Jdl, Dl, Cl, a, b, n, ex0, ex1, gn, out):
                 out[ki + 2, kj + cc] += cz * e
                 for j in range(4):
                     out[ki + 3 + j, kj + cc] += cp * gn[i, j] * e
-

@@ -18,6 +18,12 @@ from exudyn_twt.element.core.records import SegmentSolution, _Base, _Committed, 
 _NO_DRIFT = np.empty((0, 2))
 
 
+def _same_step(dt: float | None, dt_c: float) -> bool:
+    """dt [s] is a time step of the committed step's length dt_c > 0 (to 1e-9: an integrator's
+    t_(n+1) - t_n of a fixed step may differ from it in the last bits)."""
+    return dt is not None and dt_c > 0.0 and abs(dt - dt_c) <= 1e-9 * dt_c
+
+
 class MeshHistory:
     """Predictor, first guess and `commit` of `TrackSegment`."""
 
@@ -51,7 +57,7 @@ class MeshHistory:
                 plain = _Base(q=cm.q, qdot=cm.qdot, nodes=cm.nodes, du_dq=cm.du_dq, du_dqdot=cm.du_dqdot,
                               labels=cm.labels, same_topology=cm.same_topology)
                 cb = self._committed_base = (cm, plain, plain if cm.start is None else plain._replace(nodes=cm.start))
-            base = cb[2] if dt == cm.dt else cb[1]
+            base = cb[2] if _same_step(dt, cm.dt) else cb[1]
         tr = self._trial
         if self.warm_start and tr is not None and self._trial_serial == cm.serial:
             if dists is None:
@@ -241,7 +247,7 @@ class MeshHistory:
         """The commit's history drift and the next step's predictor base (`_fast.history_drift`,
         docs/theory.md Sec. 9), or (None, None) where the last two commits do not make one:
         not two time steps of the same dt, no sensitivities, or other nodes (a re-mesh)."""
-        if not (self.history_predictor and dt > 0.0 and cm.dt == dt and cm.du_dq is not None
+        if not (self.history_predictor and _same_step(dt, cm.dt) and cm.du_dq is not None
                 and cm.qdot is not None and cm.same_topology and cm.nodes is not None
                 and nodes.shape == cm.nodes.shape and cm.du_dq.shape[0] == 2 * (nodes.shape[0] - 2)):
             return None, None
