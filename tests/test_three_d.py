@@ -89,15 +89,20 @@ def test_map_inverts_the_construction_in_a_yawed_plane():
         frame.commit(data)
 
 
-def test_map_matrix_is_the_derivative_and_gives_the_rates():
-    rng = np.random.default_rng(7)
-    yaw = 0.3
+def _three_wheels(yaw):
+    """Three turned wheels 1.1 m to the side of a hull yawed by ``yaw`` [rad]: the state's
+    coordinates and its side's frame."""
     R_h = RotationMatrixZ(yaw)
     p_h = np.array([1.0, 2.0, 0.9])
     wheel_pos = [p_h + R_h @ np.array([x, 1.1, -0.6]) for x in (-1.0, 0.0, 1.0)]
     wheel_R = [_rotation_about([0, 1.0, 0], a) @ R_h for a in (0.2, -0.4, 1.0)]
     c = _state(p_h, R_h, wheel_pos, wheel_R)
-    frame = _Frame(3, 1.1, c)
+    return c, _Frame(3, 1.1, c)
+
+
+def test_map_matrix_is_the_derivative_and_gives_the_rates():
+    rng = np.random.default_rng(7)
+    c, frame = _three_wheels(0.3)
     qa, va, lin, _ = frame.map(c, np.zeros_like(c))
     B = lin.dense()
     ct = rng.normal(size=c.size)
@@ -137,13 +142,7 @@ def test_map_reads_the_normalized_euler_parameters():
     changes neither the in-plane states nor the rates' map's null direction: the map's Jacobian
     B has no component along ep (n^T G(ep) ep = 0), so the state must not have one either
     (with the raw ep, Exudyn's Newton took 2.83 instead of 2.14 iterations per step)."""
-    yaw = 0.4
-    R_h = RotationMatrixZ(yaw)
-    p_h = np.array([1.0, 2.0, 0.9])
-    wheel_pos = [p_h + R_h @ np.array([x, 1.1, -0.6]) for x in (-1.0, 0.0, 1.0)]
-    wheel_R = [_rotation_about([0, 1.0, 0], a) @ R_h for a in (0.2, -0.4, 1.0)]
-    c = _state(p_h, R_h, wheel_pos, wheel_R)
-    frame = _Frame(3, 1.1, c)
+    c, frame = _three_wheels(0.4)
     qa, _, B, _ = frame.map(c, np.zeros_like(c))
     for node in range(4):
         for scale in (1.0 + 1e-6, 1.0 - 3e-7, 1.3):
