@@ -506,10 +506,10 @@ def solver_settings_3d(ss: Any) -> Any:
 
     The 3D M1A1 has 502 unknowns (39 rigid bodies with Euler parameters and their joints) against
     the 2D model's 98: a dense LU per step doubles the run (CPU 33.0 against 16.0 s for 3 s of the
-    default course). Keeping the Jacobian across steps (``modifiedNewtonJacUpdatePerStep = False``,
-    ``maxModifiedNewtonIterations = 2``) is slower on the running vehicle (51.8 against 37.1 s for
-    10 s: 4.4 Newton iterations per step instead of 3.3), so the Jacobian stays per step
-    (docs/three-d.md "Speed")."""
+    default course). Keeping the Jacobian across steps (``modifiedNewtonJacUpdatePerStep = False``)
+    is slower on the running vehicle: for 10 s, with ``maxModifiedNewtonIterations`` 2 / 3 / 5,
+    34.3 / 33.3 / 31.8 s CPU (3.64 / 4.40 / 5.53 Newton iterations per step) against 29.9 s (2.48)
+    with a Jacobian per step, so the Jacobian stays per step (docs/three-d.md "Speed")."""
     import exudyn as exu
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     return ss
