@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_plan_parses_and_names_real_kernels():
-    kernels = precompile.plan()
+    kernels = precompile.plan(three_d=True)
     names = {name for _, name, _, _ in kernels}
     assert precompile.LAST_KERNEL in names and precompile.WORKER_KERNELS <= names
     for module, name, sig, _ in kernels:
@@ -83,6 +83,17 @@ def test_cold_run_compiles_on_two_processes_then_nothing(tmp_path):
     assert summary["compile_time"] == 0.0 and summary["kernels_compiled"] == 0
     assert "compiling the kernels" not in (tmp_path / "warm" / "summary.txt").read_text()
     assert "compiling the kernels" not in res.stderr
+
+    # a 3D vehicle's first run compiles the plan's 3D kernels (with the status line), and only those
+    run3 = ["run", "--vehicle", "m1a1_3d", "--duration", "0.02", "--no-gif", "--no-paper-snapshots",
+            "--settle-time", "0.5"]
+    res, compiled = _run(run3 + ["--out", str(tmp_path / "cold3d")], cache, tmp_path)
+    names_3d = {name for _, name, _, _ in precompile.plan(three_d=True)[len(plan_names):]}
+    assert names_3d and set(compiled) == names_3d
+    assert json.loads((tmp_path / "cold3d" / "summary.json").read_text())["kernels_compiled"] == len(compiled)
+    assert "compiling the kernels" in res.stderr
+    res, compiled = _run(run3 + ["--out", str(tmp_path / "warm3d")], cache, tmp_path)
+    assert compiled == [] and "compiling the kernels" not in res.stderr
 
     res, compiled = _run(["precompile"], cache, tmp_path)
     assert compiled == [] and "compiled already" in res.stdout

@@ -24,8 +24,13 @@ stale (a solve after the precompilation would compile something). A stale or mis
 entry never gives a wrong result: numba compiles what the plan missed on first use, as it
 always did.
 
-``twt precompile`` runs :func:`ensure_compiled` (for CI and images: the first ``twt run``
-after it starts warm).
+A 3D vehicle's run (``three_d``) also compiles the plan's ``KERNELS_3D`` (the plane map and
+the lateral shear's commit, 10 kernels): after a planar run on the same cache only those, in
+this process (4.2 s measured, shown in the status line; left to numba they compiled silently
+inside the first steps).
+
+``twt precompile`` runs :func:`ensure_compiled` with the 3D kernels (for CI and images: the
+first ``twt run`` after it starts warm).
 """
 from __future__ import annotations
 
@@ -151,11 +156,12 @@ def _sig_repr(args: Iterable) -> str:
     return "(" + ", ".join(repr(a) for a in args) + ("," if len(args) == 1 else "") + ")"
 
 
-def plan() -> list[tuple[str, str, str, bool]]:
+def plan(three_d: bool = False) -> list[tuple[str, str, str, bool]]:
     """The kernels of a vehicle run in compile order: (module, function, signature repr,
-    entry), ``entry`` True for the kernels Python calls directly."""
+    entry), ``entry`` True for the kernels Python calls directly; ``three_d``: also those a 3D
+    vehicle's run compiles beyond them (the plane map, the lateral shear)."""
     from exudyn_twt.element import _kernel_plan
-    return list(_kernel_plan.KERNELS)
+    return list(_kernel_plan.KERNELS) + (list(getattr(_kernel_plan, "KERNELS_3D", [])) if three_d else [])
 
 
 def _dispatcher(module: str, name: str):
@@ -206,7 +212,8 @@ def _worker_main() -> int:
     return 0
 
 
-def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: bool = True) -> CompileReport:
+def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: bool = True,
+                    three_d: bool = False) -> CompileReport:
     """Compile (or load) every kernel a vehicle run uses, before the first solve.
 
     Parameters
@@ -216,6 +223,8 @@ def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: boo
         progress bar's ``message``); nothing on a warm cache.
     parallel : bool
         Compile part of the plan in a worker process (two cores); False: all here.
+    three_d : bool
+        Also the kernels of a 3D vehicle's run (`plan`).
 
     Returns
     -------
@@ -223,7 +232,7 @@ def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: boo
         Wall time, how many kernels were compiled or loaded, and whether the worker helped.
     """
     t0 = time.perf_counter()
-    kernels = plan()
+    kernels = plan(three_d)
     report = CompileReport()
     from numba.core import config
     if config.DISABLE_JIT:                  # NUMBA_DISABLE_JIT=1: the kernels run as Python
@@ -232,6 +241,14 @@ def ensure_compiled(progress: Callable[[str], None] | None = None, parallel: boo
         report.loaded = sum(1 for k in kernels if k[3])
         report.seconds = time.perf_counter() - t0
         return report
+    if three_d:
+        planar = plan(False)
+        if _entries_cached(planar):
+            # the planar run's kernels are cached: only the 3D ones are left, here (their callees
+            # load from the cache; a worker would compile the planar internals again)
+            kernels = kernels[len(planar):]
+            report.loaded = sum(1 for k in planar if k[3])
+            parallel = False
     say = progress or (lambda text: None)
     worker = worker_log = None
     if parallel:
@@ -339,6 +356,10 @@ def write_plan(path: str | None = None) -> int:
                 # then with soil memory, whose commit and end-work kernels the plain run does not call
                 f"rc = rc or cli.main(['run', '--duration', '0.05', '--soil-memory', '--out', {out!r}, "
                 "'--overwrite', '--no-gif', '--no-paper-snapshots', '--quiet'])\n"
+                # then a 3D vehicle: what it compiles beyond the planar run's kernels
+                "rows.append(None)\n"
+                f"rc = rc or cli.main(['run', '--vehicle', 'm1a1_3d', '--duration', '0.05', '--out', {out!r}, "
+                "'--overwrite', '--no-gif', '--no-paper-snapshots', '--quiet'])\n"
                 "print(json.dumps(rows))\n"
                 "sys.exit(rc)\n")
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
@@ -347,18 +368,25 @@ def write_plan(path: str | None = None) -> int:
             raise RuntimeError(f"the plan's run failed: {res.stderr.strip()[-2000:]}")
     import json
     rows = json.loads(res.stdout.strip().splitlines()[-1])
-    seen, kernels = set(), []
-    for module, name, sig, entry in rows:
-        if (module, name, sig) not in seen:
-            seen.add((module, name, sig))
-            kernels.append((module, name, sig, bool(entry)))
+    cut = rows.index(None)
+    seen: set = set()
+    groups = []
+    for part in (rows[:cut], rows[cut + 1:]):
+        kernels = []
+        for module, name, sig, entry in part:
+            if (module, name, sig) not in seen:
+                seen.add((module, name, sig))
+                kernels.append((module, name, sig, bool(entry)))
+        groups.append(kernels)
     lines = ['"""Kernels and signatures a vehicle run compiles, callees first (generated by',
-             '``python -m exudyn_twt.element.precompile --write-plan``; see exudyn_twt/element/precompile.py)."""',
-             "", "KERNELS = ["]
-    lines += [f"    ({m!r}, {n!r}, {s!r}, {e!r})," for m, n, s, e in kernels]
-    lines += ["]", ""]
+             '``python -m exudyn_twt.element.precompile --write-plan``; see exudyn_twt/element/precompile.py):',
+             "KERNELS a planar run's, KERNELS_3D those a 3D vehicle's run compiles beyond them.\"\"\"", ""]
+    for title, kernels in zip(("KERNELS", "KERNELS_3D"), groups):
+        lines += [f"{title} = ["]
+        lines += [f"    ({m!r}, {n!r}, {s!r}, {e!r})," for m, n, s, e in kernels]
+        lines += ["]", ""]
     Path(path).write_text("\n".join(lines))
-    return len(kernels)
+    return len(groups[0]) + len(groups[1])
 
 
 # -------------------------------------------------------------------- command line
@@ -372,7 +400,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """``twt precompile``: compile the kernels into the numba cache (CI, images)."""
     report = ensure_compiled(progress=lambda text: print(f"twt precompile: {text}", file=sys.stderr),
-                             parallel=not args.serial)
+                             parallel=not args.serial, three_d=True)
     if report.did_compile:
         print(f"compiled {report.compiled} kernels ({report.loaded} loaded from the cache) in "
               f"{report.seconds:.1f} s" + (" on two processes" if report.parallel and not report.worker_error else ""))

@@ -884,7 +884,8 @@ class VehicleRun:
         self._t_wall0 = _time.perf_counter()
         course = self.course
         from exudyn_twt.element.precompile import ensure_compiled
-        self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"))
+        self._compile = ensure_compiled(progress=lambda text: self.progress.message(f"twt run: {text}"),
+                                        three_d=self.kind == "3d")
         self.progress.message(f"twt run: building the {veh.name} model ({track} track, {self.soil_name}, course "
                               f"{course if isinstance(course, (str, Path)) else 'custom'}) ...")
         try:
