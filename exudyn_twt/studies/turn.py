@@ -231,6 +231,9 @@ def turn_study(out: str | Path = "twt-turn", *, soil: str = "LETE sand", speed: 
     out.mkdir(parents=True, exist_ok=True)
     kw = dict(soil=soil, speed=float(speed), duration=float(duration), ramp=float(ramp), window=float(window))
     t0 = time.perf_counter()
+    from exudyn_twt.element.precompile import ensure_compiled
+    ensure_compiled(progress=(lambda text: print(f"twt turn: {text}", flush=True)) if progress else None,
+                    three_d=True)
     points: dict[float, dict] = {}
     errors: dict[float, str] = {}
     try:
