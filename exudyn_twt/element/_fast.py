@@ -1011,13 +1011,26 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                     djdxi = de * (js + dt * dvt * iL)
                     fxi0 = fd0 * kk + fj0 * djdxi
                     fxi1 = fd1 * kk + fj1 * djdxi
+                    # gX: df/dX at fixed sinkage and j, on the X columns of the element's nodes
+                    gX0 = 0.0
+                    gX1 = 0.0
                     if px != 0.0:
-                        # z_max(X) and the committed soil sinkage move with the point: df/dX at fixed
-                        # sinkage and j (core/soil.py)
+                        # z_max(X) and the committed soil sinkage move with the point (core/soil.py)
                         gX0 = b * (-sv + tau_p * iv) * px
                         gX1 = b * (iv + tau_p * sv) * px
                         fxi0 += gX0 * dX
                         fxi1 += gX1 * dX
+                    if lat_on:
+                        # j_y(label, X): along the element with the label and with X (v_y(X) dt), and
+                        # at fixed xi with the X of the element's nodes
+                        fjy0 = b * txjy * iv
+                        fjy1 = b * txjy * sv
+                        djy = de * jys + dt * dvy * dX
+                        fxi0 += fjy0 * djy
+                        fxi1 += fjy1 * djy
+                        gX0 += fjy0 * dt * dvy
+                        gX1 += fjy1 * dt * dvy
+                    if px != 0.0 or lat_on:
                         wa_ = Wg * (1.0 - x)
                         wb_ = Wg * x
                         da00 += wa_ * (1.0 - x) * gX0
@@ -1028,26 +1041,6 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                         u10 += wa_ * x * gX1
                         lo00 += wb_ * (1.0 - x) * gX0
                         lo10 += wb_ * (1.0 - x) * gX1
-                    if lat_on:
-                        # j_y(label, X): along the element with the label and with X (v_y(X) dt), and
-                        # at fixed xi with the X of the element's nodes
-                        fjy0 = b * txjy * iv
-                        fjy1 = b * txjy * sv
-                        djy = de * jys + dt * dvy * dX
-                        fxi0 += fjy0 * djy
-                        fxi1 += fjy1 * djy
-                        gl0 = fjy0 * dt * dvy
-                        gl1 = fjy1 * dt * dvy
-                        wa_ = Wg * (1.0 - x)
-                        wb_ = Wg * x
-                        da00 += wa_ * (1.0 - x) * gl0
-                        da10 += wa_ * (1.0 - x) * gl1
-                        db00 += wb_ * x * gl0
-                        db10 += wb_ * x * gl1
-                        u00 += wa_ * x * gl0
-                        u10 += wa_ * x * gl1
-                        lo00 += wb_ * (1.0 - x) * gl0
-                        lo10 += wb_ * (1.0 - x) * gl1
                     # assembly (_kernels.ground_assemble)
                     pa = 1.0 - x
                     pb = x
