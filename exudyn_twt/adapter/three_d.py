@@ -24,8 +24,8 @@ The wheel nodes are ``NodeRigidBodyEP`` (Euler parameters: no singular orientati
 a spinning wheel or a yawing hull; Exudyn's default for ``CreateRigidBody``). The map reads
 the rotations of the normalized Euler parameters ep / |ep|: Exudyn's Newton iterates keep
 |ep| = 1 only to its tolerance, and the map's Jacobian (below) has no component along ep
-itself. The
-Exudyn item is one ``ObjectGenericODE2`` over the side's wheel nodes and the hull node.
+itself. The Exudyn item is one ``ObjectGenericODE2`` over the side's wheel nodes and the hull
+node.
 Its Jacobian is the planar element's, mapped with the same linear map B as the forces
 (K_3D = B^T K_2D B, D_3D = B^T D_2D B); what it drops:
 

@@ -161,7 +161,7 @@ def plan(three_d: bool = False) -> list[tuple[str, str, str, bool]]:
     entry), ``entry`` True for the kernels Python calls directly; ``three_d``: also those a 3D
     vehicle's run compiles beyond them (the plane map, the lateral shear)."""
     from exudyn_twt.element import _kernel_plan
-    return list(_kernel_plan.KERNELS) + (list(getattr(_kernel_plan, "KERNELS_3D", [])) if three_d else [])
+    return list(_kernel_plan.KERNELS) + (list(_kernel_plan.KERNELS_3D) if three_d else [])
 
 
 def _dispatcher(module: str, name: str):
