@@ -76,3 +76,20 @@ def test_a_short_turn_table(tmp_path, capsys):
     assert cli.main(["turn", "--out", str(out), "--ratios", "2", *SHORT]) == 2
     assert "an earlier turning table" in _one_error_line(capsys.readouterr().err)
     assert (out / "turn.csv").read_bytes() == before
+
+
+def test_ctrl_c_before_any_point_exits_as_an_interrupt(tmp_path, monkeypatch, capsys):
+    """Ctrl-C before the first point is done: the command's interrupt exit (130), no table
+    and no 'every point failed' error."""
+    from exudyn_twt.app import cli
+    from exudyn_twt.studies import turn
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(turn, "_run_points", interrupted)
+    rc = cli.main(["turn", "--out", str(tmp_path / "t"), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 130, err
+    assert "every point failed" not in err
+    assert not (tmp_path / "t" / "turn.csv").exists()

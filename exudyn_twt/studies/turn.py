@@ -239,6 +239,8 @@ def turn_study(out: str | Path = "twt-turn", *, soil: str = "LETE sand", speed: 
     try:
         _run_points(vals, kw, processes, points, errors, progress, t0)
     except KeyboardInterrupt:
+        if not points:
+            raise                     # nothing to write: the command's Ctrl-C exit (130)
         # Ctrl-C: the table of the points done so far is written below; the rest say so
         for r in vals:
             if r not in points and r not in errors:
