@@ -220,13 +220,49 @@ def test_other_soil_laws_use_the_reference_path(monkeypatch):
     compare(sol, pair()[1].solve(q))
 
 
-def test_a_failed_fast_newton_falls_back_to_the_continuation():
+def test_a_failed_fast_newton_continues_compiled_as_the_reference_path_does():
+    # one Newton iteration is not enough here: both paths then run the pseudo-time
+    # continuation from the same start (docs/theory.md Sec. 14), the compiled one without
+    # handing over, and the two agree to the comparison's 1e-9 (the same steps; only the LU
+    # differs: block LU without pivoting against LAPACK's)
     fast, ref = pair(max_iterations=1)
     q = seven_wheel_states()
     a = fast.solve(q)
     b = ref.solve(q)
-    assert a.converged and fast.stats.fallbacks == {"newton": 1}
+    assert a.converged and fast.stats.fallbacks == {} and fast.stats.continuations == 1
+    assert fast.stats.fast == 1 and fast.stats.reference == 0
+    assert a.iterations == b.iterations > 1                 # Newton's one, then the continuation's solves
     compare(a, b)
+    # a solve Newton converges alone is not counted
+    fast.max_iterations = 60
+    fast.solve(q)
+    assert fast.stats.continuations == 1
+
+
+def test_a_continuation_from_a_rut_with_soil_memory_runs_compiled():
+    # the memory's reload and rut branches, with the memory window check after the
+    # continuation (`_fast.memory_end_forces`); against the reference path's continuation
+    from test_soil_memory import seeded_memory, three_wheels
+    a_seg, q = three_wheels(seeded_memory(settled=0.6))
+    b_seg = three_wheels(seeded_memory(settled=0.6), fast=False)[0]
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.2 / RADIUS
+    for seg in (a_seg, b_seg):
+        seg.max_iterations = 1
+    a, b = a_seg.solve(q, qd, 1e-3), b_seg.solve(q, qd, 1e-3)
+    assert a_seg.stats.continuations == 1 and a_seg.stats.fallbacks == {} and a_seg.stats.reference == 0
+    compare(a, b)
+
+
+def test_without_a_continuation_budget_a_failed_newton_raises():
+    # continuation_steps = 0: neither path may continue, and the solve says so (no silent
+    # garbage); the compiled path's hand-over is counted
+    fast, ref = pair(max_iterations=1, continuation_steps=0)
+    q = seven_wheel_states()
+    for seg in (fast, ref):
+        with pytest.raises(twt.TrackSolveError, match="did not converge"):
+            seg.solve(q)
+    assert fast.stats.fallbacks == {"newton": 1} and fast.stats.continuations == 0
 
 
 def test_every_fallback_status_has_a_name():
@@ -283,10 +319,11 @@ def test_a_fast_solution_owns_its_arrays():
 def test_one_compiled_signature_of_the_solve_kernel():
     """Cold, warm, forces-only solves and a base made by the reference path all call the same
     compiled specialisation (a second one would double the first-call compile time)."""
-    fast, _ = pair(max_iterations=1)                 # the cold solve falls back to the reference path
+    fast, _ = pair()
     q = seven_wheel_states()
+    fast._fast_ok = False                            # the cold solve on the reference path
     fast.commit(fast.solve(q))
-    fast.max_iterations = 60
+    fast._fast_ok = True
     qd = np.zeros_like(q)
     qd[:, 0], qd[:, 2] = 1.0, -1.0 / RADIUS
     for k in range(3):

@@ -64,7 +64,7 @@ OK = 0
 FAIL_GEOMETRY = 1      # wheels too close for an external tangent
 FAIL_LENGTH = 2        # L <= 0
 FAIL_ELEMENT = 3       # an element of (near) zero unstretched length
-FAIL_NEWTON = 4        # Newton did not converge (the reference path continues)
+FAIL_NEWTON = 4        # neither Newton nor the continuation converged (the reference path continues)
 FAIL_PIVOT = 5         # the band LU without pivoting met a small pivot
 FAIL_CONDENSE = 6      # the condensation's LU failed
 
@@ -81,8 +81,9 @@ N_CST = 30
 # layout of the int constants vector ``icst``: quadrature orders (wheel, ground), terrain sizes;
 # I_KIND the pressure law's kind (`_soil_laws.KIND_POWER`), I_MEM 1 with soil memory, I_NMEM the
 # cells of its window (stored in ``terr`` after the terrain: z_max, then the settled z_max)
-I_MAXIT, I_BEND, I_PITCH, I_GROUND, I_KL, I_NGW, I_NGG, I_NB, I_NLEV, I_KIND, I_MEM, I_NMEM = range(12)
-N_ICST = 12
+# I_NCONT the pseudo-time continuation's budget of linear solves (TrackSegment.continuation_steps)
+I_MAXIT, I_BEND, I_PITCH, I_GROUND, I_KL, I_NGW, I_NGG, I_NB, I_NLEV, I_KIND, I_MEM, I_NMEM, I_NCONT = range(13)
+N_ICST = 13
 
 
 FAIL_WORK = 7          # the work arrays are too small for the ground points (grow and call again)
@@ -97,7 +98,7 @@ FAIL_MEMORY_WINDOW = 8  # (core/compiled.py) the solution left the soil memory's
 # compile one specialisation of the callee per value (Literal[int](0), Literal[int](2), ...); numpy
 # scalars type as plain int64 / bool, so each callee compiles once (a cold compile spends about
 # 8 s less on the duplicates and on their copies linked into solve_kernel).
-_I0, _I1, _I2, _I4, _I16, _I80 = (np.int64(v) for v in (0, 1, 2, 4, 16, 80))
+_I0, _I1, _I2, _I4, _I10, _I16, _I80 = (np.int64(v) for v in (0, 1, 2, 4, 10, 16, 80))
 
 
 # per-slot ground point record gf[g, :]
@@ -137,8 +138,8 @@ def work_size(m, N, cap):
     nq = 3 * N
     cp = n * N
     slot = 23 * m + 21 * n + 12 * cp + 2 + N_GF * cap
-    fl = 2 * slot + 101 * m + 42 * n + 16 + N_CE * 6 + 80 + 4 * nq + 4 * m * nq + 2 * nq + 2 * nq * nq
-    it = 2 * (2 * cp + cap + 4) + 4 * nq
+    fl = 2 * slot + 106 * m + 42 * n + 20 + N_CE * 6 + 80 + 4 * nq + 4 * m * nq + 2 * nq + 2 * nq * nq
+    it = 2 * (2 * cp + cap + 4) + 4 * nq + 1
     return fl, it
 
 
@@ -2388,6 +2389,135 @@ def _newton_step(ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, 
     return 0, 0, accepted, mu, mu_unit
 
 
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _pseudo_time_matrix(ev, c, pmass, KF, bend, nb):
+    """KF = K + c M (`_kband` without the Newton's negative-stiffness part, M the lumped
+    pseudo-mass ``pmass`` per free node on both of its coordinates)."""
+    _kband(ev[1], ev[2], ev[3], ev[4], ev[5], ev[10], np.bool_(False), bend, KF, nb)
+    for f in range(nb):
+        KF[f, 2, 0, 0] += c * pmass[f]
+        KF[f, 2, 1, 1] += c * pmass[f]
+
+
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _continuation(start, cs, evA, evB, YA, YB, Ystart, Ysave, pmass, lbar, nsolves, KF, du2, bend, bw, nb, m, nfd, L,
+                  d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals, sfirst,
+                  lat, bk, bscr, sm, nodes_c):
+    """Pseudo-time continuation to a stable equilibrium (docs/theory.md Sec. 14), compiled: the
+    steps of the reference path's `NewtonSolver._continuation`. Implicit, fully damped
+    pseudo-time steps R(Y) - c M (Y - Y_prev) = 0 with the lumped pseudo-mass M (node lengths
+    over their mean), each by Newton on K + c M and taken only where the symmetric part of
+    K + c M is positive definite; c starts at the stiffest diagonal entry of K, falls 10x / 4x /
+    2x after a step that took 1-2 / 3-4 / more iterations, rises 4x after a refused one.
+
+    ``start``: from ``Ystart``; else resumed from ``Ysave`` after a polish that failed. Once per
+    decade of residual below 1e-3 it stops for a polish (a plain Newton of 10 iterations, which
+    `solve_kernel` runs), its state kept in ``Ysave`` and ``cs`` (c, the residual of the last
+    polish, the linear solves so far: at most ``nsolves``). Returns (status, the slot of the
+    result (0: evA, YA; 1: evB, YB), residual, converged, polish wanted, ground points wanted);
+    status 0 or FAIL_WORK."""
+    if start:
+        lm = 0.0
+        for i in range(m):
+            lm += lbar[i]
+        lm /= m
+        for f in range(nb):
+            pmass[f] = lbar[f + 1] / lm
+    Yfrom = Ystart if start else Ysave
+    for i in range(m):
+        YA[i, 0] = Yfrom[i, 0]
+        YA[i, 1] = Yfrom[i, 1]
+    _evaluate(YA, evA, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals,
+              sfirst, lat, bk, bscr, sm, nodes_c)
+    if evA[23][0] == -1:
+        return FAIL_WORK, 0, math.inf, False, False, evA[23][2]
+    if evA[23][0] != 0:
+        return 0, 0, math.inf, False, False, 0
+    cur = 0
+    res, conv = _residual_norm(evA[0], evA[6], YA, d, L, cst)
+    if start:
+        _kband(evA[1], evA[2], evA[3], evA[4], evA[5], evA[10], np.bool_(False), bend, KF, nb)
+        c = 0.0
+        for f in range(nb):
+            c = max(c, abs(KF[f, 2, 0, 0]), abs(KF[f, 2, 1, 1]))
+        cs[0] = c
+        cs[1] = math.inf
+        cs[2] = 0.0
+    c = cs[0]
+    while not conv and cs[2] < nsolves:
+        ev = evA if cur == 0 else evB
+        Yp = YA if cur == 0 else YB
+        evt = evB if cur == 0 else evA
+        Yt = YB if cur == 0 else YA
+        R0 = _free_norm(ev[0])
+        ok = False
+        moved = False
+        inner = 0
+        for inner in range(8):                       # Newton on the pseudo-time step
+            se = evt if moved else ev
+            sY = Yt if moved else Yp
+            gn = 0.0
+            for f in range(nb):
+                g0 = se[0][f + 1, 0] - c * pmass[f] * (sY[f + 1, 0] - Yp[f + 1, 0])
+                g1 = se[0][f + 1, 1] - c * pmass[f] * (sY[f + 1, 1] - Yp[f + 1, 1])
+                du2[2 * f, 0] = g0
+                du2[2 * f + 1, 0] = g1
+                gn += g0 * g0 + g1 * g1
+            _pseudo_time_matrix(se, c, pmass, KF, bend, nb)
+            cs[2] += 1.0
+            _symmetric_part(KF, nb, bw)
+            if not _block_lu(KF, nb, bw, -1.0, np.bool_(True)):
+                break
+            if math.sqrt(gn) <= 1e-2 * R0:
+                ok = True
+                break
+            _pseudo_time_matrix(se, c, pmass, KF, bend, nb)
+            if not _block_lu(KF, nb, bw, -1.0, np.bool_(False)):
+                break
+            _block_solve(KF, nb, bw, du2, _I1)
+            finite = True
+            for i in range(nfd):
+                if not math.isfinite(du2[i, 0]):
+                    finite = False
+                    break
+            if not finite:
+                break
+            if not moved:
+                for i in range(m):
+                    Yt[i, 0] = Yp[i, 0]
+                    Yt[i, 1] = Yp[i, 1]
+            for f in range(nb):
+                Yt[f + 1, 0] += du2[2 * f, 0]
+                Yt[f + 1, 1] += du2[2 * f + 1, 0]
+            _evaluate(Yt, evt, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss,
+                      svals, sfirst, lat, bk, bscr, sm, nodes_c)
+            if evt[23][0] == -1:
+                return FAIL_WORK, cur, math.inf, False, False, evt[23][2]
+            if evt[23][0] != 0:
+                break
+            moved = True
+        if not ok:
+            c *= 4.0
+            if c > 1e30:
+                break
+            continue
+        if moved:
+            cur = 1 - cur
+        ev = evA if cur == 0 else evB
+        Y = YA if cur == 0 else YB
+        res, conv = _residual_norm(ev[0], ev[6], Y, d, L, cst)
+        c *= (0.1 if inner < 2 else 0.25) if inner < 4 else 0.5      # easy steps: a longer next one
+        if not conv and res < min(1e-3, 0.1 * cs[1]):
+            cs[0] = c
+            cs[1] = res                              # one polish per decade of residual
+            for i in range(m):
+                Ysave[i, 0] = Y[i, 0]
+                Ysave[i, 1] = Y[i, 1]
+            return 0, cur, res, False, True, 0
+    cs[0] = c
+    return 0, cur, res, conv, False, 0
+
+
 @njit(cache=True, error_model="numpy")
 def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, sfirst, mode, Y0, bq, bqd, bnodes,
                  bSq, bSqd, same_top, blabels, inertia, lab_c, nodes_c, vel_c, jac, wf, wi, of, cap, lat, lout):
@@ -2467,8 +2597,16 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     Rf, o = _take(wf, o, 2 * m * 2 * nq)
     Gf, o = _take(wf, o, 2 * nq * nq)
     dqs, o = _take(wf, o, 2 * nq)
+    Ystart, o = _take(wf, o, 2 * m)
+    Ystart = Ystart.reshape((m, 2))
+    Ysave, o = _take(wf, o, 2 * m)
+    Ysave = Ysave.reshape((m, 2))
+    pmass, o = _take(wf, o, m)
+    ccs, o = _take(wf, o, _I4)          # the continuation's state (`_continuation`)
     cmap, oint = _take(wi, oint, 2 * nq)
     cinv, oint = _take(wi, oint, 2 * nq)
+    continued, oint = _take(wi, oint, _I1)
+    continued[0] = 0
     cw = (dPdd.reshape((n, 2, 2)), Pe.reshape((m, 2, 6)), Pd.reshape((m, 2, 6)), Pn.reshape((2, 2, nq)),
           C4.reshape((n, 4, 6)), Rf, cmap, cinv, Gf)
     bk = sm[64:72]          # Bekker constants (sm[:64] is the evaluation's scratch)
@@ -2513,36 +2651,63 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         return FAIL_WORK, 0, math.inf, evA[23][2], math.nan, -1
     if st0 != 0:
         return FAIL_NEWTON, 0, math.inf, 0, math.nan, -1
-    it = 0
-    mu = 0.0
-    maxit = icst[I_MAXIT]
     nfd = 2 * nb
     du2 = du[:nfd].reshape((nfd, 1))
-    res = math.inf
-    conv = False
+    for i in range(m):
+        Ystart[i, 0] = YA[i, 0]
+        Ystart[i, 1] = YA[i, 1]
+    it = 0
+    maxit = icst[I_MAXIT]
+    polishing = False
     while True:
-        ev = evA if cur == 0 else evB
-        Y = YA if cur == 0 else YB
-        P = ev[0]
-        res, conv = _residual_norm(P, ev[6], Y, d, L, cst)
-        if conv:
+        k = 0
+        mu = 0.0
+        res = math.inf
+        conv = False
+        while True:
+            ev = evA if cur == 0 else evB
+            Y = YA if cur == 0 else YB
+            P = ev[0]
+            res, conv = _residual_norm(P, ev[6], Y, d, L, cst)
+            if conv:
+                break
+            if k >= maxit:
+                break
+            k += 1
+            evt = evB if cur == 0 else evA
+            Yt = YB if cur == 0 else YA
+            stn, want, accepted, mu, mu_unit = _newton_step(
+                ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
+                kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, lat, bk, bscr, sm, nodes_c)
+            if stn == FAIL_PIVOT and not polishing:
+                return FAIL_PIVOT, it + k, math.inf, 0, math.nan, -1
+            if stn == FAIL_WORK:
+                return FAIL_WORK, it + k, math.inf, want, math.nan, -1
+            if stn == FAIL_PIVOT or not accepted:
+                break
+            cur = 1 - cur
+            mu = 0.0 if mu <= mu_unit else 0.1 * mu
+        if polishing:
+            ccs[2] += k
+        else:
+            it = k
+        if conv or nb == 0 or icst[I_NCONT] <= 0:
             break
-        if it >= maxit:
+        # Newton alone did not converge: the pseudo-time continuation from the same start, as the
+        # reference path would run it, with a Newton polish (this loop, 10 iterations) per decade
+        stc, cur, res, conv, polish, want = _continuation(
+            not polishing, ccs, evA, evB, YA, YB, Ystart, Ysave, pmass, lbar, icst[I_NCONT], KF, du2, bend, bw, nb,
+            m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals,
+            sfirst, lat, bk, bscr, sm, nodes_c)
+        continued[0] = 1
+        if stc == FAIL_WORK:
+            return FAIL_WORK, it + int(ccs[2]), math.inf, want, math.nan, -1
+        if conv or not polish:
             break
-        it += 1
-        evt = evB if cur == 0 else evA
-        Yt = YB if cur == 0 else YA
-        stn, want, accepted, mu, mu_unit = _newton_step(
-            ev, Y, evt, Yt, P, KF, du2, mu, bend, bw, nb, m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst,
-            kb, inertia, istiff, yhat, terr, gauss, svals, sfirst, lat, bk, bscr, sm, nodes_c)
-        if stn == FAIL_PIVOT:
-            return FAIL_PIVOT, it, math.inf, 0, math.nan, -1
-        if stn == FAIL_WORK:
-            return FAIL_WORK, it, math.inf, want, math.nan, -1
-        if not accepted:
-            break
-        cur = 1 - cur
-        mu = 0.0 if mu <= mu_unit else 0.1 * mu
+        polishing = True
+        maxit = _I10
+    if continued[0]:
+        it += int(ccs[2])
     if not conv:
         return FAIL_NEWTON, it, res, 0, math.nan, -1
     ev = evA if cur == 0 else evB

@@ -1525,6 +1525,8 @@ def _summarise(d, model, veh, status, error, duration, track, course, step, sett
         segment_reference_solves=int(sum(sg.stats.reference for sg in segs)),
         # why compiled solves handed over to the reference path (core.compiled.FALLBACK_REASONS)
         segment_fallbacks=dict(sorted(fallbacks.items())),
+        # compiled solves Newton alone did not converge and the compiled continuation did
+        segment_continuations=int(sum(sg.stats.continuations for sg in segs)),
         segment_stability_checks=int(sum(sg.stats.stability_checks for sg in segs)),
         segment_saddles_left=int(sum(sg.stats.saddles_left for sg in segs)),
     )

@@ -27,7 +27,7 @@ FALLBACK_REASONS: dict[int, str] = {
     _fast.FAIL_GEOMETRY: "geometry",     # the end wheels too close for an external tangent
     _fast.FAIL_LENGTH: "length",         # unstretched length L <= 0
     _fast.FAIL_ELEMENT: "element",       # an element of (near) zero unstretched length
-    _fast.FAIL_NEWTON: "newton",         # the compiled Newton did not converge (the continuation takes over)
+    _fast.FAIL_NEWTON: "newton",         # neither the compiled Newton nor its continuation converged
     _fast.FAIL_PIVOT: "pivot",           # the band LU without pivoting met a small pivot
     _fast.FAIL_CONDENSE: "condense",     # the condensation's LU failed
     _fast.FAIL_MEMORY_WINDOW: "memory_window",  # the solution left the soil memory's window (moved > 1 m)
@@ -264,6 +264,7 @@ class CompiledSolve:
         if window is not None and window.stamp != (self._memory.commits, self._lead):
             window.refresh(self, cst, terr)
         icst[_fast.I_MAXIT] = self.max_iterations      # public attributes, may be changed between solves
+        icst[_fast.I_NCONT] = self.continuation_steps
         cst[_fast.C_TOL] = self.tolerance
         m = s0.size
         nf = 2 * (m - 2)
@@ -300,6 +301,8 @@ class CompiledSolve:
             if not _fast.memory_end_forces(q, qdot, wheel[0], cst, icst, terr, jacobian, F, J, Dm, out[g:g + 2], Y,
                                            window.x_lo + 0.1, window.x_hi - 0.1):
                 status = FAIL_MEMORY_WINDOW
+        if wi[-1]:              # `_fast.solve_kernel`'s flag: Newton alone did not converge
+            self.stats.continuations += int(status == _fast.OK)
         if status != _fast.OK:
             self._newton_failed = status == _fast.FAIL_NEWTON
             reason = FALLBACK_REASONS.get(status, f"status {status}")

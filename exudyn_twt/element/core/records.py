@@ -469,13 +469,16 @@ class FastPathStats:
     ``fallbacks`` counts the compiled solves that handed over to the reference path by
     reason (`core.compiled.FALLBACK_REASONS`): ``"geometry"`` (end wheels too close for an
     external tangent), ``"length"`` (unstretched length <= 0), ``"element"`` (an element of
-    near-zero length), ``"newton"`` (the compiled Newton did not converge; the reference
-    path continues), ``"pivot"`` (a small pivot in the band LU), ``"condense"`` (the
-    condensation's LU failed)."""
+    near-zero length), ``"newton"`` (neither the compiled Newton nor the compiled pseudo-time
+    continuation after it converged; the reference path continues), ``"pivot"`` (a small pivot
+    in the band LU), ``"condense"`` (the condensation's LU failed). ``continuations`` counts the
+    compiled solves that Newton alone did not converge and the compiled continuation did
+    (docs/theory.md Sec. 14)."""
 
     fast: int = 0
     reference: int = 0
     fallbacks: dict = field(default_factory=dict)
+    continuations: int = 0         # compiled solves finished by the compiled continuation
     stability_checks: int = 0      # converged compressed states checked for stability
     saddles_left: int = 0          # ... found unstable and walked to a stable equilibrium
     saddles_kept: int = 0          # ... unstable, and the continuation found no stable one
