@@ -67,7 +67,12 @@ def test_the_3d_run_writes_the_2d_files_and_its_own_columns(runs):
         assert w["q_left"].shape == w["q_right"].shape == (126, 7, 3)
     with np.load(out / "pressure.npz") as p:
         assert p["pressure_left"].shape == p["pressure_right"].shape and p["t"].size == p["pressure_left"].shape[0]
-    assert s["drawn_side"].startswith("left") and s["snapshots"][0]["name"] == "snapshot_t00.50"
+    assert s["drawn_side"].startswith("both") and s["snapshots"][0]["name"] == "snapshot_t00.50"
+    # the snapshot draws both sides (left above right); straight on flat ground their pressures agree
+    snap = s["snapshots"][0]
+    left, right = snap["peak_pressure_kpa_left"], snap["peak_pressure_kpa_right"]
+    assert left > 10.0 and right == pytest.approx(left, rel=1e-9)
+    assert snap["peak_pressure_kpa"] == max(left, right)
 
 
 def test_straight_on_flat_the_summed_columns_are_the_2d_run(runs):

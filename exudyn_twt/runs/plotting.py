@@ -225,34 +225,46 @@ def plot_vehicle_frame(ax, ax_p, frame: dict, terrain, *, xlim: tuple[float, flo
     return ScalarMappable(norm=norm, cmap=cmap)
 
 
-def fit_equal_aspect(fig, ax, ylim: tuple[float, float], passes: int = 3) -> None:
+def fit_equal_aspect(fig, ax, ylim, passes: int = 3) -> None:
     """Give ``ax`` an equal aspect (1 m in Z as long as 1 m in X) by its Z range.
 
     For axes that share X with another panel (so the box cannot shrink): the figure is
     laid out, the Z range is set about the centre of ``ylim`` to the box's proportions
     (the figure grows taller if the box cannot hold ``ylim``), and again; then the layout
-    is frozen so that the last Z range fits the final box exactly.
+    is frozen so that the last Z range fits the final box exactly. ``ax`` may be a list of
+    axes with ``ylim`` the list of their Z ranges (the panels of a figure, fitted together).
     """
-    lo, hi = float(ylim[0]), float(ylim[1])
-    need = hi - lo
+    if isinstance(ax, (list, tuple)):
+        axes, ylims = list(ax), [(float(lo), float(hi)) for lo, hi in ylim]
+    else:
+        axes, ylims = [ax], [(float(ylim[0]), float(ylim[1]))]
+
+    def box(a):
+        bb = a.get_window_extent()
+        x0, x1 = a.get_xlim()
+        per_m = bb.width / abs(x1 - x0)              # pixels per metre along X
+        return per_m, bb.height / per_m
+
     for _ in range(passes):
         fig.draw_without_rendering()
-        bb = ax.get_window_extent()
-        x0, x1 = ax.get_xlim()
-        per_m = bb.width / abs(x1 - x0)              # pixels per metre along X
-        yr = bb.height / per_m
-        if yr < need * (1 - 1e-3):                   # too short for the content: a taller figure
+        grow = 0.0
+        for a, (lo, hi) in zip(axes, ylims):
+            per_m, yr = box(a)
+            if yr < (hi - lo) * (1 - 1e-3):          # too short for the content: a taller figure
+                grow = max(grow, (hi - lo - yr) * per_m / fig.dpi * 1.02)
+        if grow > 0.0:
             w, h = fig.get_size_inches()
-            fig.set_size_inches(w, h + (need - yr) * per_m / fig.dpi * 1.02)
+            fig.set_size_inches(w, h + grow * len(axes))
             continue
-        c = 0.5 * (lo + hi)
-        ax.set_ylim(c - 0.5 * yr, c + 0.5 * yr)
+        for a, (lo, hi) in zip(axes, ylims):
+            yr = box(a)[1]
+            c = 0.5 * (lo + hi)
+            a.set_ylim(c - 0.5 * yr, c + 0.5 * yr)
     fig.draw_without_rendering()
-    bb = ax.get_window_extent()
-    x0, x1 = ax.get_xlim()
-    yr = bb.height * abs(x1 - x0) / bb.width
-    c = 0.5 * (lo + hi)
-    ax.set_ylim(c - 0.5 * max(yr, need), c + 0.5 * max(yr, need))
+    for a, (lo, hi) in zip(axes, ylims):
+        yr = box(a)[1]
+        c = 0.5 * (lo + hi)
+        a.set_ylim(c - 0.5 * max(yr, hi - lo), c + 0.5 * max(yr, hi - lo))
     fig.set_layout_engine("none")
 
 

@@ -1185,7 +1185,9 @@ class VehicleRun:
         with (contextlib.nullcontext() if interrupt._installed else interrupt):
             interrupt.escalate = False
             try:
-                taken, errors = draw_snapshots(out, getattr(self.model, "terrain", None) or self.inputs.terrain, frames, progress=drawing, stop=stop)
+                terrain = getattr(self.model, "terrains", None) or getattr(self.model, "terrain", None) \
+                    or self.inputs.terrain
+                taken, errors = draw_snapshots(out, terrain, frames, progress=drawing, stop=stop)
                 schedule.taken.extend(taken)
                 not_drawn = [snap.name for _, snap in frames[len(started):]]
                 skipped += [f"{name}.png" for name in not_drawn]
@@ -1800,80 +1802,116 @@ def _side_note(frame: dict) -> str:
     return f" ({frame['side']} track)" if frame.get("side") else ""
 
 
+def _drawn_sides(frame: dict) -> list[dict]:
+    """The states a drawing shows: every side's of a 3D run (``sides``), else the frame itself."""
+    return list(frame.get("sides") or [frame])
+
+
 def snapshot_pressure_top(frames) -> float:
     """The top of the pressure scale [kPa] shared by every snapshot of a run.
 
     ``nice_ceiling`` of 1.1 x the largest ground pressure of the sampled states
-    ``frames`` (:func:`_frame` dicts), 100 kPa if none carries pressure.
+    ``frames`` (:func:`_frame` dicts, both sides of a 3D run's), 100 kPa if none carries
+    pressure.
     """
     from exudyn_twt.runs.plotting import nice_ceiling
-    peak = max((float(np.max(np.asarray(fr["gp"], float), initial=0.0)) for fr in frames), default=0.0) / 1e3
+    peak = max((float(np.max(np.asarray(sd["gp"], float), initial=0.0)) for fr in frames for sd in _drawn_sides(fr)),
+               default=0.0) / 1e3
     return nice_ceiling(1.1 * peak) if peak > 0 else 100.0
+
+
+def _snapshot_xlim(frame: dict, zoom: bool) -> tuple[float, float]:
+    """The X range [m] a snapshot of one side's state shows (the front two roadwheels if ``zoom``)."""
+    q = np.asarray(frame["q"], float)
+    r = np.asarray(frame["seg_radii"], float)
+    if zoom:
+        return (q[-2, 0] - r[-2] - 0.35, q[-1, 0] + r[-1] + 0.35)
+    xs = list(q[:, 0] - r) + list(q[:, 0] + r)
+    xs += [x - rr for (x, _, _), rr in zip(frame["others"], frame["radii"])]
+    xs += [x + rr for (x, _, _), rr in zip(frame["others"], frame["radii"])]
+    return (min(xs) - 0.4, max(xs) + 0.4)
+
+
+def _snapshot_ylim(frame: dict, terrain, xlim: tuple[float, float], zoom: bool) -> tuple[float, float]:
+    """The Z range [m] of a snapshot's geometry panel for one side's state over ``xlim``."""
+    q = np.asarray(frame["q"], float)
+    r = np.asarray(frame["seg_radii"], float)
+    x_grid = np.linspace(*xlim, 200)
+    if zoom:        # the front two roadwheels, the track and the terrain under them
+        nodes = np.asarray(frame["nodes"], float)
+        near = (nodes[:, 0] >= xlim[0]) & (nodes[:, 0] <= xlim[1])
+        zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(nodes[near, 1], initial=np.inf)),
+                   float(np.min(q[-2:, 1] - r[-2:]))) - 0.12
+        return (zlow, float(np.max(q[-2:, 1] + r[-2:])) + 0.05)
+    zs = [z + rr for (_, z, _), rr in zip(q, r)]
+    zs += [z + rr for (_, z, _), rr in zip(frame["others"], frame["radii"])] + [float(frame["hull"][1])]
+    zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(q[:, 1] - r))) - 0.2
+    return (zlow, max(zs) + 0.1)
 
 
 def _draw_snapshot(out: Path, terrain, frame: dict, snap: Snapshot, pressure_top: float | None = None) -> dict:
     """Draw one snapshot into ``out/<snap.name>.png``; returns its record for the summary.
 
-    Two panels: the vehicle (terrain, roadwheels with station numbers, idler, sprocket,
-    rollers, the track loop with the ground segment's pins, the hull CoM) with the
-    ground pressure as colour under the track, and the ground pressure [kPa] against X;
-    the colour bar and the pressure axis run 0 .. ``pressure_top`` [kPa] (the run's
-    :func:`snapshot_pressure_top`, the same for all its snapshots; default: this
-    snapshot's own). ``snap.zoom``: the front two roadwheels only.
+    Two panels per track side: the vehicle (terrain, roadwheels with station numbers, idler,
+    sprocket, rollers, the track loop with the ground segment's pins, the hull CoM) with the
+    ground pressure as colour under the track, and the ground pressure [kPa] against X; a 3D
+    run's state (``sides``) draws each side in its own plane, left above right, on its own
+    terrain (``terrain``: a dict by side, or one terrain for all). The colour bar and the
+    pressure axes run 0 .. ``pressure_top`` [kPa] (the run's :func:`snapshot_pressure_top`,
+    the same for all its snapshots; default: this snapshot's own). ``snap.zoom``: the front
+    two roadwheels only.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from exudyn_twt.runs.plotting import fit_equal_aspect, plot_vehicle_frame
-    q = np.asarray(frame["q"], float)
-    r = np.asarray(frame["seg_radii"], float)
-    if snap.zoom:
-        xlim = (q[-2, 0] - r[-2] - 0.35, q[-1, 0] + r[-1] + 0.35)
-    else:
-        xs = list(q[:, 0] - r) + list(q[:, 0] + r)
-        xs += [x - rr for (x, _, _), rr in zip(frame["others"], frame["radii"])]
-        xs += [x + rr for (x, _, _), rr in zip(frame["others"], frame["radii"])]
-        xlim = (min(xs) - 0.4, max(xs) + 0.4)
-    inside = (np.asarray(frame["gx"]) >= xlim[0]) & (np.asarray(frame["gx"]) <= xlim[1])
-    peak = float(np.max(np.asarray(frame["gp"])[inside], initial=0.0)) / 1e3
+    sides = _drawn_sides(frame)
+    terr = [terrain[sd["side"]] if isinstance(terrain, dict) else terrain for sd in sides]
+    lims = [_snapshot_xlim(sd, snap.zoom) for sd in sides]
+    xlim = (min(lo for lo, _ in lims), max(hi for _, hi in lims))
+    ylims = [_snapshot_ylim(sd, t, xlim, snap.zoom) for sd, t in zip(sides, terr)]
+    peaks = []
+    for sd in sides:
+        inside = (np.asarray(sd["gx"]) >= xlim[0]) & (np.asarray(sd["gx"]) <= xlim[1])
+        peaks.append(float(np.max(np.asarray(sd["gp"])[inside], initial=0.0)) / 1e3)
+    peak = max(peaks)
     ptop = snapshot_pressure_top([frame]) if pressure_top is None else float(pressure_top)
-    # the geometry panel sized to its content, so the equal aspect leaves no large gaps
-    x_grid = np.linspace(*xlim, 200)
-    if snap.zoom:       # the front two roadwheels, the track and the terrain under them
-        nodes = np.asarray(frame["nodes"], float)
-        near = (nodes[:, 0] >= xlim[0]) & (nodes[:, 0] <= xlim[1])
-        zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(nodes[near, 1], initial=np.inf)),
-                   float(np.min(q[-2:, 1] - r[-2:]))) - 0.12
-        ylim = (zlow, float(np.max(q[-2:, 1] + r[-2:])) + 0.05)
-    else:
-        zs = [z + rr for (_, z, _), rr in zip(q, r)]
-        zs += [z + rr for (_, z, _), rr in zip(frame["others"], frame["radii"])] + [float(frame["hull"][1])]
-        zlow = min(float(np.min(terrain.height(x_grid))), float(np.min(q[:, 1] - r))) - 0.2
-        ylim = (zlow, max(zs) + 0.1)
+    # the geometry panels sized to their content, so the equal aspect leaves no large gaps
     width = 8.0 if snap.zoom else 10.0
-    h_geo = min(max(1.6, (width - 1.7) * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])), 6.0)
-    fig, (ax, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(width, h_geo + 2.9), layout="constrained",
-                                   gridspec_kw={"height_ratios": [h_geo, 1.4]})
-    scale = plot_vehicle_frame(ax, ax_p, frame, terrain, xlim=xlim, pressure_top=ptop, ylim=ylim)
-    fig.colorbar(scale, ax=[ax, ax_p], label="ground pressure [kPa]", fraction=0.03, pad=0.01, aspect=30)
+    h_geo = [min(max(1.6, (width - 1.7) * (hi - lo) / (xlim[1] - xlim[0])), 6.0) for lo, hi in ylims]
+    ratios = [h for hg in h_geo for h in (hg, 1.4)]
+    fig, axes = plt.subplots(len(ratios), 1, sharex=True, figsize=(width, sum(h_geo) + 2.9 * len(sides)),
+                             layout="constrained", gridspec_kw={"height_ratios": ratios})
     v = float(frame["speed"])
     trig = f" (trigger {snap.x:.2f} m)" if snap.x is not None else ""
     contact = f"peak ground pressure {peak:.0f} kPa" if peak > 0 else "no ground contact (airborne)"
-    ax.set_title(f"{snap.title}{_side_note(frame)}\n"
-                 f"t = {frame['t']:.2f} s, v = {v:.2f} m/s ({v / 0.44704:.1f} mph), {contact}\n"
-                 f"ground segment centre X = {frame['xc']:.2f} m{trig}, "
-                 f"hull CoM X = {frame['hull'][0]:.2f} m", fontsize=9.5)
-    handles, labels = ax.get_legend_handles_labels()
+    for k, (sd, t, ylim) in enumerate(zip(sides, terr, ylims)):
+        ax, ax_p = axes[2 * k], axes[2 * k + 1]
+        scale = plot_vehicle_frame(ax, ax_p, sd, t, xlim=xlim, pressure_top=ptop, ylim=ylim)
+        if k:
+            ax.set_title(f"{sd['side']} track: peak ground pressure {peaks[k]:.0f} kPa, "
+                         f"ground segment centre X = {sd['xc']:.2f} m", fontsize=9.5)
+    fig.colorbar(scale, ax=list(axes), label="ground pressure [kPa]", fraction=0.03, pad=0.01, aspect=30)
+    side = f" ({sides[0]['side']} track above, {', '.join(sd['side'] for sd in sides[1:])} below)" \
+        if len(sides) > 1 else _side_note(frame)
+    axes[0].set_title(f"{snap.title}{side}\n"
+                      f"t = {frame['t']:.2f} s, v = {v:.2f} m/s ({v / 0.44704:.1f} mph), {contact}\n"
+                      f"ground segment centre X = {frame['xc']:.2f} m{trig}, "
+                      f"hull CoM X = {frame['hull'][0]:.2f} m", fontsize=9.5)
+    handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8, frameon=False)
-    fit_equal_aspect(fig, ax, ylim)
+    fit_equal_aspect(fig, [axes[2 * k] for k in range(len(sides))], ylims)
     path = out / f"{snap.name}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return {"name": snap.name, "file": path.name, "figure": snap.figure, "t": float(frame["t"]),
-            "trigger_x": snap.x, "trigger_t": snap.t, "segment_centre_x": float(frame["xc"]),
-            "hull_x": float(frame["hull"][0]), "speed": v, "peak_pressure_kpa": peak,
-            "pressure_scale_kpa": ptop}
+    record = {"name": snap.name, "file": path.name, "figure": snap.figure, "t": float(frame["t"]),
+              "trigger_x": snap.x, "trigger_t": snap.t, "segment_centre_x": float(frame["xc"]),
+              "hull_x": float(frame["hull"][0]), "speed": v, "peak_pressure_kpa": peak,
+              "pressure_scale_kpa": ptop}
+    if len(sides) > 1:
+        record.update({f"peak_pressure_kpa_{sd['side']}": pk for sd, pk in zip(sides, peaks)})
+    return record
 
 
 def draw_snapshots(out: Path, terrain, frames, progress=None, stop=None) -> tuple[list[dict], list[str]]:
@@ -2151,24 +2189,27 @@ def _gif(out: Path, model, frames: list[dict], progress=None) -> None:
     from matplotlib.patches import Circle
 
     from exudyn_twt.runs.plotting import plot_segment
-    seg = _probe(model).drawn_segment
-    pmax = max((float(np.max(fr["gp"], initial=0.0)) for fr in frames), default=0.0)
+    probe = _probe(model)
+    first = _drawn_sides(frames[0]) if frames else [{}]
+    segs = [probe.side_segment(sd["side"]) if sd.get("side") else probe.drawn_segment for sd in first]
+    pmax = max((float(np.max(sd["gp"], initial=0.0)) for fr in frames for sd in _drawn_sides(fr)), default=0.0)
     scale = 0.3 / pmax if pmax > 0 else None
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    fig, axes = plt.subplots(len(segs), 1, figsize=(9, 3.6 * len(segs)), squeeze=False)
+    axes = axes[:, 0]
 
     def draw(i):
-        fr = frames[i]
-        ax.clear()
-        sol = SimpleNamespace(nodes=fr["nodes"], ground=SimpleNamespace(x=fr["gx"], pressure=fr["gp"]))
-        plot_segment(ax, seg, sol, fr["q"], pressure_scale=scale, margin=1.4)
-        for (x, z, _), r in zip(fr["others"], fr["radii"]):
-            ax.add_patch(Circle((x, z), r, fill=False, color="0.35", lw=1.0))
-        for nd in fr["spans"]:
-            ax.plot(nd[:, 0], nd[:, 1], "k-", lw=1.2)
-        xc = fr["hull"][0]
-        ax.set_xlim(xc - 4.5, xc + 4.5)
-        ax.set_ylim(fr["hull"][1] - 1.9, fr["hull"][1] + 0.4)
-        ax.set_title(f"t = {fr['t']:.2f} s   ground pressure (yellow)" + _side_note(fr))
+        for ax, seg, fr in zip(axes, segs, _drawn_sides(frames[i])):
+            ax.clear()
+            sol = SimpleNamespace(nodes=fr["nodes"], ground=SimpleNamespace(x=fr["gx"], pressure=fr["gp"]))
+            plot_segment(ax, seg, sol, fr["q"], pressure_scale=scale, margin=1.4)
+            for (x, z, _), r in zip(fr["others"], fr["radii"]):
+                ax.add_patch(Circle((x, z), r, fill=False, color="0.35", lw=1.0))
+            for nd in fr["spans"]:
+                ax.plot(nd[:, 0], nd[:, 1], "k-", lw=1.2)
+            xc = fr["hull"][0]
+            ax.set_xlim(xc - 4.5, xc + 4.5)
+            ax.set_ylim(fr["hull"][1] - 1.9, fr["hull"][1] + 0.4)
+            ax.set_title(f"t = {fr['t']:.2f} s   ground pressure (yellow)" + _side_note(fr))
         return []
 
     anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)

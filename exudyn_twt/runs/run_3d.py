@@ -21,7 +21,7 @@ then per side (``_left``, ``_right``) the station forces, the largest tension, t
 torque and the largest pressure, and the hull's roll, yaw (unwrapped), yaw rate, lateral
 position and turning radius (:func:`turning_radius`).
 
-Snapshots and the GIF draw the left track in its plane (the frame's ``side``).
+Snapshots and the GIF draw both tracks, each in its own plane (the frame's ``sides``, left first).
 
 :func:`choose_steering` is the run's steering selection (``--path``, ``--lookahead``,
 ``--speed-ratio``, ``--torque-split``; docs/vehicle-run.md "Steering"), checked before any work.
@@ -43,7 +43,7 @@ __all__ = ["SidesProbe", "turning_radius", "STRAIGHT_RADIUS", "DRAWN_SIDE", "cho
 STRAIGHT_RADIUS = 1e6
 """A turning radius above this [m] is written as ``inf`` (a straight run: the yaw rate is round-off)."""
 DRAWN_SIDE = "left"
-"""The side the snapshots and the GIF of a 3D run draw."""
+"""The side the snapshots and the GIF of a 3D run draw first (above the other; its state is the frame's top level)."""
 
 
 STEERING_OPTIONS = ("path", "speed_ratio", "torque_split")
@@ -217,7 +217,7 @@ class SidesProbe:
             self._index[side] = {"wheels": [order.index(int(n)) for n in nd["wheels"]],
                                  "others": [order.index(int(n)) for n in (nd["idler"], nd["sprocket"], *nd["rollers"])]}
         self._yaw: float | None = None
-        self._drawn: dict | None = None
+        self._drawn: dict = {}
 
     @property
     def track_EA(self) -> float:
@@ -226,8 +226,12 @@ class SidesProbe:
 
     @property
     def drawn_segment(self):
-        """The drawn side's ground segment (:data:`DRAWN_SIDE`)."""
+        """The first drawn side's ground segment (:data:`DRAWN_SIDE`)."""
         return self.model.ground_pieces[DRAWN_SIDE].segment
+
+    def side_segment(self, side: str):
+        """The ground segment of ``side`` (``"left"`` or ``"right"``)."""
+        return self.model.ground_pieces[side].segment
 
     def release(self) -> None:
         """Switch the settling dashpot off (t = 0)."""
@@ -269,9 +273,8 @@ class SidesProbe:
             wheel4.append(wq[3, 1])
             p_idler = np.asarray(m.mbs.GetNodeOutput(m.nodes[side]["idler"], exu.OutputVariableType.Position))
             idler.append(float((p_idler - p)[:2] @ hx))
-            if side == DRAWN_SIDE:
-                self._drawn = {"loop": loop, "qa": qa, "wq": wq, "sol": sol, "hull": p, "speed": speed,
-                               "pitch": math.atan2(R[2, 0], R[0, 0])}
+            self._drawn[side] = {"loop": loop, "qa": qa, "wq": wq, "sol": sol, "hull": p, "speed": speed,
+                                 "pitch": math.atan2(R[2, 0], R[0, 0])}
         both = list(values.values())
         total = SideValues(fz=sum(v.fz for v in both), tension_min=sum(v.tension_min for v in both),
                            tension_max=sum(v.tension_max for v in both),
@@ -290,30 +293,37 @@ class SidesProbe:
         drawn = next(s for s in sides if s[0] == f"_{DRAWN_SIDE}")
         return Sample(row=row, speed=speed, xc=_segment_centre(drawn[1]), sides=sides)
 
-    def frame(self, tr: float) -> dict:
-        """The last sample's state of the drawn side in its plane, for drawing (the keys of
+    def _side_frame(self, tr: float, side: str) -> dict:
+        """The last sample's state of ``side`` in its plane (the keys of
         :func:`exudyn_twt.runs.run._frame`, plus ``side``)."""
-        m, d = self.model, self._drawn
+        m, d = self.model, self._drawn[side]
         veh = m.vehicle
         loop, sol, wq = d["loop"], d["sol"], d["wq"]
-        others = d["qa"][self._index[DRAWN_SIDE]["others"]]
+        others = d["qa"][self._index[side]["others"]]
         radii = [veh.idler.radius, veh.sprocket.radius] + [r.radius for r in veh.support_rollers]
         fr = loop.frame                              # the side's plane at the last accepted step
         hull = np.array([float((d["hull"][:2] - fr.origin) @ fr.heading), float(d["hull"][2]), d["pitch"]])
-        seg = self.drawn_segment
-        spans = [np.asarray(h.last_solution.nodes, float).copy() for _, h in m.spans[DRAWN_SIDE]
+        seg = self.side_segment(side)
+        spans = [np.asarray(h.last_solution.nodes, float).copy() for _, h in m.spans[side]
                  if h.last_solution is not None]
         return {"t": tr, "q": wq.copy(), "nodes": np.asarray(sol.nodes, float).copy(),
                 "gx": sol.ground.x.copy(), "gp": sol.ground.pressure.copy(), "gs": sol.ground.sinkage.copy(),
                 "others": np.array(others), "radii": np.array(radii), "hull": hull, "speed": float(d["speed"]),
                 "spans": spans, "seg_radii": np.asarray(seg.radii, float).copy(), "pins": seg.track.pitch is not None,
-                "xc": _segment_centre(wq), "side": DRAWN_SIDE}
+                "xc": _segment_centre(wq), "side": side}
+
+    def frame(self, tr: float) -> dict:
+        """The last sample's state for drawing: the first drawn side's (:data:`DRAWN_SIDE`) in
+        its plane (the keys of :func:`exudyn_twt.runs.run._frame`, plus ``side``), with every
+        side's (left first) under ``sides``."""
+        sides = [self._side_frame(tr, side) for side in sorted(self.sides, key=lambda s: s != DRAWN_SIDE)]
+        return {**sides[0], "sides": sides}
 
     def summary(self, d: dict[str, np.ndarray], lumped_soil_width: bool = False) -> dict:
         """What a 3D run's summary adds, from its timeseries columns ``d``: ``roll_max`` [rad]
         (largest |roll|), ``yaw_rate_max`` [rad/s] (largest |yaw rate|), ``lateral_drift`` [m]
         (world y of the hull CoM at the end minus at t = 0), ``final_yaw`` [rad], the soil
-        law's width (``lumped_soil_width``) and which side the snapshots and GIF draw."""
+        law's width (``lumped_soil_width``) and which sides the snapshots and GIF draw."""
         t = d.get("t", np.zeros(0))
         some = t.size > 0
         nan = float("nan")
@@ -322,7 +332,7 @@ class SidesProbe:
                 "lateral_drift": float(d["lateral_position"][-1] - d["lateral_position"][0]) if some else nan,
                 "final_yaw": float(d["yaw"][-1]) if some else nan,
                 "lumped_soil_width": bool(lumped_soil_width),
-                "drawn_side": f"{DRAWN_SIDE} (snapshots and track.gif draw the {DRAWN_SIDE} track in its plane)"}
+                "drawn_side": "both (snapshots and track.gif draw each track in its own plane, left above right)"}
 
 
 def _heading(R: np.ndarray) -> np.ndarray:
