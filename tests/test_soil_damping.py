@@ -192,3 +192,93 @@ class _NoDamping:
 
     def shear_stress(self, p, j, z):
         return soils.get("LETE sand").shear_stress(p, j, z)
+
+
+# ------------------------------------------------------------------ the second-order rate (damping_rate_order=2)
+def seven_wheels_bdf2(fast=True, order=2):
+    soil = dataclasses.replace(soils.get("LETE sand"), vertical_damping=R)
+    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=0.19)
+    return twt.TrackSegment([twt.Wheel(RADIUS, 2e8) for _ in range(7)], track, seven_wheel_states(), soil=soil,
+                            terrain=Terrain.trapezoid(2.0, 0.02, 1.0, 1.0), pretension=5e4, fast=fast,
+                            damping_rate_order=order)
+
+
+def test_the_second_order_rate_is_bdf2_and_exact_for_a_steady_sinking():
+    p, dp, px = 8.0e4, 3.0e6, 1.0e5
+    law = _soil_laws.viscous_pressure_bdf2
+    # sinking steadily 1 mm per step (20, 21, 22 mm): the rate 0.5 m/s, as the backward difference
+    a = law(p, dp, px, 0.022, 0.021, 0.1, 0.020, 0.3, 0.0, 0.0, R, 1 / DT)
+    b = _soil_laws.viscous_pressure(p, dp, px, 0.022, 0.021, 0.1, 0.0, 0.0, R, 1 / DT)
+    assert a[0] == pytest.approx(b[0], rel=1e-14) == pytest.approx(p + R * 0.5, rel=1e-14)
+    # accelerating (20, 20, 21 mm): (3 z - 4 z_r + z_r2) / (2 dt) = 0.75 m/s, not the backward 0.5;
+    # d/dz 1.5 R / dt; d/dX through both references, -1.5 R / dt (4 dz_r - dz_r2) / 3
+    c = 1.5 * R / DT
+    assert law(p, dp, px, 0.021, 0.020, 0.1, 0.020, 0.3, 0.0, 0.0, R, 1 / DT) == pytest.approx(
+        (p + R * 0.75, dp + c, px - c * (4 * 0.1 - 0.3) / 3), rel=1e-14)
+    # the same references as the first order: untouched soil counts from its surface, a rut from its floor
+    assert law(p, dp, px, 0.004, -0.002, 0.3, -0.003, 0.2, 0.0, 0.0, R, 1 / DT) == pytest.approx(
+        (p + c * 0.004, dp + c, px), rel=1e-14)
+    assert law(p, dp, px, 0.016, 0.010, 0.1, 0.011, 0.1, 0.015, -0.2, R, 1 / DT) == pytest.approx(
+        (p + c * 0.001, dp + c, px + c * 0.2), rel=1e-14)
+    # it does not pull, and without damping it is the law bitwise
+    assert law(p, dp, px, 0.010, 0.020, 0.1, 0.030, 0.1, 0.0, 0.0, R, 1 / DT) == (0.0, 0.0, 0.0)
+    assert law(p, dp, px, 0.021, 0.020, 0.1, 0.019, 0.1, 0.0, 0.0, 0.0, 1 / DT) == (p, dp, px)
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_with_the_second_order_rate_every_ground_points_pressure_is_bdf2_of_the_last_two_tracks(fast):
+    # independent of the kernel: both committed tracks by np.interp, the rate by hand
+    seg = seven_wheels_bdf2(fast=fast)
+    q = seven_wheel_states()
+    qd = np.zeros_like(q)
+    qd[:, 0], qd[:, 2] = 2.0, -2.1 / RADIUS
+    tracks = []
+    for k in range(12):
+        q[:, 0] += qd[:, 0] * DT
+        q[:, 2] += qd[:, 2] * DT
+        q[3, 1] += 1e-4 * np.sin(k)
+        seg.commit(seg.solve(q, qd, DT))
+        tracks.append(seg._committed.nodes.copy())
+    q[3, 1] -= 5e-4
+    sol = seg.solve(q, qd, DT)
+    assert (seg.stats.fast > 0) == fast
+    g = sol.ground
+    h = seg.terrain.height(g.x)
+    zs = [np.maximum(h - np.interp(g.x, *tr[np.argsort(tr[:, 0])].T), 0.0) for tr in tracks[-2:][::-1]]
+    p, _ = seg.soil.pressure(g.sinkage, seg.track.width)
+    expected = np.maximum(p + R * (3.0 * g.sinkage - 4.0 * zs[0] + zs[1]) / (2.0 * DT), 0.0)
+    assert np.abs(g.pressure - expected).max() < 1e-9 * expected.max()
+    # and it differs from the first-order rate's pressure
+    first = damped(p, g.sinkage, zs[0])
+    assert np.abs(first - expected).max() > 1e-3 * expected.max()
+    # a step of another dt has one committed step of its own size at most: the first-order rate
+    sol = seg.solve(q, qd, 0.5 * DT)
+    p, _ = seg.soil.pressure(sol.ground.sinkage, seg.track.width)
+    zs0 = np.maximum(seg.terrain.height(sol.ground.x)
+                     - np.interp(sol.ground.x, *tracks[-1][np.argsort(tracks[-1][:, 0])].T), 0.0)
+    expected = damped(p, sol.ground.sinkage, zs0, c=R / (0.5 * DT))
+    assert np.abs(sol.ground.pressure - expected).max() < 1e-9 * expected.max()
+
+
+def test_the_second_order_rate_on_both_paths_and_its_jacobian():
+    # 30 committed steps as above; measured: paths 2.3e-14 of the largest force, Jacobian 2.2e-6,
+    # damping matrix 1.7e-6 of their largest entries (central differences, h = 1e-7 m, 1e-6 m/s)
+    fa, q, qd = roll(seven_wheels_bdf2(fast=True), 30)
+    seg = seven_wheels_bdf2(fast=False)
+    fb, _, _ = roll(seg, 30)
+    assert seg.stats.reference == 30
+    assert np.abs(fa - fb).max() < 1e-10 * np.abs(fb).max()
+    f1, _, _ = roll(seven_wheels_bdf2(order=1), 30)
+    assert np.abs(fa - f1).max() > 1e-4 * np.abs(f1).max()        # the order changes the forces
+    seg_fast = seven_wheels_bdf2()
+    roll(seg_fast, 30)
+    sol = seg_fast.solve(q, qd, DT)
+    J, Dm = fd_jacobians(seg_fast, q, qd, DT)
+    assert np.abs(sol.jacobian - J).max() < 5e-6 * np.abs(sol.jacobian).max()
+    assert np.abs(sol.damping - Dm).max() < 2e-5 * np.abs(sol.damping).max()
+
+
+@pytest.mark.parametrize("bad", [0, 3, 1.5, True, "2"])
+def test_the_damping_rate_order_is_checked(bad):
+    with pytest.raises(ValueError, match="damping_rate_order must be 1 .* or 2 .*got"):
+        seven_wheels_bdf2(order=bad)

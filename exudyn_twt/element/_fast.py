@@ -49,7 +49,7 @@ from exudyn_twt.element._element_laws import (  # noqa: E402
     kink_moment, kink_stiffness, node_inertia, polygon_height, predicted_position, string_pull, wheel_contact_point)
 from exudyn_twt.terramechanics._soil_laws import (  # noqa: E402
     end_work, janosi_hanamoto, onset_quadratic, ramped_max_sinkage, repeated_loading, repeated_loading_floor,
-    resultant_shear, virgin_pressure, viscous_pressure)
+    resultant_shear, virgin_pressure, viscous_pressure, viscous_pressure_bdf2)
 
 
 # The heavy kernels may contract a * b + c into one fused multiply-add (LLVM's "contract" flag
@@ -81,9 +81,12 @@ N_CST = 30
 # layout of the int constants vector ``icst``: quadrature orders (wheel, ground), terrain sizes;
 # I_KIND the pressure law's kind (`_soil_laws.KIND_POWER`), I_MEM 1 with soil memory, I_NMEM the
 # cells of its window (stored in ``terr`` after the terrain: z_max, then the settled z_max)
-# I_NCONT the pseudo-time continuation's budget of linear solves (TrackSegment.continuation_steps)
-I_MAXIT, I_BEND, I_PITCH, I_GROUND, I_KL, I_NGW, I_NGG, I_NB, I_NLEV, I_KIND, I_MEM, I_NMEM, I_NCONT = range(13)
-N_ICST = 13
+# I_NCONT the pseudo-time continuation's budget of linear solves (TrackSegment.continuation_steps);
+# I_NC1 > 0: ``nodes_c`` holds the last commit's I_NC1 nodes and then the nodes of the commit before
+# (the soil damping's second-order rate, `_soil_laws.viscous_pressure_bdf2`); 0: the last commit's only
+I_MAXIT, I_BEND, I_PITCH, I_GROUND, I_KL, I_NGW, I_NGG, I_NB, I_NLEV, I_KIND, I_MEM, I_NMEM, I_NCONT, \
+    I_NC1 = range(14)
+N_ICST = 14
 
 
 FAIL_WORK = 7          # the work arrays are too small for the ground points (grow and call again)
@@ -826,8 +829,13 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
     dpz = 0.0
     dzmx = 0.0
     rdamp = cst[C_RDAMP]
-    # the soil's vertical damping needs a step and the committed track (Sec. 17)
-    damp = rdamp > 0.0 and dt > 0.0 and nodes_c.shape[0] >= 2
+    # the soil's vertical damping needs a step and the committed track (Sec. 17); with the track of
+    # the commit before it too (I_NC1), the second-order rate
+    nc1 = icst[I_NC1] if icst[I_NC1] > 0 else nodes_c.shape[0]
+    ncur = nodes_c[:nc1]
+    nprev = nodes_c[nc1:]
+    bdf2 = nprev.shape[0] >= 2
+    damp = rdamp > 0.0 and dt > 0.0 and ncur.shape[0] >= 2
     idt = 1.0 / dt if damp else 0.0
     coh = cst[C_COH]
     tanphi = cst[C_TANPHI]
@@ -992,9 +1000,15 @@ def _soil_contact(Y, P, D, U, Lo, E, gforce, gi, gf, isc, n, d, s, cx, dt, cst, 
                         p, dp = virgin_pressure(kind, sink, slab)
                     if damp:
                         # the soil's sinkage at this X at the last commit: h(X) - Z_c(X) = sink + Z - Z_c(X)
-                        zcp, dzcp = polygon_height(Xa + x * dX, nodes_c)
-                        p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, zfl, dzfl,
-                                                     rdamp, idt)
+                        zcp, dzcp = polygon_height(Xa + x * dX, ncur)
+                        if bdf2:
+                            zpp, dzpp = polygon_height(Xa + x * dX, nprev)
+                            p, dp, px = viscous_pressure_bdf2(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp,
+                                                              sink + (Za + x * dZ) - zpp, sl - dzpp, zfl, dzfl,
+                                                              rdamp, idt)
+                        else:
+                            p, dp, px = viscous_pressure(p, dp, px, sink, sink + (Za + x * dZ) - zcp, sl - dzcp, zfl,
+                                                         dzfl, rdamp, idt)
                     tauy = tyy_p = txjy = tyjx = tyjy = tyy_d = fjy0 = fjy1 = 0.0
                     if lat_on:
                         (tau, tauy, tau_p, tyy_p, tau_j, txjy, tyjx, tyjy, tau_d,

@@ -248,6 +248,28 @@ def repeated_loading_floor(kind, z, zm, slab, k0, Au):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
+def rate_reference(zs, dzs, zf, dzf):
+    """Where the soil was at a ground point at a commit, z_r = max(z_s, z_f, 0), and its slope
+    dz_r/dX: z_s [m] the soil's sinkage there (the committed track's), z_f [m] the floor below
+    which the soil carries nothing (`viscous_pressure`)."""
+    if zs >= zf and zs > 0.0:
+        return zs, dzs
+    if zf > 0.0:
+        return zf, dzf
+    return 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def damped_pressure(p, dp, px, z, zr, dzr, c):
+    """``max(p + c (z - z_r), 0)`` with its derivatives d/dz and d/dX at fixed z (c = R times the
+    rate formula's weight over dt; `viscous_pressure`)."""
+    x = p + c * (z - zr)
+    if not x > 0.0:
+        return 0.0, 0.0, 0.0
+    return x, dp + c, px - c * dzr
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
 def viscous_pressure(p, dp, px, z, zs, dzs, zf, dzf, R, inv_dt):
     """Normal pressure with the soil's vertical damping, ``max(p + R (z - z_r) / dt, 0)`` with
     z_r = max(z_s, z_f, 0), with its derivatives.
@@ -267,19 +289,22 @@ def viscous_pressure(p, dp, px, z, zs, dzs, zf, dzf, R, inv_dt):
     c = R * inv_dt
     if c == 0.0:
         return p, dp, px
-    if zs >= zf and zs > 0.0:
-        zr = zs
-        dzr = dzs
-    elif zf > 0.0:
-        zr = zf
-        dzr = dzf
-    else:
-        zr = 0.0
-        dzr = 0.0
-    x = p + c * (z - zr)
-    if not x > 0.0:
-        return 0.0, 0.0, 0.0
-    return x, dp + c, px - c * dzr
+    zr, dzr = rate_reference(zs, dzs, zf, dzf)
+    return damped_pressure(p, dp, px, z, zr, dzr, c)
+
+
+@njit(cache=True, error_model="numpy", fastmath=False)
+def viscous_pressure_bdf2(p, dp, px, z, zs, dzs, zs2, dzs2, zf, dzf, R, inv_dt):
+    """`viscous_pressure` with the rate by the second-order backward difference over two steps
+    of the same dt (BDF2): dz/dt = (3 z - 4 z_r + z_r2) / (2 dt) = 1.5 (z - (4 z_r - z_r2) / 3) / dt,
+    z_r from the last commit (z_s, as in `viscous_pressure`) and z_r2 from the one before
+    (z_s2 [m], its slope dzs2; the same floor z_f). docs/theory.md Sec. 17."""
+    c = 1.5 * R * inv_dt
+    if c == 0.0:
+        return p, dp, px
+    zr1, dzr1 = rate_reference(zs, dzs, zf, dzf)
+    zr2, dzr2 = rate_reference(zs2, dzs2, zf, dzf)
+    return damped_pressure(p, dp, px, z, (4.0 * zr1 - zr2) / 3.0, (4.0 * dzr1 - dzr2) / 3.0, c)
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
@@ -434,13 +459,20 @@ def reload_array(z, zm, pv, dpv, pm, dpm, k0, Au, d0):
 
 
 @njit(cache=True, error_model="numpy", fastmath=False)
-def viscous_array(p, dp, px, z, zs, dzs, zf, dzf, R, inv_dt):
-    """`viscous_pressure` over 1-D arrays: (p, dp/dz, dp/dX)."""
+def viscous_array(p, dp, px, z, zs, dzs, zf, dzf, R, inv_dt, zs2, dzs2):
+    """`viscous_pressure` over 1-D arrays: (p, dp/dz, dp/dX); with ``zs2``, ``dzs2`` not empty
+    `viscous_pressure_bdf2`."""
     pt = np.empty_like(p)
     dpt = np.empty_like(p)
     pxt = np.empty_like(p)
+    bdf2 = zs2.size > 0
     for i in range(p.size):
-        pt[i], dpt[i], pxt[i] = viscous_pressure(p[i], dp[i], px[i], z[i], zs[i], dzs[i], zf[i], dzf[i], R, inv_dt)
+        if bdf2:
+            pt[i], dpt[i], pxt[i] = viscous_pressure_bdf2(p[i], dp[i], px[i], z[i], zs[i], dzs[i], zs2[i], dzs2[i],
+                                                          zf[i], dzf[i], R, inv_dt)
+        else:
+            pt[i], dpt[i], pxt[i] = viscous_pressure(p[i], dp[i], px[i], z[i], zs[i], dzs[i], zf[i], dzf[i], R,
+                                                     inv_dt)
     return pt, dpt, pxt
 
 

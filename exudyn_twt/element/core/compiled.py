@@ -260,6 +260,12 @@ class CompiledSolve:
                 nodes_c = cm.nodes
         shear = cm.shear
         cst, icst, wheel, terr, gauss = self._fast_const
+        icst[_fast.I_NC1] = 0
+        if nodes_c is cm.nodes:
+            rate_nodes = self._rate_nodes(dt)
+            if rate_nodes is not None:      # the second-order rate of the soil's damping (Sec. 17)
+                nodes_c = rate_nodes
+                icst[_fast.I_NC1] = cm.nodes.shape[0]
         window = self._memory_window
         if window is not None and window.stamp != (self._memory.commits, self._lead):
             window.refresh(self, cst, terr)

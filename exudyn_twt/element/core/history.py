@@ -237,10 +237,24 @@ class MeshHistory:
         mesh = cm.mesh.remeshed(L, sigma_A, margin=2.0 * travel)
         same_topology = mesh is cm.mesh or np.array_equal(mesh.pins, cm.mesh.pins)
         drift, start = self._history_drift(cm, q, qdot, dt, sol.nodes)
+        rate_nodes = None
+        if self.damping_rate_order == 2 and dt > 0.0 and cm.nodes is not None:
+            # the soil's second-order rate (docs/theory.md Sec. 17) reads this track and the last
+            rate_nodes = np.ascontiguousarray(np.concatenate((sol.nodes, cm.nodes)), dtype=float)
         self._serial += 1
         self._committed = _Committed(q.copy(), sol.nodes.copy(), sol.s.copy(), L, A, B, sigma_A, mesh, shear,
                                      self._serial, qdot.copy(), st.du_dq, st.du_dqdot, labels, velocities,
-                                     same_topology, dt, drift, start)
+                                     same_topology, dt, drift, start, rate_nodes)
+
+    def _rate_nodes(self, dt: float) -> np.ndarray | None:
+        """The committed tracks the soil's second-order rate reads for a solve of step ``dt``
+        (`_Committed.rate_nodes`: this commit's nodes, then the one before's), or None where the
+        rate is the backward difference over the step: order 1, no earlier commit, or a step other
+        than the last one's (docs/theory.md Sec. 17)."""
+        cm = self._committed
+        if cm.rate_nodes is None or not _same_step(dt, cm.dt):
+            return None
+        return cm.rate_nodes
 
     def _history_drift(self, cm: _Committed, q: np.ndarray, qdot: np.ndarray, dt: float,
                        nodes: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -348,6 +348,7 @@ class _Committed:
     dt: float = 0.0                      # the committed step [s]
     drift: np.ndarray | None = None      # (m - 2, 2) history drift of the free nodes [m] (`_fast.history_drift`)
     start: np.ndarray | None = None      # (m, 2) the next step's predictor base: nodes moved by the drift [m]
+    rate_nodes: np.ndarray | None = None  # the committed nodes, then the commit before's (damping_rate_order 2)
 
 
 class _StepContext(NamedTuple):

@@ -118,7 +118,7 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
                  *, min_pitch_fraction: float = 0.1, shear_grid: float | None = None,
                  tolerance: float = 1e-10, max_iterations: int = 60, continuation_steps: int = 2000,
                  inertia: bool = False, on_failure: str = "raise", fast: bool | None = None,
-                 warm_start: bool = True, soil_memory: Any = None,
+                 warm_start: bool = True, soil_memory: Any = None, damping_rate_order: int = 1,
                  name: str = "track segment", _ordered_along_x: bool = True):
         wheels = list(wheels)
         if len(wheels) < 2:
@@ -184,6 +184,11 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             raise ValueError(f"min_pitch_fraction must be in (0, 0.5), got {min_pitch_fraction!r}")
         if on_failure not in ("raise", "return"):
             raise ValueError(f"on_failure must be 'raise' or 'return', got {on_failure!r}")
+        if isinstance(damping_rate_order, bool) or damping_rate_order not in (1, 2):
+            raise ValueError("TrackSegment: damping_rate_order must be 1 (the soil's rate as a backward difference "
+                             "over the step) or 2 (the second-order difference over two steps), got "
+                             f"{damping_rate_order!r}")
+        self.damping_rate_order = int(damping_rate_order)
         self.gravity = float(gravity)
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)

@@ -275,8 +275,13 @@ class SoilContact:
                 kind, slab = self.soil.compiled_law(b)
                 zf, dzf = _soil_laws.rebound_floor_array(kind, zmax, slab, *self._unload)
                 dzf = dzf * dzmax_dX
+            zs2 = dzs2 = np.zeros(0)
+            rate_nodes = self._rate_nodes(ctx.dt)
+            if rate_nodes is not None:          # the second-order rate: the commit before's track too
+                zp, dzp = _element_laws.polygon_height_array(X, rate_nodes[self._committed.nodes.shape[0]:])
+                zs2, dzs2 = sink + Z - zp, slope - dzp
             p, dp, px = _soil_laws.viscous_array(p, dp, np.zeros_like(p) if px is None else px, sink, sink + Z - zc,
-                                                 slope - dzc, zf, dzf, self._vertical_damping, 1.0 / ctx.dt)
+                                                 slope - dzc, zf, dzf, self._vertical_damping, 1.0 / ctx.dt, zs2, dzs2)
         lat = getattr(ctx, "lateral", None)
         if lat is None:
             tau, tau_p, tau_j, tau_d = self.soil.shear_stress(p, j, sink)
