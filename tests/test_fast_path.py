@@ -444,3 +444,18 @@ def test_the_prepared_entry_refuses_a_state_that_is_not_finite_as_solve_does():
     qd[4, 2] = np.inf
     with pytest.raises(ValueError, match=r"qdot\[4, 2\] is not finite"):
         seg._solve_prepared(q.copy(), qd, 1e-3, True)
+
+
+def test_the_segment_keeps_its_own_reference_state():
+    # a caller that advances the array it gave as q_ref in place changes neither path's
+    # reference (the wheels' reference spins enter both): the two paths still agree
+    from test_soil_memory import three_wheels
+    forces = {}
+    for fast in (True, False):
+        seg, q = three_wheels(None, fast=fast)
+        assert seg.q_ref is not q
+        qd = np.zeros_like(q)
+        qd[:, 0], qd[:, 2] = 2.0, -2.0 / RADIUS
+        q[:, 2] += 2e-3
+        forces[fast] = seg.solve(q, qd, 1e-3).forces.copy()
+    close(forces[True], forces[False], "forces")

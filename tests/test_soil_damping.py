@@ -278,6 +278,18 @@ def test_the_second_order_rate_on_both_paths_and_its_jacobian():
     assert np.abs(sol.damping - Dm).max() < 2e-5 * np.abs(sol.damping).max()
 
 
+def test_switching_the_damping_rate_order_back_takes_effect_at_the_next_solve():
+    a = seven_wheels_bdf2(order=2)
+    _, q, qd = roll(a, 10)
+    a.damping_rate_order = 1                 # the history holds both tracks; order 1 reads one
+    g = a.solve(q, qd, DT).ground
+    tr = a._committed.nodes
+    zs = np.maximum(a.terrain.height(g.x) - np.interp(g.x, *tr[np.argsort(tr[:, 0])].T), 0.0)
+    p, _ = a.soil.pressure(g.sinkage, a.track.width)
+    expected = damped(p, g.sinkage, zs)
+    assert np.abs(g.pressure - expected).max() < 1e-9 * expected.max()
+
+
 @pytest.mark.parametrize("bad", [0, 3, 1.5, True, "2"])
 def test_the_damping_rate_order_is_checked(bad):
     with pytest.raises(ValueError, match="damping_rate_order must be 1 .* or 2 .*got"):

@@ -39,7 +39,7 @@ the names without the unit (:data:`SAMPLE_COLUMNS`), as :meth:`VehicleRun.sample
 A 3D vehicle (``--vehicle m1a1_3d``, :mod:`exudyn_twt.vehicles.model_3d`) runs the same way and
 writes the same files: the 2D columns over both sides (:data:`SAMPLE_COLUMNS_3D`), then per-side,
 roll, yaw, yaw-rate, lateral-position and turning-radius columns (:mod:`exudyn_twt.runs.run_3d`,
-docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw its left track. It steers as
+docs/vehicle-run.md "The 3D run"); the snapshots and the GIF draw both tracks, left above right. It steers as
 its file's ``[steering]`` says, or by ``--path FILE.csv`` (pure pursuit on a target path, with
 ``--lookahead``), ``--speed-ratio K`` or ``--torque-split S`` (:func:`exudyn_twt.runs.run_3d.choose_steering`,
 docs/vehicle-run.md "Steering").

@@ -252,7 +252,7 @@ class MeshHistory:
         rate is the backward difference over the step: order 1, no earlier commit, or a step other
         than the last one's (docs/theory.md Sec. 17)."""
         cm = self._committed
-        if cm.rate_nodes is None or not _same_step(dt, cm.dt):
+        if self.damping_rate_order != 2 or cm.rate_nodes is None or not _same_step(dt, cm.dt):
             return None
         return cm.rate_nodes
 

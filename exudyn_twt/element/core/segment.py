@@ -107,9 +107,13 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
         (1 cm grid). Default None/False: virgin soil everywhere (the results are bitwise
         those without the option). Needs ground contact and the unloading parameters
         (``unload_k0``, ``unload_Au``) from the soil or the memory. With memory the end
-        wheels also get the work done on the soil outside the segment (`_entry_exit`),
-        and the segment solves on the Python reference path (the compiled path has no
-        memory).
+        wheels also get the work done on the soil outside the segment (`_entry_exit`);
+        the segment solves on the compiled path as without (docs/theory.md Sec. 16).
+    damping_rate_order : int
+        How the soil's vertical damping takes the sinkage rate (docs/theory.md Sec. 17): 1
+        (default) the backward difference over the step, 2 the second-order backward
+        difference over the last two commits of the same step (BDF2; the first order where
+        the step changed). Without damping (``vertical_damping`` 0) it changes nothing.
     """
 
     def __init__(self, wheels: Sequence[Wheel], track: Track, q_ref: Any, soil: Any = None,
@@ -142,7 +146,7 @@ class TrackSegment(CompiledSolve, SoilContact, StringWheelLaws, NewtonSolver, Co
             raise ValueError(f"wheels must be ordered along X from A to B: q_ref X[{i}] = {q_ref[i, 0]!r} "
                              f">= X[{i + 1}] = {q_ref[i + 1, 0]!r}")
         _check_no_overlap(q_ref, self.radii)
-        self.q_ref = q_ref
+        self.q_ref = q_ref.copy()          # the caller may move its own array on
         if isinstance(soil, str):
             from exudyn_twt.terramechanics import soils as _soils
             soil = _soils.get(soil)

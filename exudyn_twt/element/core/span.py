@@ -80,7 +80,7 @@ class TrackSpan:
         self.k_wheel = np.array([wheel_from.contact_stiffness, wheel_to.contact_stiffness])
         q_ref = _check_states(q_ref, 2, "q_ref")
         _check_no_overlap(q_ref, self.radii)
-        self.q_ref = q_ref
+        self.q_ref = q_ref.copy()          # the caller may move its own array on
         gravity, pretension = _check_gravity_pretension("TrackSpan", gravity, pretension)
         if pretension < 0.0:
             raise ValueError(f"pretension must be >= 0 N, got {pretension!r}")
