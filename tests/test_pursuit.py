@@ -100,6 +100,36 @@ def test_on_a_circle_path_with_the_heading_tangent_the_curvature_is_one_over_R(t
     assert k_exact == pytest.approx(turn / R, rel=1e-13)
 
 
+def figure_eight_crossing():
+    """A path that crosses itself at the origin: along +x from (-10, 0) to (10, 0), round to
+    (0, 10), then along -y through the origin to (0, -10)."""
+    a = np.column_stack((np.linspace(-10.0, 10.0, 41), np.zeros(41)))
+    arc = np.linspace(-0.5 * math.pi, math.pi, 61)[1:]
+    loop = np.column_stack((10.0 * np.cos(arc) + 0.0, 10.0 * np.sin(arc) + 10.0))[:-1]   # (10,0) .. (-10,10)
+    b = np.column_stack((np.zeros(41), np.linspace(10.0, -10.0, 41)))
+    path = np.vstack((a, loop[1:], [[-10.0, 10.0]], [[0.0, 10.0]], b[1:]))
+    return path
+
+
+def test_along_a_path_that_crosses_itself_the_projection_stays_on_its_stretch():
+    path = figure_eight_crossing()
+    d, lengths, s = v3._polyline(path)
+    on_a = 10.0                                    # the first stretch's arc length at the origin
+    on_b = float(s[-1]) - 10.0                     # the second's
+    p = (0.2, 0.3)                                 # 0.3 m from the first stretch, 0.2 m from the second
+    # the whole path's nearest point is on the second stretch ...
+    assert v3.pursuit_arc(path, p) == pytest.approx(on_b - 0.3, abs=1e-9)
+    # ... but coming along the first one (last step's arc 9.99 m) it stays there, and the goal
+    # point is ahead on it, not on the other stretch
+    assert v3.pursuit_arc(path, p, near=9.99) == pytest.approx(on_a + 0.2, abs=1e-9)
+    goal = v3.pursuit_point(path, p, 3.0, near=9.99)
+    assert goal == pytest.approx([3.2, 0.0], abs=1e-9)
+    # and coming along the second, it stays on the second
+    assert v3.pursuit_arc(path, p, near=on_b - 0.31) == pytest.approx(on_b - 0.3, abs=1e-9)
+    # far from the last arc (no segment within PATH_REACH): the whole path
+    assert v3.pursuit_arc(path, p, near=-1e3) == v3.pursuit_arc(path, p)
+
+
 def test_the_ratio_is_the_kinematic_one_and_is_clipped():
     for R in (5.0, 12.5, 81.06, 1e4):
         assert v3.ratio_of_curvature(1.0 / R, B, 100.0) == pytest.approx((R + B / 2) / (R - B / 2), rel=1e-13)

@@ -337,16 +337,22 @@ class SprocketTorqueDrive3D(SprocketTorqueDrive):
             self.servos[ctx.side] = mbs.AddObject(ObjectConnectorTorsionalSpringDamper(
                 markerNumbers=[m_h, m_s], nodeNumber=data, stiffness=0.0, damping=0.0, velocityOffset=0.0))
         self.side_torques = {ctx.side: 0.0 for ctx in sides}
+        self.path_arc = None
 
     def set_targets(self, mbs: Any, t: float) -> None:
         """Speed-ratio and path-following steering: the servos' target rates at Exudyn time ``t``
-        (a pre-step call; a path-following steering reads the hull's pose at the step's start)."""
+        (a pre-step call; a path-following steering reads the hull's pose at the step's start and
+        follows the path along from the last step's projection, ``path_arc`` [m]:
+        `~exudyn_twt.vehicles.vehicle_3d.pursuit_arc`)."""
         tr = t - self.settle_time
         on = tr > 0.0
-        pose = None
         if on and self.steering.follows_path:
+            from exudyn_twt.vehicles.vehicle_3d import pursuit_arc
             pose = self.hull_pose(mbs)
-        speeds = self.steering.belt_speeds(max(tr, 0.0), pose) if on else (0.0, 0.0)
+            self.path_arc = pursuit_arc(self.steering.path, pose[0], self.path_arc)
+            speeds = self.steering.belt_speeds(tr, pose, self.path_arc)
+        else:
+            speeds = self.steering.belt_speeds(max(tr, 0.0)) if on else (0.0, 0.0)
         for side, u in zip(("left", "right"), speeds):
             obj = self.servos[side]
             mbs.SetObjectParameter(obj, "damping", self.steering.damping if on else 0.0)

@@ -19,7 +19,8 @@ import numpy as np
 
 __all__ = ["Vehicle3D", "Hull3D", "TorqueSplit", "SpeedRatio", "PurePursuit", "STEERING_TEMPLATES",
            "speed_ratio_steering", "pure_pursuit_steering", "read_path_csv", "belt_speeds_of", "ratio_of_curvature",
-           "pursuit_point", "pursuit_curvature", "cross_track_error", "DEFAULT_MAX_RATIO", "SERVO_STEERINGS",
+           "pursuit_point", "pursuit_arc", "pursuit_curvature", "cross_track_error", "DEFAULT_MAX_RATIO",
+           "SERVO_STEERINGS", "PATH_REACH",
            "SERVO_DAMPING", "path_file"]
 
 STEERING_TEMPLATES = ("TorqueSplit", "SpeedRatio", "PurePursuit")
@@ -154,16 +155,28 @@ def _polyline(path: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return d, lengths, np.concatenate(([0.0], np.cumsum(lengths)))
 
 
-def _project(path: np.ndarray, p: np.ndarray) -> tuple[float, np.ndarray]:
+PATH_REACH = 5.0
+"""How far [m] along a path from the last projection the next one may land
+(:func:`pursuit_arc`): a vehicle moves millimetres per step, so this keeps the projection on
+the stretch it is on where the path crosses itself or comes back near itself."""
+
+
+def _project(path: np.ndarray, p: np.ndarray, near: float | None = None,
+             reach: float = PATH_REACH) -> tuple[float, np.ndarray]:
     """Arc length [m] and point of the projection of ``p`` onto the polyline ``path``; the first
     segment is extended backwards and the last one forwards (a point before the start or past
-    the end projects onto those lines)."""
+    the end projects onto those lines). With ``near`` [m], only onto the segments within
+    ``reach`` [m] of that arc length (the whole path if none is)."""
     d, lengths, s = _polyline(path)
     u = np.einsum("ij,ij->i", p - path[:-1], d) / lengths ** 2
     u[1:] = np.maximum(u[1:], 0.0)
     u[:-1] = np.minimum(u[:-1], 1.0)
     foot = path[:-1] + u[:, None] * d
     dist = np.hypot(*(p - foot).T)
+    if near is not None:
+        within = (s[1:] >= near - reach) & (s[:-1] <= near + reach)
+        if within.any():
+            dist = np.where(within, dist, np.inf)
     i = int(np.argmin(dist))
     return float(s[i] + u[i] * lengths[i]), foot[i]
 
@@ -176,13 +189,21 @@ def _point_at(path: np.ndarray, arc: float) -> np.ndarray:
     return path[i] + (arc - s[i]) / lengths[i] * d[i]
 
 
-def pursuit_point(path: Any, position: Any, lookahead: float) -> np.ndarray:
+def pursuit_arc(path: Any, position: Any, near: float | None = None) -> float:
+    """The arc length [m] along the polyline ``path`` (n x 2) of the projection of ``position``
+    (world x, y [m]): the nearest point of the whole path, or with ``near`` (the last step's
+    arc length) the nearest within :data:`PATH_REACH` of it, so that a path that crosses itself
+    (a figure eight) or comes back near itself is followed along, not switched at the crossing."""
+    return _project(np.asarray(path, float), np.asarray(position, float)[:2], near)[0]
+
+
+def pursuit_point(path: Any, position: Any, lookahead: float, near: float | None = None) -> np.ndarray:
     """The pure-pursuit goal point [m] (world x, y): the projection of ``position`` onto the
-    polyline ``path`` (n x 2, n >= 2), then ``lookahead`` [m] further along the path (past the
-    end: along the last segment's direction)."""
+    polyline ``path`` (n x 2, n >= 2; :func:`pursuit_arc`, with ``near`` the last arc length),
+    then ``lookahead`` [m] further along the path (past the end: along the last segment's
+    direction)."""
     path = np.asarray(path, float)
-    arc, _ = _project(path, np.asarray(position, float)[:2])
-    return _point_at(path, arc + float(lookahead))
+    return _point_at(path, pursuit_arc(path, position, near) + float(lookahead))
 
 
 def pursuit_curvature(position: Any, heading: Any, goal: Any) -> tuple[float, float]:
@@ -248,19 +269,21 @@ class PurePursuit:
     follows_path = True
     """The servos' targets need the hull pose (position and heading)."""
 
-    def ratio_at(self, position: Any, heading: Any) -> float:
-        """The sprocket speed ratio K [-] (right / left) at hull ``position`` [m] and ``heading`` (world x, y)."""
-        goal = pursuit_point(self.path, position, self.lookahead)
+    def ratio_at(self, position: Any, heading: Any, near: float | None = None) -> float:
+        """The sprocket speed ratio K [-] (right / left) at hull ``position`` [m] and ``heading``
+        (world x, y); ``near``: the last step's arc length along the path (:func:`pursuit_arc`)."""
+        goal = pursuit_point(self.path, position, self.lookahead, near)
         kappa, _ = pursuit_curvature(position, heading, goal)
         return ratio_of_curvature(kappa, self.gauge, self.max_ratio)
 
-    def belt_speeds(self, t: float, pose: Any = None) -> tuple[float, float]:
+    def belt_speeds(self, t: float, pose: Any = None, near: float | None = None) -> tuple[float, float]:
         """(left, right) target belt speeds [m/s] at run time ``t`` [s] and hull ``pose`` =
-        (position, heading), world x, y [m] and a horizontal direction."""
+        (position, heading), world x, y [m] and a horizontal direction; ``near`` as in
+        :meth:`ratio_at`."""
         if pose is None:
             raise TypeError("PurePursuit steering needs the hull pose (position, heading)")
         v = float(np.interp(t, self.time, self.speed))
-        return belt_speeds_of(v, self.ratio_at(*pose))
+        return belt_speeds_of(v, self.ratio_at(*pose, near))
 
     def shares(self, t: float) -> tuple[float, float]:
         """Not a torque split: the servos set each side's torque."""
