@@ -75,11 +75,12 @@ def test_polygon_height_is_linear_interpolation_held_at_the_ends(reverse):
     assert np.all(dz[(x < X[0]) | (x > X[-1])] == 0.0)
 
 
-def seven_wheels(R_soil, fast=True):
+def seven_wheels(R_soil, fast=True, order=1):
     soil = dataclasses.replace(soils.get("LETE sand"), vertical_damping=R_soil)
     track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=0.19)
     return twt.TrackSegment([twt.Wheel(RADIUS, 2e8) for _ in range(7)], track, seven_wheel_states(), soil=soil,
-                            terrain=Terrain.trapezoid(2.0, 0.02, 1.0, 1.0), pretension=5e4, fast=fast)
+                            terrain=Terrain.trapezoid(2.0, 0.02, 1.0, 1.0), pretension=5e4, fast=fast,
+                            damping_rate_order=order)
 
 
 def roll(seg, steps, dt=DT, bounce=1e-4):
@@ -196,11 +197,7 @@ class _NoDamping:
 
 # ------------------------------------------------------------------ the second-order rate (damping_rate_order=2)
 def seven_wheels_bdf2(fast=True, order=2):
-    soil = dataclasses.replace(soils.get("LETE sand"), vertical_damping=R)
-    track = twt.Track(EA=2e7, mass_per_length=100.0, width=1.27, pitch=0.19)
-    return twt.TrackSegment([twt.Wheel(RADIUS, 2e8) for _ in range(7)], track, seven_wheel_states(), soil=soil,
-                            terrain=Terrain.trapezoid(2.0, 0.02, 1.0, 1.0), pretension=5e4, fast=fast,
-                            damping_rate_order=order)
+    return seven_wheels(R, fast=fast, order=order)
 
 
 def test_the_second_order_rate_is_bdf2_and_exact_for_a_steady_sinking():

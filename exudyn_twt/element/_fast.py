@@ -2611,16 +2611,10 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
     Rf, o = _take(wf, o, 2 * m * 2 * nq)
     Gf, o = _take(wf, o, 2 * nq * nq)
     dqs, o = _take(wf, o, 2 * nq)
-    Ystart, o = _take(wf, o, 2 * m)
-    Ystart = Ystart.reshape((m, 2))
-    Ysave, o = _take(wf, o, 2 * m)
-    Ysave = Ysave.reshape((m, 2))
-    pmass, o = _take(wf, o, m)
-    ccs, o = _take(wf, o, _I4)          # the continuation's state (`_continuation`)
+    o_cont = o                          # the continuation's arrays follow, carved only when it runs
     cmap, oint = _take(wi, oint, 2 * nq)
     cinv, oint = _take(wi, oint, 2 * nq)
-    continued, oint = _take(wi, oint, _I1)
-    continued[0] = 0
+    wi[nin - 1] = 0                     # set when the continuation runs (read by core/compiled.py)
     cw = (dPdd.reshape((n, 2, 2)), Pe.reshape((m, 2, 6)), Pd.reshape((m, 2, 6)), Pn.reshape((2, 2, nq)),
           C4.reshape((n, 4, 6)), Rf, cmap, cinv, Gf)
     bk = sm[64:72]          # Bekker constants (sm[:64] is the evaluation's scratch)
@@ -2667,12 +2661,11 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
         return FAIL_NEWTON, 0, math.inf, 0, math.nan, -1
     nfd = 2 * nb
     du2 = du[:nfd].reshape((nfd, 1))
-    for i in range(m):
-        Ystart[i, 0] = YA[i, 0]
-        Ystart[i, 1] = YA[i, 1]
     it = 0
     maxit = icst[I_MAXIT]
     polishing = False
+    Ystart = Ysave = YA                 # (typed placeholders until the continuation carves its own)
+    pmass = ccs = du
     while True:
         k = 0
         mu = 0.0
@@ -2709,18 +2702,32 @@ def solve_kernel(q, qdot, dt, cst, icst, wheel, terr, gauss, s0, ma, mb, svals, 
             break
         # Newton alone did not converge: the pseudo-time continuation from the same start, as the
         # reference path would run it, with a Newton polish (this loop, 10 iterations) per decade
+        if not polishing:
+            Ystart, oc = _take(wf, o_cont, 2 * m)
+            Ystart = Ystart.reshape((m, 2))
+            Ysave, oc = _take(wf, oc, 2 * m)
+            Ysave = Ysave.reshape((m, 2))
+            pmass, oc = _take(wf, oc, m)
+            ccs, oc = _take(wf, oc, _I4)            # its state: c, the last polish's residual, solves
+            # Newton's start again (the predictor is a function of the inputs: the same nodes)
+            if mode == 1:
+                _predict(q, qdot, cx, s, bq, bqd, bnodes, bSq, bSqd, same_top, blabels, Ystart, dqs, cmap, cinv)
+            else:
+                for i in range(m):
+                    Ystart[i, 0] = Y0[i, 0]
+                    Ystart[i, 1] = Y0[i, 1]
+            wi[nin - 1] = 1
         stc, cur, res, conv, polish, want = _continuation(
             not polishing, ccs, evA, evB, YA, YB, Ystart, Ysave, pmass, lbar, icst[I_NCONT], KF, du2, bend, bw, nb,
             m, nfd, L, d, s, cx, dt, q, radii, kwheel, cst, icst, kb, inertia, istiff, yhat, terr, gauss, svals,
             sfirst, lat, bk, bscr, sm, nodes_c)
-        continued[0] = 1
         if stc == FAIL_WORK:
             return FAIL_WORK, it + int(ccs[2]), math.inf, want, math.nan, -1
         if conv or not polish:
             break
         polishing = True
         maxit = _I10
-    if continued[0]:
+    if wi[nin - 1]:
         it += int(ccs[2])
     if not conv:
         return FAIL_NEWTON, it, res, 0, math.nan, -1

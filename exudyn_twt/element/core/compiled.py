@@ -261,7 +261,7 @@ class CompiledSolve:
         shear = cm.shear
         cst, icst, wheel, terr, gauss = self._fast_const
         icst[_fast.I_NC1] = 0
-        if nodes_c is cm.nodes:
+        if self.damping_rate_order == 2 and nodes_c is cm.nodes:
             rate_nodes = self._rate_nodes(dt)
             if rate_nodes is not None:      # the second-order rate of the soil's damping (Sec. 17)
                 nodes_c = rate_nodes

@@ -240,7 +240,7 @@ class MeshHistory:
         rate_nodes = None
         if self.damping_rate_order == 2 and dt > 0.0 and cm.nodes is not None:
             # the soil's second-order rate (docs/theory.md Sec. 17) reads this track and the last
-            rate_nodes = np.ascontiguousarray(np.concatenate((sol.nodes, cm.nodes)), dtype=float)
+            rate_nodes = np.concatenate((sol.nodes, cm.nodes))
         self._serial += 1
         self._committed = _Committed(q.copy(), sol.nodes.copy(), sol.s.copy(), L, A, B, sigma_A, mesh, shear,
                                      self._serial, qdot.copy(), st.du_dq, st.du_dqdot, labels, velocities,
